@@ -1,0 +1,1 @@
+"""Configuration flatness after Rathinam & Murray (1998)."""

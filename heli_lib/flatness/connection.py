@@ -1,0 +1,107 @@
+"""Levi-Civita connection of a metric D(q), computed from D alone.
+
+Index conventions (as in the model chapters): first kind
+``Γ_kij = ½(∂_j D_ki + ∂_i D_kj - ∂_k D_ij)`` (the lowered index first), second kind
+``Γ^k_ij = (D⁻¹)_kl Γ_lij``. The covariant derivative of a vector field X along ∂_i is
+``(∇_{∂i} X)^k = ∂_i X^k + Γ^k_ij X^j``. The *lowered* form ``D ∇_{∂i} X`` needs only the
+first-kind symbols, so no symbolic inverse of D is formed; the flatness analysis works
+with it (rank and metric orthogonality are the same for V and D V).
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import sympy as sp
+
+__all__ = ["christoffel_first_kind", "christoffel_second_kind", "covariant_derivative",
+           "lowered_covariant_derivative", "lowered_covariant_derivative_along"]
+
+
+def christoffel_first_kind(D: sp.Matrix, q: Sequence[sp.Symbol]) -> list:
+    """Christoffel symbols of the first kind, ``G[k][i][j] = Γ_kij``.
+
+    Examples
+    --------
+    Polar coordinates of the plane, metric diag(1, r²):
+
+    >>> import sympy as sp
+    >>> r, th = sp.symbols("r theta", positive=True)
+    >>> G = christoffel_first_kind(sp.diag(1, r**2), [r, th])
+    >>> G[0][1][1], G[1][0][1]
+    (-r, r)
+    """
+    n = len(q)
+    dD = [sp.Matrix(D).diff(qi) for qi in q]
+    return [[[sp.Rational(1, 2) * (dD[j][k, i] + dD[i][k, j] - dD[k][i, j])
+              for j in range(n)] for i in range(n)] for k in range(n)]
+
+
+def christoffel_second_kind(D: sp.Matrix, q: Sequence[sp.Symbol]) -> list:
+    """Christoffel symbols of the second kind, ``G[k][i][j] = Γ^k_ij`` (uses D⁻¹).
+
+    >>> import sympy as sp
+    >>> r, th = sp.symbols("r theta", positive=True)
+    >>> G = christoffel_second_kind(sp.diag(1, r**2), [r, th])
+    >>> G[0][1][1], G[1][0][1]
+    (-r, 1/r)
+    """
+    n = len(q)
+    G1 = christoffel_first_kind(D, q)
+    Dinv = sp.Matrix(D).inv()
+    return [[[sp.cancel(sum(Dinv[k, l] * G1[l][i][j] for l in range(n)))
+              for j in range(n)] for i in range(n)] for k in range(n)]
+
+
+def lowered_covariant_derivative(D: sp.Matrix, q: Sequence[sp.Symbol], X, i: int,
+                                 G1: list | None = None) -> sp.Matrix:
+    """``D ∇_{∂i} X`` as a column: ``D ∂_i X + Γ_{·ij} X^j`` (no inverse of D).
+
+    >>> import sympy as sp
+    >>> r, th = sp.symbols("r theta", positive=True)
+    >>> lowered_covariant_derivative(sp.diag(1, r**2), [r, th], [0, 1], 1).T
+    Matrix([[-r, 0]])
+    """
+    D = sp.Matrix(D)
+    X = sp.Matrix(X)
+    n = len(q)
+    G1 = G1 if G1 is not None else christoffel_first_kind(D, q)
+    dX = X.diff(q[i])
+    return sp.Matrix([sum(D[k, l] * dX[l] for l in range(n))
+                      + sum(G1[k][i][j] * X[j] for j in range(n)) for k in range(n)])
+
+
+def lowered_covariant_derivative_along(D, q, Y, X, G1=None) -> sp.Matrix:
+    """``D ∇_Y X`` for vector fields Y, X (components in the coordinates q).
+
+    >>> import sympy as sp
+    >>> x, y = sp.symbols("x y")
+    >>> lowered_covariant_derivative_along(sp.eye(2), [x, y], [1, 0], [x*y, 0]).T
+    Matrix([[y, 0]])
+    """
+    D = sp.Matrix(D)
+    X, Y = sp.Matrix(X), sp.Matrix(Y)
+    n = len(q)
+    G1 = G1 if G1 is not None else christoffel_first_kind(D, q)
+    dX = sp.Matrix([sum(Y[i] * sp.diff(X[l], q[i]) for i in range(n)) for l in range(n)])
+    return sp.Matrix([sum(D[k, l] * dX[l] for l in range(n))
+                      + sum(G1[k][i][j] * Y[i] * X[j] for i in range(n) for j in range(n))
+                      for k in range(n)])
+
+
+def covariant_derivative(D: sp.Matrix, q: Sequence[sp.Symbol], X, i: int) -> sp.Matrix:
+    """``∇_{∂i} X`` with ``(∇_{∂i} X)^k = ∂_i X^k + Γ^k_ij X^j`` (solves with D).
+
+    Examples
+    --------
+    The coordinate field ∂θ of polar coordinates is not parallel along itself:
+
+    >>> import sympy as sp
+    >>> r, th = sp.symbols("r theta", positive=True)
+    >>> covariant_derivative(sp.diag(1, r**2), [r, th], [0, 1], 1).T
+    Matrix([[-r, 0]])
+    >>> covariant_derivative(sp.diag(1, r**2), [r, th], [0, 1], 0).T
+    Matrix([[0, 1/r]])
+    """
+    D = sp.Matrix(D)
+    low = lowered_covariant_derivative(D, q, X, i)
+    return D.LUsolve(low).applyfunc(sp.cancel)
