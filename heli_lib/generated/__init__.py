@@ -1,0 +1,1 @@
+"""Numeric code generated from the symbolic derivation (do not edit by hand)."""
