@@ -88,9 +88,10 @@ def _evaluate_matrix(A: TrigAlgebra, Mp: sp.Matrix, point: RationalPoint) -> sp.
     return Mp.applyfunc(lambda e: A.evaluate(e, point))
 
 
-def _sample(A, Mp, rng, tries=20):
+def _sample(A, Mp, rng, tries=20, extra=()):
     """A random rational point away from poles, with the matrix values there."""
     syms = set().union(*[sp.sympify(e).free_symbols for e in Mp]) if len(Mp) else set()
+    syms |= set(extra)
     for _ in range(tries):
         pt = A.random_point(syms, rng)
         try:
@@ -102,7 +103,7 @@ def _sample(A, Mp, rng, tries=20):
 
 def generic_rank(M, symbols: Sequence[sp.Symbol], *, seed: int = 0, points: int = 3,
                  algebra: TrigAlgebra | None = None, poly_form: bool = False,
-                 _retry: int = 0) -> RankResult:
+                 extra_symbols=(), _retry: int = 0) -> RankResult:
     """Generic rank of ``M`` over the functions of ``symbols`` and all other parameters.
 
     Parameters
@@ -113,6 +114,9 @@ def generic_rank(M, symbols: Sequence[sp.Symbol], *, seed: int = 0, points: int 
         Coordinates (angles may appear in sin, cos, tan).
     seed : int
         Seed of the private random generator that picks the rational points.
+    extra_symbols : iterable of Symbol
+        Symbols (poly form) that get values at the points although ``M`` may not contain
+        them (so that related quantities can be evaluated at the same point).
     points : int
         Number of random points tried for the lower bound (the maximal rank is kept).
     algebra, poly_form
@@ -144,7 +148,7 @@ def generic_rank(M, symbols: Sequence[sp.Symbol], *, seed: int = 0, points: int 
     rng = random.Random(seed)
     best = None
     for _ in range(max(1, points)):
-        pt, vals = _sample(A, Mp, rng)
+        pt, vals = _sample(A, Mp, rng, extra=extra_symbols)
         r = exact_rank_at(vals)
         if best is None or r > best[0]:
             best = (r, pt, vals)
@@ -176,7 +180,8 @@ def generic_rank(M, symbols: Sequence[sp.Symbol], *, seed: int = 0, points: int 
                         f"minor rows {rr}, columns {cc} is nonzero symbolically but vanished "
                         "at every random point tried")
                 return generic_rank(Mp, symbols, seed=seed + 1000, points=points + 3,
-                                    algebra=A, poly_form=True, _retry=_retry + 1)
+                                    algebra=A, poly_form=True, extra_symbols=extra_symbols,
+                                    _retry=_retry + 1)
             count += 1
     upper = (f"all {count} bordering {r+1}x{r+1} minors vanish identically "
              "(numerators reduced modulo sin^2+cos^2-1)")

@@ -153,8 +153,11 @@ class TrigAlgebra:
                 v = sp.Rational(rng.randint(-height, height), rng.randint(1, height))
                 if v not in (0, 1, -1):
                     return v
+        symbols = set(symbols)
         values, display = {}, {}
         for qi, si, ci in zip(self.q, self.s, self.c):
+            if not symbols & {si, ci}:
+                continue
             t = rat()
             values[si] = 2 * t / (1 + t**2)
             values[ci] = (1 - t**2) / (1 + t**2)
