@@ -1,0 +1,257 @@
+"""The real-time loop: every sample read, check, estimate, control, limit, write, log.
+
+One sample of :meth:`Loop.run`::
+
+    t, q  = rig.read()                      # blocks on the sample clock
+    safety.check_measurement(q)             # finite, no encoder jump, inside the envelope
+    q, dq = estimator.update(t, q)          # velocities from angles
+    safety.check_rates(dq)
+    F     = controller.step(t, q, dq)       # thrusts (F_b, F_f), N
+    V     = safety.limit(scale(t) * F / K_f)  # finite, limited, slew-limited volts
+    rig.write(V)
+    log.write(...)                          # every sample, flushed every few
+
+The compute time (from the sample's arrival to the voltage written) is measured every sample
+with ``time.perf_counter``; a sample whose compute time exceeds the ``deadline`` (default:
+the sample time) is a deadline miss. The ``overrun`` policy decides what a miss does:
+``"log"`` counts it and faults only after ``max_overruns`` consecutive misses (from the rig
+file), ``"stop"`` faults at the first.
+
+Whatever ends the run (the plan is done, a safety fault, an exception in the controller,
+Ctrl-C), the loop writes 0 V at once, then stops the rig and closes the log with the status
+and the reason.
+
+Examples
+--------
+>>> import math
+>>> from heli_lib.rig import connect
+>>> class Hold:                       # a stand-in controller: constant thrust
+...     def step(self, t, q, dq): return 0.0, 0.0
+>>> class Plan:                       # a stand-in plan: 20 ms of sitting still
+...     duration = 0.02
+...     def evaluate(self, t, order=0): return np.zeros((2, 1))
+...     def phase(self, t): return "flight" if t < self.duration else "done"
+...     def output_scale(self, t): return 1.0
+>>> rig = connect("sim", speedup=math.inf)
+>>> result = Loop(rig, Hold(), Plan(), startup_samples=5).run()
+>>> result.status, result.samples, rig.last_voltages
+('complete', 20, (0.0, 0.0))
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from .plan import PHASES
+from .safety import Safety, SafetyFault, startup_check
+
+__all__ = ["Loop", "RunResult", "DifferenceEstimator", "OVERRUN_POLICIES", "LOG_COLUMNS"]
+
+OVERRUN_POLICIES = ("log", "stop")
+#: Columns the loop adds to the run log after the standard ones.
+LOG_COLUMNS = ("phase", "compute_us", "deadline_misses")
+
+
+class DifferenceEstimator:
+    """Velocities by a first-order filtered backward difference (time constant ``tau``).
+
+    >>> est = DifferenceEstimator(dt=0.001, tau=0.0)
+    >>> _ = est.update(0.0, [0.0, 0.0, 0.0])
+    >>> q, dq = est.update(0.001, [0.001, 0.0, -0.002])
+    >>> np.round(dq, 6).tolist()
+    [1.0, 0.0, -2.0]
+    """
+
+    def __init__(self, dt: float, tau: float = 0.01):
+        self.dt = float(dt)
+        self.a = self.dt / (self.dt + tau) if tau > 0 else 1.0
+        self.reset()
+
+    def reset(self) -> None:
+        self.q = None
+        self.dq = np.zeros(3)
+
+    def update(self, t: float, q) -> tuple[np.ndarray, np.ndarray]:
+        q = np.asarray(q, dtype=float)
+        if self.q is not None:
+            self.dq = self.dq + self.a * ((q - self.q) / self.dt - self.dq)
+        self.q = q
+        return q, self.dq
+
+
+@dataclass
+class RunResult:
+    """How a run ended and how the loop kept time."""
+
+    status: str                 # complete | fault | error | interrupted
+    reason: str
+    samples: int
+    t_end: float
+    fault_kind: str = ""
+    deadline_misses: int = 0
+    compute_us: dict = field(default_factory=dict)   # p50, p99, max of the compute time
+    cycle_us: dict = field(default_factory=dict)     # the same for compute + logging
+    startup: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _stats(x: list[float]) -> dict:
+    if not x:
+        return {}
+    a = np.asarray(x) * 1e6
+    return {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)),
+            "max": float(a.max()), "mean": float(a.mean()), "n": int(a.size)}
+
+
+class Loop:
+    """Runs a controller on a rig along a plan (see the module docstring).
+
+    Parameters
+    ----------
+    rig : Rig
+        A rig from :func:`heli_lib.rig.connect` (not yet started).
+    controller : object
+        ``step(t, q, dq) -> (F_b, F_f)`` in N; ``reset()`` is called when present.
+    plan : FlightPlan or similar
+        ``duration``, ``evaluate(t, order)``, ``phase(t)``, ``output_scale(t)``.
+    safety : Safety, optional
+        Default: from the rig's configuration.
+    log : RunLog, optional
+        Receives one row per sample (columns: the standard ones plus :data:`LOG_COLUMNS`).
+    estimator : object, optional
+        ``update(t, q) -> (q, dq)``; default :class:`DifferenceEstimator`.
+    K_f : float
+        Thrust per motor volt, N/V (default from the rig's parameters or the defaults).
+    overrun : {"log", "stop"}
+        Deadline-miss policy.
+    deadline : float, optional
+        Compute-time budget per sample, s (default: the sample time).
+    status : callable, optional
+        Called as ``status(dict)`` about ten times per simulated second.
+    startup_samples : int
+        Samples of the start-up check at 0 V.
+    """
+
+    def __init__(self, rig, controller, plan, safety: Safety | None = None, log=None,
+                 estimator=None, K_f: float | None = None, overrun: str = "log",
+                 deadline: float | None = None, status: Callable[[dict], None] | None = None,
+                 startup_samples: int = 100):
+        if overrun not in OVERRUN_POLICIES:
+            raise ValueError(f"overrun policy must be one of {OVERRUN_POLICIES}, got {overrun!r}")
+        self.rig, self.controller, self.plan, self.log = rig, controller, plan, log
+        cfg = rig.config
+        self.safety = safety or Safety(cfg, rig.sample_time)
+        self.estimator = estimator or DifferenceEstimator(rig.sample_time)
+        if K_f is None:
+            params = getattr(rig, "params", None)
+            if params is None:
+                from ..params import Parameters
+                params = Parameters.default()
+            K_f = params.actuator.K_f
+        self.K_f = float(K_f)
+        self.overrun = overrun
+        self.deadline = float(deadline or rig.sample_time)
+        self.max_overruns = cfg.safety.max_overruns
+        self.status = status
+        self.startup_samples = int(startup_samples)
+        self.compute: list[float] = []
+        self.cycle: list[float] = []
+
+    def run(self) -> RunResult:
+        """Start the rig, fly the plan, and always end at 0 V with the rig stopped."""
+        rig, log = self.rig, self.log
+        self._misses = self._samples = 0
+        self._t = 0.0
+        self._last = None
+        status, reason, kind, startup = "complete", "plan finished", "", {}
+        try:
+            rig.start()
+            self.safety.reset()
+            startup = startup_check(rig, self.safety, self.startup_samples)
+            if hasattr(self.controller, "reset"):
+                self.controller.reset()
+            if hasattr(self.estimator, "reset"):
+                self.estimator.reset()
+            self._fly()
+        except SafetyFault as exc:
+            rig.zero_outputs()
+            status, reason, kind = "fault", exc.reason, exc.kind
+        except KeyboardInterrupt:
+            rig.zero_outputs()
+            status, reason, kind = "interrupted", "interrupted by the operator (Ctrl-C)", "interrupt"
+        except Exception as exc:  # noqa: BLE001 - any failure must end at 0 V, then be reported
+            rig.zero_outputs()
+            status, reason, kind = "error", f"{type(exc).__name__}: {exc}", "exception"
+        finally:
+            rig.zero_outputs()
+            rig.close()
+        result = RunResult(status, reason, self._samples, self._t, kind, self._misses,
+                           _stats(self.compute), _stats(self.cycle), startup)
+        if log is not None:
+            if status != "complete" and self._last is not None:
+                # The sample that failed, with the 0 V that answered it: the log ends where
+                # the motors stopped.
+                t, q = self._last
+                log.write((t, q[0], q[1], q[2], math.nan, math.nan, math.nan, math.nan, math.nan,
+                           0.0, 0.0, 0.0, 0.0, PHASES.index("done"), math.nan, self._misses))
+            log.close(status, result=result.to_dict(), rig=rig.info())
+        return result
+
+    def _fly(self):
+        rig, safety, est, ctrl, plan, log = (self.rig, self.safety, self.estimator,
+                                             self.controller, self.plan, self.log)
+        perf = time.perf_counter
+        inv_kf = 1.0 / self.K_f
+        deadline, policy, max_over = self.deadline, self.overrun, self.max_overruns
+        compute, cycle = self.compute, self.cycle
+        phase_index = {p: i for i, p in enumerate(PHASES)}
+        status_every = max(1, int(round(0.1 / rig.sample_time)))
+        consecutive = 0
+        t0 = None
+        while True:
+            t_rig, q = rig.read()
+            c0 = perf()
+            if t0 is None:
+                t0 = t_rig
+            t = t_rig - t0
+            self._t = t
+            self._last = (t, q)
+            phase = plan.phase(t)
+            if phase == "done":
+                return
+            safety.check_measurement(q)
+            q, dq = est.update(t, q)
+            safety.check_rates(dq)
+            F_b, F_f = ctrl.step(t, q, dq)
+            s = plan.output_scale(t) * inv_kf
+            v_b, v_f = safety.limit(s * F_b, s * F_f)
+            rig.write(v_b, v_f)
+            c1 = perf()
+            dt_c = c1 - c0
+            compute.append(dt_c)
+            self._samples += 1
+            if dt_c > deadline:
+                self._misses += 1
+                consecutive += 1
+                if policy == "stop" or consecutive > max_over:
+                    rig.zero_outputs()
+                    raise SafetyFault("overrun", f"deadline overrun at t = {t:.3f} s: compute "
+                                      f"{dt_c * 1e3:.2f} ms > {deadline * 1e3:.2f} ms "
+                                      f"({consecutive} in a row, policy {policy!r})")
+            else:
+                consecutive = 0
+            ref = plan.evaluate(t, 0)
+            if log is not None:
+                log.write((t, q[0], q[1], q[2], dq[0], dq[1], dq[2], ref[0, 0], ref[1, 0],
+                           F_b, F_f, v_b, v_f, phase_index[phase], dt_c * 1e6, self._misses))
+            if self.status is not None and self._samples % status_every == 0:
+                self.status({"t": t, "phase": phase, "e1": q[0] - ref[0, 0],
+                             "e2": q[1] - ref[1, 0], "V_b": v_b, "V_f": v_f,
+                             "deadline_misses": self._misses})
+            cycle.append(perf() - c0)
