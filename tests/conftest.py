@@ -1,0 +1,110 @@
+"""Shared fixtures of the book tests: one book build per test session.
+
+The build test (tests/test_book_build.py) and the browser test (tests/test_browser.py) both
+need the rendered HTML. ``built_book`` runs ``book/build.py`` once per pytest run, also
+under pytest-xdist: the first worker that asks builds while holding a file lock, the
+others wait for it and reuse the result (they share ``PYTEST_XDIST_TESTRUNUID``).
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+BUILD = ROOT / "book" / "_build"
+HTML = BUILD / "html"
+
+
+@dataclass(frozen=True)
+class BuiltBook:
+    """Result of the session's book build.
+
+    Attributes
+    ----------
+    html : Path
+        The HTML output folder.
+    returncode : int
+        Exit code of ``book/build.py`` (0 on success).
+    seconds : float
+        Wall time of the build in this session (0 when another worker built it).
+    log : str
+        The last part of the build output, for failure messages.
+    """
+
+    html: Path
+    returncode: int
+    seconds: float
+    log: str
+
+
+def _run_id() -> str:
+    return os.environ.get("PYTEST_XDIST_TESTRUNUID") or f"pid{os.getpid()}"
+
+
+@pytest.fixture(scope="session")
+def built_book() -> BuiltBook:
+    """Build the book once per test run (``python book/build.py``) and return the result."""
+    BUILD.mkdir(parents=True, exist_ok=True)
+    marker = BUILD / ".built_by_test_run"
+    logfile = BUILD / "build.log"
+    with open(BUILD / ".build.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            if marker.is_file():
+                run, code, secs = marker.read_text().split()
+                if run == _run_id():
+                    return BuiltBook(HTML, int(code), 0.0, logfile.read_text()[-6000:])
+            t0 = time.perf_counter()
+            res = subprocess.run([sys.executable, str(ROOT / "book" / "build.py")], cwd=ROOT,
+                                 capture_output=True, text=True)
+            secs = time.perf_counter() - t0
+            log = res.stdout + "\n" + res.stderr
+            logfile.write_text(log)
+            marker.write_text(f"{_run_id()} {res.returncode} {secs:.1f}\n")
+            return BuiltBook(HTML, res.returncode, secs, log[-6000:])
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def toc_docnames(toc: Path = ROOT / "book" / "_toc.yml") -> list[str]:
+    """Docnames (paths without suffix) of every page in the book's table of contents.
+
+    Parameters
+    ----------
+    toc : Path
+        A jb-book ``_toc.yml`` with ``root``, ``parts``/``chapters`` and ``sections``.
+
+    Returns
+    -------
+    list of str
+        The root first, then the pages in reading order.
+    """
+    import yaml
+
+    data = yaml.safe_load(toc.read_text(encoding="utf-8"))
+    names = [data["root"]]
+
+    def walk(entries):
+        for e in entries or []:
+            if "file" in e:
+                names.append(str(e["file"]).removesuffix(".md").removesuffix(".ipynb"))
+            walk(e.get("sections"))
+            walk(e.get("chapters"))
+
+    walk(data.get("parts"))
+    walk(data.get("chapters"))
+    return names
+
+
+def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
+    """Parametrize ``book_page`` with every page of the table of contents."""
+    if "book_page" in metafunc.fixturenames:
+        pages = toc_docnames()
+        metafunc.parametrize("book_page", pages, ids=pages)

@@ -1,0 +1,126 @@
+"""`make book` builds the whole book: execution on, warnings as errors, offline HTML.
+
+The session fixture ``built_book`` (tests/conftest.py) runs ``book/build.py`` once; these
+tests inspect what it produced.
+"""
+from __future__ import annotations
+
+import json
+import re
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.book
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _build_module():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("book_build", ROOT / "book" / "build.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _is_notebook(docname: str) -> bool:
+    src = ROOT / f"{docname}.md"
+    return src.is_file() and "kernelspec" in src.read_text(encoding="utf-8").split("\n---", 1)[0]
+
+
+def test_build_succeeds(built_book):
+    """book/build.py (jupyter-book -W with execution) exits 0."""
+    assert built_book.returncode == 0, f"book build failed:\n{built_book.log}"
+    assert (built_book.html / "index.html").is_file()
+
+
+def test_every_toc_page_rendered(built_book, book_page):
+    """Each page of the table of contents has its HTML page."""
+    assert built_book.returncode == 0, built_book.log
+    page = built_book.html / f"{book_page}.html"
+    assert page.is_file(), f"{book_page}.html missing from the build"
+    text = page.read_text(encoding="utf-8")
+    assert "<h1" in text, f"{book_page}.html has no title"
+
+
+def test_notebook_pages_executed_and_downloadable(built_book, book_page):
+    """Notebook pages show outputs and offer their .ipynb (without outputs) for download."""
+    if not _is_notebook(book_page):
+        pytest.skip(f"{book_page} is a plain page")
+    html = (built_book.html / f"{book_page}.html").read_text(encoding="utf-8")
+    assert "cell_output" in html, f"{book_page}: no executed output in the page"
+    nb_path = built_book.html / "_sources" / f"{book_page}.ipynb"
+    assert nb_path.is_file(), f"{book_page}: no downloadable notebook"
+    assert f"_sources/{book_page}.ipynb" in html or \
+        f"_sources/{Path(book_page).name}.ipynb" in html or ".ipynb" in html
+    nb = json.loads(nb_path.read_text(encoding="utf-8"))
+    code = [c for c in nb["cells"] if c["cell_type"] == "code"]
+    assert code and all(not c.get("outputs") for c in code), \
+        f"{book_page}: downloadable notebook must have no outputs"
+
+
+def test_mathjax_is_vendored(built_book):
+    """MathJax comes from the book's own _static folder, fonts included."""
+    mj = built_book.html / "_static" / "mathjax"
+    assert (mj / "tex-chtml.js").is_file()
+    assert list((mj / "output" / "chtml" / "fonts").rglob("*.woff")), "MathJax fonts missing"
+    intro = (built_book.html / "book" / "intro.html").read_text(encoding="utf-8")
+    assert re.search(r'src="[./]*_static/mathjax/tex-chtml\.js', intro), \
+        "pages do not load the vendored MathJax"
+
+
+def test_no_remote_assets(built_book):
+    """No page fetches a script, style sheet, font or image from the internet."""
+    assert built_book.returncode == 0, built_book.log
+    remote = _build_module().remote_assets(built_book.html)
+    assert remote == [], f"remote assets in the built HTML: {remote[:20]}"
+
+
+def test_remote_asset_scan_detects_cdn(tmp_path):
+    """The offline scan flags CDN scripts, style sheets and CSS urls, not plain links."""
+    (tmp_path / "_static").mkdir()
+    (tmp_path / "p.html").write_text(
+        '<script defer src="https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-chtml.js"></script>'
+        '<link rel="stylesheet" href="//fonts.example/f.css">'
+        '<link rel="canonical" href="https://example.org/p.html">'
+        '<a href="https://example.org">paper</a><img src="_static/x.png">')
+    (tmp_path / "_static" / "s.css").write_text("@font-face{src:url(https://f.example/a.woff)}")
+    found = _build_module().remote_assets(tmp_path)
+    assert len(found) == 3, found
+    assert any("jsdelivr" in f for f in found) and any("fonts.example" in f for f in found)
+
+
+def test_execution_cache_reused(built_book):
+    """The jupyter-cache holds an up-to-date record for every executed chapter."""
+    assert built_book.returncode == 0, built_book.log
+    from jupyter_cache import get_cache
+
+    cache = get_cache(ROOT / "book" / "_build" / ".jupyter_cache")
+    cached = {Path(r.uri).resolve() for r in cache.list_project_records()}
+    notebooks = [ROOT / f"{d}.md" for d in _toc() if _is_notebook(d)]
+    missing = [str(n.relative_to(ROOT)) for n in notebooks if n.resolve() not in cached]
+    assert not missing, f"chapters not in the execution cache: {missing}"
+    stale = [str(Path(r.uri).relative_to(ROOT)) for r in cache.list_project_records()
+             if Path(r.uri).resolve() in set(n.resolve() for n in notebooks)
+             and cache.get_cached_project_nb(r.pk) is None]
+    assert not stale, f"chapters whose cached execution is stale: {stale}"
+
+
+def _toc() -> list[str]:
+    import yaml
+
+    data = yaml.safe_load((ROOT / "book" / "_toc.yml").read_text(encoding="utf-8"))
+    names = [data["root"]]
+
+    def walk(entries):
+        for e in entries or []:
+            if "file" in e:
+                names.append(str(e["file"]))
+            walk(e.get("sections"))
+            walk(e.get("chapters"))
+
+    walk(data.get("parts"))
+    return names
