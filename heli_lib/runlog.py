@@ -1,0 +1,307 @@
+"""Run historian: one CSV row per sample, written as it happens, plus a JSON sidecar.
+
+Simulated and rig runs share this format (MODEL.md): a header row with at least
+``t,q1,q2,q3,dq1,dq2,dq3,q1_ref,q2_ref,F_b,F_f,V_b,V_f`` (s, rad, rad/s, N, V) followed by any
+extra columns, and ``<name>.json`` beside ``<name>.csv`` holding the parameters, gains,
+trajectory and software version. Rows are flushed to the operating system every
+``flush_every`` samples, so a crash of the writing process loses at most that many rows, and
+a reader started while the run goes on sees every flushed row.
+
+Examples
+--------
+>>> import tempfile, pathlib
+>>> d = pathlib.Path(tempfile.mkdtemp())
+>>> with RunLog(d / "run.csv", extra_columns=("q1_meas",), meta={"note": "demo"}) as log:
+...     log.write([0.0] * 13 + [0.1])
+...     log.write([0.001] + [0.0] * 12 + [0.2])
+>>> cols, meta = read_run(d / "run.csv")
+>>> cols["t"].tolist(), cols["q1_meas"].tolist(), meta["note"], meta["rows"]
+([0.0, 0.001], [0.1, 0.2], 'demo', 2)
+"""
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+__all__ = ["BASE_COLUMNS", "RunLog", "RunLogError", "read_run", "sidecar_path", "params_meta",
+           "to_jsonable"]
+
+BASE_COLUMNS: tuple[str, ...] = ("t", "q1", "q2", "q3", "dq1", "dq2", "dq3", "q1_ref", "q2_ref",
+                                 "F_b", "F_f", "V_b", "V_f")
+
+
+class RunLogError(ValueError):
+    """A run log cannot be written or read; the message names the file and the problem."""
+
+
+def sidecar_path(csv_path: str | Path) -> Path:
+    """The JSON sidecar that belongs to a run CSV: same name, suffix ``.json``.
+
+    >>> sidecar_path("runs/run.csv").as_posix()
+    'runs/run.json'
+    """
+    return Path(csv_path).with_suffix(".json")
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Turn numpy arrays and scalars (nested in dicts, lists, tuples) into plain JSON values.
+
+    Non-finite floats become ``None`` so that the sidecar stays strict JSON.
+
+    >>> to_jsonable({"a": np.arange(2.0), "b": np.float64(np.inf), "c": (1, "x")})
+    {'a': [0.0, 1.0], 'b': None, 'c': [1, 'x']}
+    """
+    if isinstance(obj, Mapping):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist())
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if obj is None or isinstance(obj, str):
+        return obj
+    if hasattr(obj, "to_dict"):
+        return to_jsonable(obj.to_dict())
+    return str(obj)
+
+
+def params_meta(p: Any) -> dict[str, Any]:
+    """Sidecar entry for a :class:`heli_lib.Parameters`: mechanical values, friction, actuator.
+
+    >>> import heli_lib
+    >>> m = params_meta(heli_lib.Parameters.default())
+    >>> m["values"]["a_x3"], m["actuator"]["v_max"], m["friction"]["static_ratio"]
+    (0.66, 24.0, 1.5)
+    """
+    fr, act = p.friction, p.actuator
+    return {
+        "source": str(getattr(p, "source", "")),
+        "values": {k: float(v) for k, v in p.values().items()},
+        "friction": {"viscous": np.asarray(fr.viscous, float).tolist(),
+                     "coulomb": np.asarray(fr.coulomb, float).tolist(),
+                     "static_ratio": float(fr.static_ratio)},
+        "actuator": {"K_f": float(act.K_f), "v_max": float(act.v_max),
+                     "amp_gain": float(act.amp_gain), "dac_limit": float(act.dac_limit)},
+    }
+
+
+def _write_json_atomic(path: Path, data: Mapping[str, Any]) -> None:
+    # Write to a temporary file and rename: a reader never sees a half-written sidecar.
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(to_jsonable(data), indent=1, allow_nan=False) + "\n")
+    os.replace(tmp, path)
+
+
+class RunLog:
+    """Incremental CSV writer with a JSON sidecar.
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file (created, parent folders too; an existing file is replaced).
+    extra_columns : sequence of str
+        Columns after :data:`BASE_COLUMNS` (e.g. ``q1_meas`` or the rig's compute time).
+    meta : mapping, optional
+        Sidecar content (parameters, gains, trajectory, ...). ``software`` (the heli_lib
+        version), ``columns`` and ``status`` are added; the sidecar is written at once, so
+        a crashed run still has it, and rewritten by :meth:`close`.
+    flush_every : int
+        Rows between flushes to the operating system: the most a crash can lose.
+
+    Notes
+    -----
+    Rows are given as a sequence of numbers in column order (:meth:`write`) or by name
+    (:meth:`write_named`). Numbers are written with 10 significant digits (``%.10g``),
+    finer than any encoder or clock of the rig.
+    """
+
+    def __init__(self, path: str | Path, extra_columns: Sequence[str] = (),
+                 meta: Mapping[str, Any] | None = None, flush_every: int = 50):
+        from . import __version__
+
+        self.path = Path(path)
+        self.columns: tuple[str, ...] = BASE_COLUMNS + tuple(extra_columns)
+        dupes = sorted({c for c in self.columns if self.columns.count(c) > 1})
+        if dupes:
+            raise RunLogError(f"{self.path}: duplicate column names {dupes}")
+        bad = [c for c in self.columns if not c or "," in c or c.strip() != c]
+        if bad:
+            raise RunLogError(f"{self.path}: invalid column names {bad!r}")
+        if int(flush_every) < 1:
+            raise RunLogError(f"{self.path}: flush_every must be >= 1, got {flush_every}")
+        self.flush_every = int(flush_every)
+        self.meta: dict[str, Any] = dict(meta or {})
+        self.meta.setdefault("software", {"heli_lib": __version__})
+        self.meta["columns"] = list(self.columns)
+        self.meta["status"] = "running"
+        self.rows = 0
+        self._n = len(self.columns)
+        self._fmt = ",".join(["%.10g"] * self._n) + "\n"
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file: io.TextIOBase | None = open(self.path, "w", newline="\n")
+        self._file.write(",".join(self.columns) + "\n")
+        self._file.flush()
+        self.sidecar = sidecar_path(self.path)
+        _write_json_atomic(self.sidecar, self.meta)
+        self._since_flush = 0
+
+    # -- writing ---------------------------------------------------------------------------
+    def write(self, row: Sequence[float]) -> None:
+        """Append one sample given as numbers in column order."""
+        if self._file is None:
+            raise RunLogError(f"{self.path}: log is closed")
+        if len(row) != self._n:
+            raise RunLogError(f"{self.path}: row {self.rows} has {len(row)} values, "
+                              f"expected {self._n} ({', '.join(self.columns)})")
+        self._file.write(self._fmt % tuple(row))
+        self.rows += 1
+        self._since_flush += 1
+        if self._since_flush >= self.flush_every:
+            self.flush()
+
+    def write_named(self, **values: float) -> None:
+        """Append one sample given by column name; every column must be present.
+
+        Vectors may be given for ``q``, ``dq`` (3 each), ``F`` (F_b, F_f), ``V`` (V_b, V_f)
+        and ``q_ref`` (q1_ref, q2_ref) instead of their columns.
+        """
+        flat: dict[str, float] = {}
+        groups = {"q": ("q1", "q2", "q3"), "dq": ("dq1", "dq2", "dq3"), "F": ("F_b", "F_f"),
+                  "V": ("V_b", "V_f"), "q_ref": ("q1_ref", "q2_ref"),
+                  "q_meas": ("q1_meas", "q2_meas", "q3_meas")}
+        for k, v in values.items():
+            if k in groups and k not in self.columns:
+                names = groups[k]
+                v = list(np.asarray(v, float).ravel())
+                if len(v) != len(names):
+                    raise RunLogError(f"{self.path}: {k} needs {len(names)} values, got {len(v)}")
+                flat.update(zip(names, v))
+            else:
+                flat[k] = v
+        unknown = sorted(set(flat) - set(self.columns))
+        missing = [c for c in self.columns if c not in flat]
+        if unknown or missing:
+            raise RunLogError(f"{self.path}: row {self.rows}: unknown columns {unknown}, "
+                              f"missing columns {missing}")
+        self.write([flat[c] for c in self.columns])
+
+    def flush(self) -> None:
+        """Hand every row written so far to the operating system."""
+        if self._file is not None:
+            self._file.flush()
+            self._since_flush = 0
+
+    def update_meta(self, **entries: Any) -> None:
+        """Add or replace sidecar entries and rewrite the sidecar now."""
+        self.meta.update(entries)
+        _write_json_atomic(self.sidecar, self.meta | {"rows": self.rows})
+
+    def close(self, status: str = "complete", **entries: Any) -> None:
+        """Flush, close the CSV and finalize the sidecar (``status``, ``rows`` and ``entries``).
+
+        Closing twice is harmless; the second call only updates the sidecar.
+        """
+        if self._file is not None:
+            self._file.flush()
+            self._file.close()
+            self._file = None
+        self.meta.update(entries)
+        self.meta["status"] = status
+        self.meta["rows"] = self.rows
+        _write_json_atomic(self.sidecar, self.meta)
+
+    @property
+    def closed(self) -> bool:
+        return self._file is None
+
+    def __enter__(self) -> "RunLog":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.close("complete")
+        else:
+            self.close("failed", error=f"{exc_type.__name__}: {exc}")
+
+    def __del__(self):  # a forgotten log still hands its rows to the OS
+        f = getattr(self, "_file", None)
+        if f is not None and not f.closed:
+            f.flush()
+
+
+# -- reading -------------------------------------------------------------------------------
+def read_run(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Read a run log: ``(columns, meta)``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file; its sidecar ``<name>.json`` is read when present (else ``meta`` is
+        ``{}``).
+
+    Returns
+    -------
+    columns : dict of str to ndarray
+        One float array per column, in file order.
+    meta : dict
+        The sidecar.
+
+    Notes
+    -----
+    A last line without its newline (a writer interrupted mid-row, or still writing) is
+    ignored, so a log can be read while it is being written.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise RunLogError(f"{path}: file not found") from None
+    if not text.strip():
+        raise RunLogError(f"{path}: empty file, expected a header row")
+    header, _, body = text.partition("\n")
+    names = [c.strip() for c in header.split(",")]
+    missing = [c for c in BASE_COLUMNS if c not in names]
+    if missing:
+        raise RunLogError(f"{path}: header lacks columns {missing}")
+    if body and not body.endswith("\n"):
+        body = body[: body.rfind("\n") + 1]
+    lines = [ln for ln in body.split("\n") if ln]
+    if lines:
+        widths = sorted({ln.count(",") + 1 for ln in lines})
+        if widths != [len(names)]:
+            raise RunLogError(f"{path}: rows have {widths} values, header has {len(names)}")
+        try:
+            data = np.loadtxt(io.StringIO("\n".join(lines)), delimiter=",", ndmin=2)
+        except ValueError as exc:
+            raise RunLogError(f"{path}: not a number in the data ({exc})") from None
+    else:
+        data = np.zeros((0, len(names)))
+    columns = {n: data[:, j].copy() for j, n in enumerate(names)}
+    side = sidecar_path(path)
+    meta: dict[str, Any] = {}
+    if side.exists():
+        try:
+            meta = json.loads(side.read_text())
+        except json.JSONDecodeError as exc:
+            raise RunLogError(f"{side}: not valid JSON: {exc}") from None
+    return columns, meta
+
+
+def stack(columns: Mapping[str, np.ndarray], names: Iterable[str]) -> np.ndarray:
+    """Columns side by side as an ``(n_rows, len(names))`` array.
+
+    >>> stack({"a": np.zeros(2), "b": np.ones(2)}, ("b", "a")).tolist()
+    [[1.0, 0.0], [1.0, 0.0]]
+    """
+    return np.column_stack([np.asarray(columns[n], float) for n in names])
