@@ -1,0 +1,97 @@
+"""Generator of ``heli_lib/generated/controller_math.py`` and ``controller_numpy.py``.
+
+Listed in :data:`heli_lib.symbolic.codegen.GENERATORS`; ``make generate`` writes the files.
+The generated functions take the named coefficients ``c = coefficients(p)`` of (27)
+(computed once per rig), so one controller evaluation is a few hundred float operations.
+The controller evaluates u1, then u1', then u2 in one function: u1 and u1' are substituted
+into the later laws and common subexpression elimination shares them.
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+from ..symbolic import model as M
+from ..symbolic.codegen import function_source, module_header
+from . import simplified as S
+from . import symbolic_controller as SC
+from . import symbolic_flat as SF
+from .jets import gain_symbols, integrator_symbols, reference_jets
+
+__all__ = ["generate", "function_exprs", "CONTROL_OUTPUTS", "FLAT_OUTPUTS"]
+
+CONTROL_OUTPUTS = ("u1", "u2", "w", "e1dd", "e1ddd")
+FLAT_OUTPUTS = ("dq3", "ddq3", "u1", "u2", "dR_dq3")
+
+
+def _args():
+    q, dq = M.coordinates()
+    c = list(S.coefficient_symbols().values())
+    r1, r2 = reference_jets()
+    k1, k2 = gain_symbols()
+    return {
+        "q": ("q", list(q)), "dq": ("dq", list(dq)), "xi": ("xi", list(integrator_symbols())),
+        "r1": ("r1", list(r1[:5])), "r2": ("r2", list(r2[:5])), "c": ("c", c),
+        "k": ("k", list(k1) + list(k2)), "u": ("u", list(S.input_symbols())),
+        "q3": ("q3", [q[2]]),
+        "p": ("p", list(M.parameter_symbols().values())),
+    }
+
+
+def function_exprs() -> dict[str, tuple[tuple[str, ...], list, str]]:
+    """name -> (argument names, expressions, docstring) of every generated function."""
+    u1, _ = S.input_symbols()
+    u1d, _ = SC.signal_symbols()
+    _, U1 = SC.elevation_law()
+    U1d, _ = SC.u1_derivatives()
+    U2, _ = SC.travel_law()
+    w = SC.u2_coefficient()
+    q1dd, q1ddd, _ = SC.travel_derivatives()
+    r1 = reference_jets()[0]
+
+    v2s, v2ds, v2dds = SC.elevation_symbols()
+    v2, v2d, v2dd = SC.elevation_signals()
+
+    def closed(e):  # substitute in dependency order: u1' contains u1, all contain v2...
+        e = e.xreplace({u1d: U1d}).xreplace({u1: U1})
+        return e.xreplace({v2dds: v2dd}).xreplace({v2ds: v2d}).xreplace({v2s: v2})
+
+    defs = S.coefficient_definitions()
+    q3d = SF.pitch_rate_symbol()
+    q3d_e, q3dd_e = SF.pitch_derivatives()
+    q3dd = sp.Symbol("q3dd", real=True)
+    U1f = SF.flat_thrust_sum()
+    U2f = SF.flat_thrust_difference().xreplace({q3dd: q3dd_e}).xreplace({q3d: q3d_e})
+    R = SF.implicit_equation()
+    q, _ = M.coordinates()
+    return {
+        "coefficients": (("p",), [defs[n] for n in S.COEFFICIENT_NAMES],
+                         "Named coefficients (a1, a2, a3, d11, d22, d33, a_x, a_y) of (27) from p."),
+        "structure_residual": (("p",), S.structure_coefficients(),
+                               "Parameter combinations that must vanish for (27) (y3 term, a_y4 - a_y5)."),
+        "simplified_rhs": (("q", "u", "c"), list(S.simplified_dynamics()),
+                           "Accelerations of the simplified model (27); u = (u1, u2)."),
+        "control_law": (("q", "dq", "xi", "r1", "r2", "c", "k"),
+                        [closed(U1), closed(U2), closed(w), closed(q1dd - r1[2]),
+                         closed(q1ddd - r1[3])],
+                        "(u1, u2, w, e1dd, e1ddd) of the controller (29), (32): w = a_x u1 + a3 s2 s3^2, e1dd, e1ddd = 2nd, 3rd derivative of e1."),
+        "flat_residual": (("q3", "r1", "r2", "c"), R, "R(q3; y) of the implicit pitch equation."),
+        "flat_state": (("q3", "r1", "r2", "c"),
+                       [q3d_e, q3dd_e.xreplace({q3d: q3d_e}), U1f, U2f, R.diff(q[2])],
+                       "(dq3, ddq3, u1, u2, dR/dq3) of the flat parametrization at a root q3."),
+    }
+
+
+def _module(kind: str) -> str:
+    args = _args()
+    funcs = [function_source(name, [args[a] for a in an], exprs, doc, kind)
+             for name, (an, exprs, doc) in function_exprs().items()]
+    doc = (f"Flatness-based controller and flat parametrization of (27) ({kind}).\n\n"
+           "c = coefficients(p) (p in PARAM_NAMES order); r1, r2 are the jets (y, y', ..., y⁽⁴⁾);\n"
+           "k = (k10, ..., k14, k20, k21, k22); xi = (e1I, e2I).")
+    return (module_header(doc, kind) + f"\nCONTROL_OUTPUTS = {CONTROL_OUTPUTS!r}\n"
+            f"FLAT_OUTPUTS = {FLAT_OUTPUTS!r}\n\n\n" + "\n\n".join(funcs))
+
+
+def generate() -> dict[str, str]:
+    """file name -> source of the generated controller modules."""
+    return {"controller_math.py": _module("math"), "controller_numpy.py": _module("numpy")}
