@@ -56,7 +56,7 @@ def _grav() -> Spec:
         Mistake("no body 3", g.subs(P_["m3"], 0),
                 "every body contributes to U = g Σ m_i z_i(q): the helicopter body (m3) is missing."),
         Mistake("force not potential", -g,
-                "g(q) = +∂U/∂q, the vector on the left of D q'' + C q' + g = Q (not the force -∂U/∂q)."),
+                "sign: g(q) = +∂U/∂q is the vector on the left of D q'' + C q' + g = Q (not the force -∂U/∂q)."),
     ])
 
 

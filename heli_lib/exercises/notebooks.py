@@ -1,0 +1,128 @@
+"""Write the exercise notebooks for students: ``python -m heli_lib.exercises.notebooks``.
+
+The exercise pages live in ``chapters/exercises/ex*.md`` as MyST-markdown notebooks. Each
+exercise is an ``{exercise}`` directive, a code cell whose answer is a placeholder
+(``answer = ...``) followed by ``print(check("<id>", answer))``, and the reference solution
+in a ``{solution}`` dropdown for the rendered book. The student copies written here are
+``.ipynb`` files without outputs and *without* the solution blocks (``--solutions`` keeps
+them), in a git-ignored build folder.
+
+Examples
+--------
+>>> text = "Intro\\n\\n````{solution} chk-a\\n:class: dropdown\\n\\n```python\\nanswer = 1\\n```\\n````\\nAfter"
+>>> strip_solutions(text)
+'Intro\\n\\nAfter'
+>>> solution_code(text)
+[('chk-a', 'answer = 1')]
+"""
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+__all__ = ["ROOT", "SOURCE", "OUTPUT", "exercise_pages", "read_page", "strip_solutions",
+           "solution_code", "checked_ids", "student_notebook", "write_notebooks", "main"]
+
+ROOT = Path(__file__).resolve().parents[2]
+SOURCE = ROOT / "chapters" / "exercises"
+OUTPUT = ROOT / "book" / "_build" / "exercises"
+
+# A solution directive fenced by four (or more) backticks or colons, up to its closing fence.
+_SOLUTION = re.compile(r"^(?P<fence>`{4,}|:{3,})\{solution\}[^\n]*\n.*?^(?P=fence)[ \t]*(?:\n|$)",
+                       re.S | re.M)
+_LABEL = re.compile(r"\{solution\}\s*(\S+)")
+_CODE = re.compile(r"^```python[ \t]*\n(.*?)^```[ \t]*$", re.S | re.M)
+_CHECK = re.compile(r"check\(\s*[\"']([\w.]+)[\"']")
+
+
+def exercise_pages(source: Path = SOURCE) -> list[Path]:
+    """The exercise pages ``ex*.md`` in chapter order."""
+    return sorted(Path(source).glob("ex*.md"))
+
+
+def read_page(path: Path):
+    """A page as an nbformat notebook (via jupytext)."""
+    import jupytext
+
+    return jupytext.read(str(path))
+
+
+def strip_solutions(text: str) -> str:
+    """Markdown text without its ``{solution}`` blocks."""
+    return _SOLUTION.sub("", text)
+
+
+def solution_code(text: str) -> list[tuple[str, str]]:
+    """(exercise label, python code) for every ``{solution}`` block in the text."""
+    out = []
+    for m in _SOLUTION.finditer(text):
+        block = m.group(0)
+        label = _LABEL.search(block)
+        code = "\n".join(c.group(1).rstrip("\n") for c in _CODE.finditer(block))
+        out.append((label.group(1) if label else "", code))
+    return out
+
+
+def checked_ids(source: str) -> list[str]:
+    """Exercise ids named in ``check("...")`` calls of a piece of code."""
+    return _CHECK.findall(source)
+
+
+def student_notebook(path: Path, solutions: bool = False):
+    """The notebook of one exercise page, outputs cleared, solutions removed unless asked."""
+    nb = read_page(path)
+    cells = []
+    for cell in nb.cells:
+        if cell.cell_type == "markdown" and not solutions:
+            cell.source = strip_solutions(cell.source).strip("\n")
+            if not cell.source:
+                continue
+        if cell.cell_type == "code":
+            cell.outputs = []
+            cell.execution_count = None
+        cells.append(cell)
+    nb.cells = cells
+    return nb
+
+
+def write_notebooks(out: Path = OUTPUT, source: Path = SOURCE, solutions: bool = False) -> list[Path]:
+    """Write ``<stem>.ipynb`` for every exercise page into ``out``; return the paths."""
+    import nbformat
+
+    pages = exercise_pages(source)
+    if not pages:
+        raise FileNotFoundError(f"no exercise pages ex*.md in {source}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for page in pages:
+        nb = student_notebook(page, solutions)
+        target = out / f"{page.stem}.ipynb"
+        nbformat.write(nb, str(target))
+        written.append(target)
+    return written
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line: write the student notebooks (``make exercises``)."""
+    ap = argparse.ArgumentParser(prog="python -m heli_lib.exercises.notebooks",
+                                 description="Write the exercise notebooks (.ipynb, no outputs).")
+    ap.add_argument("--out", type=Path, default=OUTPUT, help="output folder (default: %(default)s)")
+    ap.add_argument("--source", type=Path, default=SOURCE, help="folder of the ex*.md pages")
+    ap.add_argument("--solutions", action="store_true", help="keep the solution blocks")
+    args = ap.parse_args(argv)
+    try:
+        paths = write_notebooks(args.out, args.source, args.solutions)
+    except FileNotFoundError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    for p in paths:
+        print(f"wrote {p}")
+    print(f"{len(paths)} exercise notebooks in {args.out}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,252 @@
+"""Self-checking exercises: reference solutions pass, typical mistakes fail with specific
+feedback, placeholders say "not yet answered", and the exercise pages run."""
+from __future__ import annotations
+
+import contextlib
+import io
+import re
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from heli_lib.exercises import NOT_ANSWERED, check, get, ids
+from heli_lib.exercises import notebooks as nbs
+from heli_lib.exercises.compare import to_matrix
+
+CHAPTERS = ("01_rig", "02_rigid_motions", "03_kinematics", "04_dynamics", "05_simulation",
+            "06_geometry", "07_non_flatness", "08_flat_modification", "09_trajectories",
+            "10_controller", "11_lab_rig")
+ALL = ids()
+HEADER = ("---\njupytext:\n  text_representation:\n    extension: .md\n    format_name: myst\n"
+          "kernelspec:\n  display_name: Python 3\n  language: python\n  name: python3\n---")
+PAGES = {p.stem: p for p in nbs.exercise_pages()}
+
+
+def _kind(i):
+    return get(i).spec().kind
+
+
+def _page_for(chapter):
+    return PAGES.get(f"ex{chapter}")
+
+
+# -- catalogue ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("chapter", CHAPTERS)
+def test_every_chapter_has_three_checked_exercises(chapter):
+    assert len(ids(chapter)) >= 3, f"chapter {chapter} has {ids(chapter)}"
+    page = _page_for(chapter)
+    assert page is not None, f"no exercise page ex{chapter}.md"
+    text = page.read_text()
+    assert text.startswith(HEADER + "\n"), f"{page.name}: jupytext header differs"
+    for i in ids(chapter):
+        assert f'check("{i}", answer)' in text, f"{page.name} does not ask exercise {i}"
+    labels = re.findall(r"```\{exercise\}[^\n]*\n:label: (\S+)", text)
+    assert len(labels) == len(ids(chapter)) and len(set(labels)) == len(labels)
+    assert len(nbs.solution_code(text)) == len(labels), "one solution dropdown per exercise"
+    assert text.count(":class: dropdown") >= len(labels)
+
+
+def test_unknown_exercise_names_the_id():
+    with pytest.raises(KeyError, match="rig.nonsense"):
+        check("rig.nonsense", 1)
+
+
+# -- references, equivalent forms, placeholders ---------------------------------------------
+
+@pytest.mark.parametrize("ex", ALL)
+def test_reference_passes_its_checker(ex):
+    fb = check(ex, get(ex).spec().expected)
+    assert fb.ok, fb.message
+    assert fb.status == "correct"
+
+
+def _equivalent_form(value):
+    """The same function written differently: + a_h (sin² q2 + cos² q2 - 1), entrywise."""
+    q2, a_h = sp.Symbol("q2", real=True), sp.Symbol("a_h", real=True)
+    zero = a_h * (sp.sin(q2) ** 2 + sp.cos(q2) ** 2 - 1)
+    return to_matrix(value).applyfunc(lambda e: sp.expand(e + zero))
+
+
+@pytest.mark.parametrize("ex", ALL)
+def test_equivalent_form_passes(ex):
+    spec = get(ex).spec()
+    if spec.kind != "symbolic":
+        pytest.skip("numbers have one form")
+    fb = check(ex, _equivalent_form(spec.expected))
+    assert fb.ok, fb.message
+
+
+@pytest.mark.parametrize("placeholder", [None, ...])
+@pytest.mark.parametrize("ex", ALL)
+def test_placeholder_is_not_yet_answered(ex, placeholder):
+    fb = check(ex, placeholder)
+    assert not fb.ok and fb.status == "not answered"
+    assert NOT_ANSWERED in fb.message
+
+
+def test_partial_placeholder_names_the_open_entries():
+    fb = check("rigid_motions.twist_elevation", [0, 0, 0, ..., -1, 0])
+    assert NOT_ANSWERED in fb.message and "(3,)" in fb.message
+
+
+# -- wrong answers -------------------------------------------------------------------------
+
+@pytest.mark.parametrize("ex", ALL)
+def test_sign_error_fails_with_a_sign_hint(ex):
+    spec = get(ex).spec()
+    if spec.kind in ("integer", "boolean"):
+        wrong = (not spec.expected) if spec.kind == "boolean" else -int(spec.expected) - 1
+        fb = check(ex, wrong)
+        assert not fb.ok and "not right" in fb.message
+        return
+    fb = check(ex, -to_matrix(spec.expected) if spec.kind == "symbolic"
+               else -np.asarray(spec.expected, dtype=float))
+    assert not fb.ok
+    assert "sign" in fb.message.lower(), fb.message
+    assert "should be" in fb.message or "expected" in fb.message
+
+
+@pytest.mark.parametrize("ex", ALL)
+def test_typical_mistakes_fail_with_their_hint(ex):
+    spec = get(ex).spec()
+    assert len(spec.mistakes) >= 2, f"{ex}: declare at least two typical mistakes"
+    for m in spec.mistakes:
+        fb = check(ex, m.value)
+        assert not fb.ok, f"{ex}: the mistake {m.name!r} passes"
+        assert m.hint in fb.message, f"{ex}: mistake {m.name!r} got\n{fb.message}"
+        if spec.kind not in ("integer", "boolean"):
+            assert re.search(r"(entry \(\d+, \d+\)|component \d+|the value)", fb.message,
+                             re.I), fb.message
+
+
+@pytest.mark.parametrize("ex", ALL)
+def test_one_wrong_entry_is_named_with_its_point(ex):
+    spec = get(ex).spec()
+    if spec.kind in ("integer", "boolean"):
+        pytest.skip("a single value")
+    E = to_matrix(spec.expected)
+    r, c = E.shape
+    wrong = E.copy()
+    wrong[r - 1, c - 1] = wrong[r - 1, c - 1] + sp.Rational(7, 3)
+    fb = check(ex, wrong)
+    assert not fb.ok
+    if (r, c) == (1, 1):
+        name = "the value"
+    elif c == 1:
+        name = f"component {r}"
+    else:
+        name = f"entry ({r}, {c})"
+    assert name in fb.message.lower(), fb.message
+    assert "differ" in fb.message
+    if spec.kind == "symbolic" and E.free_symbols:
+        assert re.search(r"(At .* = |With the default|With random)", fb.message), fb.message
+        assert "constant" in fb.message   # the difference 7/3 depends on nothing
+
+
+@pytest.mark.parametrize("ex", [i for i in ALL if i.startswith(("kinematics", "dynamics"))])
+def test_feedback_never_prints_the_whole_solution(ex):
+    spec = get(ex).spec()
+    E = to_matrix(spec.expected)
+    fb = check(ex, -E)
+    for e in E:
+        if sp.count_ops(e) > 4:
+            assert str(e) not in fb.message
+
+
+def test_transposed_jacobian_is_named():
+    J = get("kinematics.jacobian_arm").spec().expected
+    fb = check("kinematics.jacobian_arm", J.T)
+    assert not fb.ok and "shape (6, 3)" in fb.message and "transpose" in fb.message
+
+
+def test_missing_zero_column_is_named():
+    J = get("kinematics.jacobian_arm").spec().expected
+    fb = check("kinematics.jacobian_arm", J[:, :2])
+    assert not fb.ok and "(6, 2)" in fb.message and "zero, not absent" in fb.message
+
+
+def test_missing_coriolis_term_is_diagnosed_from_the_difference():
+    """A velocity-dependent difference gets the Coriolis hint even when undeclared."""
+    spec = get("dynamics.eom_elevation").spec()
+    dq1 = sp.Symbol("dq1", real=True)
+    fb = check("dynamics.eom_elevation", spec.expected + sp.Symbol("a_x3") * dq1 ** 2)
+    assert not fb.ok and "dq1" in fb.message and "Coriolis" in fb.message
+
+
+def test_unknown_symbols_are_named():
+    fb = check("rig.body_height", sp.Symbol("height") + sp.Symbol("q2"))
+    assert not fb.ok and "height" in fb.message and "does not know" in fb.message
+
+
+def test_symbols_without_assumptions_match_by_name():
+    a_h, a_z3, a_x3, a_y4, z_m4 = sp.symbols("a_h a_z3 a_x3 a_y4 z_m4")  # no real=True
+    fb = check("rig.back_motor_position", [-a_x3, -a_y4, a_h - a_z3 + z_m4])
+    assert fb.ok, fb.message
+
+
+# -- the pages: solutions pass, placeholders run -------------------------------------------
+
+def _setup_namespace(nb) -> dict:
+    ns: dict = {}
+    for cell in nb.cells:
+        if cell.cell_type == "code" and "check(" not in cell.source:
+            with contextlib.redirect_stdout(io.StringIO()):
+                exec(compile(cell.source, "<setup>", "exec"), ns)
+    return ns
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS)
+def test_page_solutions_pass(chapter):
+    page = _page_for(chapter)
+    if page is None:
+        pytest.fail(f"no exercise page for {chapter}")
+    nb = nbs.read_page(page)
+    ns = _setup_namespace(nb)
+    asked = [i for c in nb.cells if c.cell_type == "code" for i in nbs.checked_ids(c.source)]
+    solved = []
+    for cell in nb.cells:
+        if cell.cell_type != "markdown":
+            continue
+        for label, code in nbs.solution_code(cell.source):
+            loc = dict(ns)
+            out = io.StringIO()
+            with contextlib.redirect_stdout(out):
+                exec(compile(code, label, "exec"), loc)
+            (ex,) = set(nbs.checked_ids(code))
+            fb = check(ex, loc["answer"])
+            assert fb.ok, f"{page.name} {label}: {fb.message}"
+            assert "correct" in out.getvalue()
+            solved.append(ex)
+    assert sorted(solved) == sorted(asked) == sorted(ids(chapter))
+
+
+def test_make_exercises_writes_student_notebooks(tmp_path):
+    import nbformat
+
+    assert nbs.main(["--out", str(tmp_path)]) == 0
+    written = sorted(tmp_path.glob("*.ipynb"))
+    assert [p.stem for p in written] == sorted(PAGES)
+    for p in written:
+        nb = nbformat.read(str(p), as_version=4)
+        text = "\n".join(c.source for c in nb.cells)
+        assert "{solution}" not in text and "answer = ..." in text
+        assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code")
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS)
+def test_placeholder_notebook_executes_and_says_not_yet_answered(chapter):
+    from nbclient import NotebookClient
+
+    page = _page_for(chapter)
+    if page is None:
+        pytest.fail(f"no exercise page for {chapter}")
+    nb = nbs.student_notebook(page)
+    NotebookClient(nb, timeout=120, kernel_name="python3",
+                   resources={"metadata": {"path": str(page.parent)}}).execute()
+    answers = [c for c in nb.cells if c.cell_type == "code" and "check(" in c.source]
+    assert len(answers) == len(ids(chapter))
+    for c in answers:
+        text = "".join(o.get("text", "") for o in c.outputs)
+        assert NOT_ANSWERED in text, text
