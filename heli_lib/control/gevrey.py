@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["step_function", "Transition"]
+__all__ = ["step_function", "step_scalar", "Transition"]
 
 _G_CUTOFF = 50.0  # beyond |g| = 50, tanh(g) = ±1 exactly and sech²(g) < 1e-43
 
@@ -63,6 +63,41 @@ def _series_tanh(G: np.ndarray) -> np.ndarray:
         # S_k = -(T^2)_k
         S[k] = -sum(T[j] * T[k - j] for j in range(0, k + 1))
     return T
+
+
+_FACT = tuple(float(math.factorial(k)) for k in range(21))
+
+
+def step_scalar(tau: float, sigma: float = 1.1, order: int = 5) -> list[float]:
+    """The same as :func:`step_function` for one float, in plain Python (fast in loops).
+
+    >>> [round(v, 12) for v in step_scalar(0.5, 1.1, 2)]
+    [0.5, 2.0, 0.0]
+    """
+    if tau <= 0.0 or tau >= 1.0:
+        return [0.0 if tau <= 0.0 else 1.0] + [0.0] * order
+    w0 = 4.0 * tau * (1.0 - tau)
+    lin0 = 2.0 * (2.0 * tau - 1.0)
+    g0 = lin0 / w0 ** sigma if w0 > 0.0 else math.copysign(math.inf, lin0)
+    if not abs(g0) < _G_CUTOFF:
+        return [1.0 if g0 > 0 else 0.0] + [0.0] * order
+    w1, w2, a = 4.0 * (1.0 - 2.0 * tau), -4.0, -sigma
+    P = [w0 ** a]
+    for k in range(1, order + 1):
+        acc = (a - (k - 1)) * w1 * P[k - 1]
+        if k >= 2:
+            acc += (2.0 * a - (k - 2)) * w2 * P[k - 2]
+        P.append(acc / (k * w0))
+    G = [lin0 * P[0]] + [lin0 * P[k] + 4.0 * P[k - 1] for k in range(1, order + 1)]
+    e = math.exp(-2.0 * abs(g0))
+    T = [math.tanh(g0)]
+    S = [4.0 * e / (1.0 + e) ** 2]
+    for k in range(1, order + 1):
+        T.append(sum(j * G[j] * S[k - j] for j in range(1, k + 1)) / k)
+        S.append(-sum(T[j] * T[k - j] for j in range(k + 1)))
+    out = [1.0 / (1.0 + e) if g0 >= 0 else e / (1.0 + e)]
+    out += [0.5 * _FACT[k] * T[k] for k in range(1, order + 1)]
+    return out
 
 
 def step_function(tau, sigma: float = 1.1, order: int = 5) -> np.ndarray:
@@ -162,6 +197,18 @@ class Transition:
         scale = (self.end - self.start) / self.duration ** np.arange(order + 1)
         out = phi * scale.reshape((-1,) + (1,) * t.ndim)
         out[0] += self.start
+        return out
+
+    def evaluate_scalar(self, t: float, order: int = 5) -> list[float]:
+        """Value and derivatives at one time, as a list of floats (no numpy)."""
+        T = self.duration
+        phi = step_scalar((t - self.t0) / T, self.sigma, order)
+        d = self.end - self.start
+        out = [self.start + d * phi[0]]
+        scale = d
+        for k in range(1, order + 1):
+            scale /= T
+            out.append(scale * phi[k])
         return out
 
     def to_dict(self) -> dict:

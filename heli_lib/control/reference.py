@@ -62,9 +62,8 @@ class Signal:
             out += d
         return out
 
-    def evaluate_scalar(self, t: float, order: int = DEFAULT_ORDER) -> np.ndarray:
-        """Fast path for one time: only a running transition is evaluated."""
-        out = np.zeros(order + 1)
+    def evaluate_scalar(self, t: float, order: int = DEFAULT_ORDER) -> list[float]:
+        """Fast path for one time, as a list of floats: only a running transition is evaluated."""
         value = float(self.initial)
         for tr in self.transitions:
             if t <= tr.t0:
@@ -72,9 +71,8 @@ class Signal:
             if t >= tr.t1:
                 value = tr.end
                 continue
-            return tr.evaluate(t, order)
-        out[0] = value
-        return out
+            return tr.evaluate_scalar(t, order)
+        return [value] + [0.0] * order
 
     def to_dict(self) -> dict:
         """Plain-JSON form."""
@@ -118,7 +116,11 @@ class Reference:
         """Both outputs and their derivatives at one time ``t``: shape ``(2, order+1)``."""
         k = self.order if order is None else order
         t = float(t)
-        return np.stack([self.y1.evaluate_scalar(t, k), self.y2.evaluate_scalar(t, k)])
+        return np.array([self.y1.evaluate_scalar(t, k), self.y2.evaluate_scalar(t, k)])
+
+    def jets(self, t: float, order: int = 4) -> tuple[list[float], list[float]]:
+        """(y1 jet, y2 jet) at one time as float lists of length order+1 (the fast path)."""
+        return self.y1.evaluate_scalar(t, order), self.y2.evaluate_scalar(t, order)
 
     def evaluate_array(self, t, order: int | None = None) -> np.ndarray:
         """Vectorised: shape ``(2, order+1, N)`` for a time array of length N."""

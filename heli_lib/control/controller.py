@@ -1,0 +1,266 @@
+"""The flatness-based tracking controller (28)-(32) on generated code (no SymPy at run time).
+
+The laws come from :mod:`heli_lib.control.symbolic_controller` through
+``heli_lib/generated/controller_math.py``: u1 from (29) makes the elevation error obey (28),
+u2 from (32) makes the travel error obey (31). Thrusts are ``F_b = (u1 + u2)/2``,
+``F_f = (u1 - u2)/2``, voltages ``V = F / K_f`` limited to ``±v_max``.
+
+Integrators: ``e1I = ∫ e1``, ``e2I = ∫ e2``. In :meth:`FlatnessController.step` (sampled
+use) they advance by the rectangle rule with the previous sample's error; the continuous
+form (:meth:`~FlatnessController.integrator_rates`, :meth:`~FlatnessController.as_nlsys`)
+integrates ``e`` exactly. Anti-windup by conditional integration: while a voltage
+saturates the integrators hold, so they do not accumulate error the motors cannot remove.
+
+>>> from heli_lib import Parameters
+>>> from heli_lib.control.reference import travel_preset
+>>> ctl = FlatnessController(Parameters.default(), travel_preset())
+>>> F_b, F_f = ctl.step(0.0, [0, 0, 0], [0, 0, 0])          # hover: equal thrusts
+>>> round(F_b + F_f, 4), round(F_b - F_f, 12) == 0
+(0.9676, True)
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..generated import controller_math as _g
+from ..params import Parameters
+from .coefficients import Coefficients
+from .errors import SingularityError
+
+__all__ = ["Gains", "FlatnessController", "LawOutput"]
+
+
+def _place(poles) -> tuple[float, ...]:
+    """Gains (k_0, ..., k_{n-1}) of e⁽ⁿ⁾ = -Σ k_j e⁽ʲ⁻¹⁾ with ∫e as first state (Ackermann)."""
+    import control  # python-control; Ackermann allows repeated poles (place() does not)
+
+    n = len(poles)
+    A = np.diag(np.ones(n - 1), 1)   # chain of integrators: (∫e, e, e', ..., e⁽ⁿ⁻²⁾)
+    B = np.zeros((n, 1))
+    B[-1, 0] = 1.0
+    K = np.asarray(control.acker(A, B, list(poles)), dtype=float).ravel()
+    return tuple(float(k) for k in K)
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Gains of the travel error system (31) ``k1 = (k10..k14)`` and of (28) ``k2 = (k20..k22)``.
+
+    >>> g = Gains.from_poles([-1.5] * 5, [-2.5] * 3)     # (s + 1.5)^5, (s + 2.5)^3
+    >>> [round(k, 4) for k in g.k2]
+    [15.625, 18.75, 7.5]
+    """
+
+    k1: tuple[float, float, float, float, float]
+    k2: tuple[float, float, float]
+    travel_poles: tuple[complex, ...] = field(default=(), compare=False)
+    elevation_poles: tuple[complex, ...] = field(default=(), compare=False)
+
+    def __post_init__(self):
+        if len(self.k1) != 5 or len(self.k2) != 3:
+            raise ValueError(f"Gains: need 5 travel and 3 elevation gains, got {len(self.k1)}, {len(self.k2)}")
+        for name, ks in (("k1", self.k1), ("k2", self.k2)):
+            if not all(math.isfinite(k) and k > 0 for k in ks):
+                raise ValueError(f"Gains: {name} = {ks} must be positive (a Hurwitz error system)")
+
+    @classmethod
+    def from_poles(cls, travel=(-1.5,) * 5, elevation=(-2.5,) * 3) -> "Gains":
+        """Pole placement of both error systems (python-control, Ackermann's formula)."""
+        for name, poles, n in (("travel", travel, 5), ("elevation", elevation, 3)):
+            if len(poles) != n:
+                raise ValueError(f"Gains: the {name} error system has order {n}, got {len(poles)} poles")
+            if not all(complex(p).real < 0 for p in poles):
+                raise ValueError(f"Gains: {name} poles {list(poles)} must lie in the open left half-plane")
+        return cls(_place(travel), _place(elevation), tuple(travel), tuple(elevation))
+
+    @classmethod
+    def default(cls) -> "Gains":
+        """(s + 1.5)⁵ for travel, (s + 2.5)³ for elevation."""
+        return cls.from_poles()
+
+    def as_tuple(self) -> tuple[float, ...]:
+        """(k10..k14, k20..k22), as the generated code takes them."""
+        return tuple(self.k1) + tuple(self.k2)
+
+    def error_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """System matrices of the designed error systems, states (e1I, e1..e1⁽³⁾), (e2I, e2, e2')."""
+        out = []
+        for ks in (self.k1, self.k2):
+            n = len(ks)
+            A = np.diag(np.ones(n - 1), 1)
+            A[-1, :] = -np.asarray(ks)
+            out.append(A)
+        return out[0], out[1]
+
+    def to_dict(self) -> dict:
+        """Plain-JSON form (for run logs)."""
+        return {"k1": list(self.k1), "k2": list(self.k2),
+                "travel_poles": [str(p) for p in self.travel_poles],
+                "elevation_poles": [str(p) for p in self.elevation_poles]}
+
+
+@dataclass(frozen=True)
+class LawOutput:
+    """Unsaturated law values: inputs, the u2 coefficient factor w and the travel error jet."""
+
+    u1: float
+    u2: float
+    w: float
+    e1: float
+    e1d: float
+    e1dd: float
+    e1ddd: float
+    e2: float
+    e2d: float
+
+
+class FlatnessController:
+    """Flatness-based tracking controller of the paper's Section 4.3.
+
+    Parameters
+    ----------
+    params : Parameters
+        The rig (coefficients of (27), K_f and v_max are taken from it).
+    reference : Reference
+        Desired outputs, with ``evaluate(t) -> (2, K)``.
+    gains : Gains, optional
+        Defaults to :meth:`Gains.default`.
+    anti_windup : bool
+        Hold the integrators while a voltage saturates.
+    singular_tol : float
+        Refuse configurations with ``|cos q2|``, ``|cos q3|`` below it, or with
+        ``|w| = |a_x u1 + a3 sin q2 sin² q3|`` below ``singular_tol`` times the hover value.
+    approximate : bool
+        Passed to :meth:`Coefficients.from_parameters`.
+    """
+
+    def __init__(self, params: Parameters, reference, gains: Gains | None = None,
+                 anti_windup: bool = True, singular_tol: float = 1e-3, approximate: bool = False):
+        self.params = params
+        self.reference = reference
+        self.gains = Gains.default() if gains is None else gains
+        self.coefficients = Coefficients.from_parameters(params, approximate)
+        self.anti_windup = anti_windup
+        self.singular_tol = float(singular_tol)
+        self._c = self.coefficients.as_tuple()
+        self._k = self.gains.as_tuple()
+        self.K_f = float(params.actuator.K_f)
+        self.v_max = float(params.actuator.v_max)
+        self._w_scale = abs(self.coefficients.a_x * self.coefficients.hover_thrust())
+        self.reset()
+
+    # -- state -------------------------------------------------------------------------
+    def reset(self, xi=(0.0, 0.0)) -> None:
+        """Integrators to ``xi`` (default 0), forget the previous sample."""
+        self.xi = [float(xi[0]), float(xi[1])]
+        self._t_prev: float | None = None
+        self._e_prev = (0.0, 0.0)
+        self._hold = False
+        self.last_voltages = (0.0, 0.0)
+        self.saturated = False
+
+    # -- the law -----------------------------------------------------------------------
+    def law(self, t: float, q, dq, xi, yd=None) -> LawOutput:
+        """The unsaturated law (29), (32) at time ``t`` with integrator states ``xi``."""
+        if yd is None:
+            r1, r2 = self.reference.jets(t, 4)
+        else:
+            if isinstance(yd, np.ndarray):
+                yd = yd[:, :5].tolist()
+            r1, r2 = yd[0][:5], yd[1][:5]
+        if isinstance(q, np.ndarray):
+            q = q.tolist()
+        if isinstance(dq, np.ndarray):
+            dq = dq.tolist()
+        self._check_angles(t, q)
+        u1, u2, w, e1dd, e1ddd = _g.control_law(q, dq, xi, r1, r2, self._c, self._k)
+        if not abs(w) >= self.singular_tol * self._w_scale or not math.isfinite(u2):
+            raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", w,
+                                   f"|w| >= {self.singular_tol * self._w_scale:.3g} N m",
+                                   "the coefficient of u2 in q1'''' vanishes")
+        return LawOutput(u1, u2, w, q[0] - r1[0], dq[0] - r1[1], e1dd, e1ddd,
+                         q[1] - r2[0], dq[1] - r2[1])
+
+    def _check_angles(self, t, q):
+        c2, c3 = math.cos(q[1]), math.cos(q[2])
+        if abs(c3) < self.singular_tol:
+            raise SingularityError(t, "cos q3", c3, f"|cos q3| >= {self.singular_tol:g}",
+                                   "pitch at ±90°: the thrust has no vertical part")
+        if abs(c2) < self.singular_tol:
+            raise SingularityError(t, "cos q2", c2, f"|cos q2| >= {self.singular_tol:g}",
+                                   "elevation at ±90°: the travel torque vanishes")
+
+    def saturate(self, u1: float, u2: float) -> tuple[float, float, float, float, bool]:
+        """(F_b, F_f, V_b, V_f, saturated) from (u1, u2) with ``V = F / K_f`` in ``±v_max``."""
+        V_b = 0.5 * (u1 + u2) / self.K_f
+        V_f = 0.5 * (u1 - u2) / self.K_f
+        vm = self.v_max
+        sat = abs(V_b) > vm or abs(V_f) > vm
+        if sat:
+            V_b = vm if V_b > vm else (-vm if V_b < -vm else V_b)
+            V_f = vm if V_f > vm else (-vm if V_f < -vm else V_f)
+        return self.K_f * V_b, self.K_f * V_f, V_b, V_f, sat
+
+    # -- sampled use -------------------------------------------------------------------
+    def step(self, t: float, q, dq, yd=None) -> tuple[float, float]:
+        """Thrusts (F_b, F_f) for the measured q, dq at sample time ``t``.
+
+        ``yd`` (shape (2, K >= 5)) may be given precomputed (``reference.evaluate_array``);
+        otherwise the reference is evaluated at ``t``. Voltages of the last step are in
+        ``last_voltages``, the saturation flag in ``saturated``.
+        """
+        if self._t_prev is not None:
+            dt = t - self._t_prev
+            if dt < 0:
+                raise ValueError(f"FlatnessController.step: time went back from {self._t_prev} to {t}")
+            if not (self.anti_windup and self._hold):
+                self.xi[0] += dt * self._e_prev[0]
+                self.xi[1] += dt * self._e_prev[1]
+        out = self.law(t, q, dq, self.xi, yd)
+        F_b, F_f, V_b, V_f, sat = self.saturate(out.u1, out.u2)
+        self._t_prev = t
+        self._e_prev = (out.e1, out.e2)
+        self._hold = sat
+        self.saturated = sat
+        self.last_voltages = (V_b, V_f)
+        return F_b, F_f
+
+    # -- continuous use ----------------------------------------------------------------
+    def output(self, t: float, q, dq, xi) -> tuple[float, float]:
+        """Saturated thrusts of the continuous-time controller with integrator states ``xi``."""
+        out = self.law(t, q, dq, xi)
+        return self.saturate(out.u1, out.u2)[:2]
+
+    def integrator_rates(self, t: float, q, dq, xi) -> tuple[float, float]:
+        """d/dt (e1I, e2I): the errors, or 0 while saturated (anti-windup)."""
+        out = self.law(t, q, dq, xi)
+        if self.anti_windup and self.saturate(out.u1, out.u2)[4]:
+            return 0.0, 0.0
+        return out.e1, out.e2
+
+    def as_nlsys(self, name: str = "flatness_controller"):
+        """The continuous controller as a python-control ``nlsys``.
+
+        States (e1I, e2I); inputs (q1, q2, q3, dq1, dq2, dq3); outputs (F_b, F_f). Time
+        enters through the reference.
+        """
+        import control
+
+        def upd(t, x, u, params):
+            return np.array(self.integrator_rates(t, u[:3], u[3:6], x))
+
+        def out(t, x, u, params):
+            return np.array(self.output(t, u[:3], u[3:6], x))
+
+        return control.nlsys(upd, out, name=name, states=["e1I", "e2I"],
+                             inputs=["q1", "q2", "q3", "dq1", "dq2", "dq3"], outputs=["F_b", "F_f"])
+
+    def to_dict(self) -> dict:
+        """Settings for a run log's sidecar."""
+        return {"gains": self.gains.to_dict(), "anti_windup": self.anti_windup,
+                "singular_tol": self.singular_tol, "K_f": self.K_f, "v_max": self.v_max,
+                "coefficients": dict(zip(("a1", "a2", "a3", "d11", "d22", "d33", "a_x", "a_y"), self._c)),
+                "reference": self.reference.to_dict()}

@@ -1,0 +1,119 @@
+"""Velocity estimation from sampled, quantized encoder angles.
+
+The rig measures angles only (encoder steps 2π/4096 or 2π/8192 rad) while the controller
+needs q'. :class:`VelocityEstimator` is a second-order low-pass differentiator per joint,
+
+.. math:: \\hat{\\dot q}(s) = \\frac{\\omega^2 s}{s^2 + 2\\zeta\\omega s + \\omega^2}\\, q_m(s),
+
+realised as the state-variable filter ``x1' = x2``, ``x2' = ω²(q_m - x1) - 2ζω x2``
+(x1: filtered angle, x2: rate estimate) and discretised with the bilinear (Tustin)
+transform at the sampling time, so the estimate at sample k already uses sample k.
+
+Delay against noise
+-------------------
+For slow signals the estimate lags by the group delay ``2ζ/ω`` (:attr:`delay`); the
+quantization (uniform, variance δ²/12 per sample) reaches the estimate amplified by
+:meth:`noise_gain`, which grows like ω^{3/2}: halving the delay multiplies the rate noise
+by about 2.8. The default ω = 2π·10 Hz, ζ = 1/√2 gives 22.5 ms delay, small against the
+controller's time constants (poles at -1.5 and -2.5 rad/s), and for the 4096-count encoders
+a rate noise of about 0.004 rad/s (std).
+
+>>> est = VelocityEstimator(dt=1e-3)
+>>> round(est.delay * 1e3, 1)
+22.5
+>>> round(est.noise_std(2 * 3.141592653589793 / 4096), 3)
+0.004
+>>> est.reset([0.0, 0.0, 0.0])
+>>> for k in range(2000):                  # a ramp of 0.5 rad/s on joint 1
+...     q_hat, dq_hat = est.update([0.5 * k * 1e-3, 0.0, 0.0])
+>>> round(float(dq_hat[0]), 6)
+0.5
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.signal import cont2discrete
+
+__all__ = ["VelocityEstimator"]
+
+
+class VelocityEstimator:
+    """Second-order filtered differentiator for ``n`` joints, discretised by Tustin.
+
+    Parameters
+    ----------
+    dt : float
+        Sampling time, s.
+    cutoff_hz : float
+        Natural frequency ω/2π of the filter.
+    damping : float
+        ζ; 1/√2 (Butterworth) by default, 1 for no overshoot.
+    n : int
+        Number of joints.
+    """
+
+    def __init__(self, dt: float, cutoff_hz: float = 10.0, damping: float = 1 / math.sqrt(2),
+                 n: int = 3):
+        if not (dt > 0 and cutoff_hz > 0 and damping > 0):
+            raise ValueError(f"VelocityEstimator: dt, cutoff_hz, damping must be positive, "
+                             f"got {dt!r}, {cutoff_hz!r}, {damping!r}")
+        if cutoff_hz >= 0.5 / dt:
+            raise ValueError(f"VelocityEstimator: cutoff {cutoff_hz} Hz is not below the Nyquist "
+                             f"frequency {0.5 / dt} Hz")
+        self.dt, self.cutoff_hz, self.damping, self.n = float(dt), float(cutoff_hz), float(damping), n
+        w = 2 * math.pi * cutoff_hz
+        self.omega = w
+        A = np.array([[0.0, 1.0], [-w * w, -2 * damping * w]])
+        B = np.array([[0.0], [w * w]])
+        Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), dt, method="bilinear")
+        self.Ad, self.Bd, self.Cd, self.Dd = Ad, Bd[:, 0], Cd, Dd[:, 0]
+        self._x_unit = np.linalg.solve(np.eye(2) - Ad, self.Bd)
+        self.reset(np.zeros(n))
+
+    @property
+    def delay(self) -> float:
+        """Low-frequency group delay 2ζ/ω of the estimate, s."""
+        return 2 * self.damping / self.omega
+
+    def noise_gain(self, samples: int = 20000) -> float:
+        """Std of the rate estimate per unit std of white measurement noise, 1/s."""
+        x = np.zeros(2)
+        acc = 0.0
+        y = 1.0  # impulse response: sum of squares gives the white-noise gain
+        for _ in range(samples):
+            out = self.Cd[1] @ x + self.Dd[1] * y
+            acc += out * out
+            x = self.Ad @ x + self.Bd * y
+            y = 0.0
+        return math.sqrt(acc)
+
+    def noise_std(self, quantum: float) -> float:
+        """Rate-estimate std for an encoder step ``quantum`` (quantization noise δ/√12)."""
+        return self.noise_gain() * quantum / math.sqrt(12)
+
+    def reset(self, q0) -> None:
+        """Start at rest at angles ``q0`` (no start-up transient)."""
+        q0 = np.asarray(q0, dtype=float)
+        if q0.shape != (self.n,):
+            raise ValueError(f"VelocityEstimator.reset: expected {self.n} angles, got shape {q0.shape}")
+        # steady state of the discrete filter for a constant input (the bilinear
+        # realisation's state is not (angle, rate) itself)
+        self.x = np.outer(self._x_unit, q0)
+
+    def update(self, q_meas) -> tuple[np.ndarray, np.ndarray]:
+        """Feed one sample; returns (filtered angles, rate estimates), each of shape (n,)."""
+        y = np.asarray(q_meas, dtype=float)
+        out = self.Cd @ self.x + np.outer(self.Dd, y)
+        self.x = self.Ad @ self.x + np.outer(self.Bd, y)
+        return out[0], out[1]
+
+    def filter_array(self, q_meas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Run over samples of shape (n, N) from the first sample at rest; returns two (n, N)."""
+        q_meas = np.asarray(q_meas, dtype=float)
+        self.reset(q_meas[:, 0])
+        qf, dqf = np.empty_like(q_meas), np.empty_like(q_meas)
+        for k in range(q_meas.shape[1]):
+            qf[:, k], dqf[:, k] = self.update(q_meas[:, k])
+        return qf, dqf
