@@ -4,7 +4,7 @@ One sample of :meth:`Loop.run`::
 
     t, q  = rig.read()                      # blocks on the sample clock
     safety.check_measurement(q)             # finite, no encoder jump, inside the envelope
-    q, dq = estimator.update(t, q)          # velocities from angles
+    dq    = estimator.update(q)             # velocities from angles
     safety.check_rates(dq)
     F     = controller.step(t, q, dq)       # thrusts (F_b, F_f), N
     V     = safety.limit(scale(t) * F / K_f)  # finite, limited, slew-limited volts
@@ -49,20 +49,23 @@ import numpy as np
 from .plan import PHASES
 from .safety import Safety, SafetyFault, startup_check
 
-__all__ = ["Loop", "RunResult", "DifferenceEstimator", "OVERRUN_POLICIES", "LOG_COLUMNS"]
+__all__ = ["Loop", "RunResult", "DifferenceEstimator", "StateVariableFilter", "OVERRUN_POLICIES", "LOG_COLUMNS"]
 
 OVERRUN_POLICIES = ("log", "stop")
-#: Columns the loop adds to the run log after the standard ones.
-LOG_COLUMNS = ("phase", "compute_us", "deadline_misses")
+#: Columns the loop adds to the run log after the standard ones. ``F_b``, ``F_f`` are the
+#: thrusts applied (K_f times the limited voltages), ``F_*_cmd`` what the controller asked.
+LOG_COLUMNS = ("F_b_cmd", "F_f_cmd", "phase", "compute_us", "deadline_misses")
 
 
 class DifferenceEstimator:
     """Velocities by a first-order filtered backward difference (time constant ``tau``).
 
+    The stand-in when no estimator is given; it has the interface of the estimators of
+    :mod:`heli_lib.control` (``reset(q0=None)``, ``update(q) -> dq``).
+
     >>> est = DifferenceEstimator(dt=0.001, tau=0.0)
-    >>> _ = est.update(0.0, [0.0, 0.0, 0.0])
-    >>> q, dq = est.update(0.001, [0.001, 0.0, -0.002])
-    >>> np.round(dq, 6).tolist()
+    >>> est.reset([0.0, 0.0, 0.0])
+    >>> np.round(est.update([0.001, 0.0, -0.002]), 6).tolist()
     [1.0, 0.0, -2.0]
     """
 
@@ -71,16 +74,58 @@ class DifferenceEstimator:
         self.a = self.dt / (self.dt + tau) if tau > 0 else 1.0
         self.reset()
 
-    def reset(self) -> None:
-        self.q = None
-        self.dq = np.zeros(3)
+    def reset(self, q0=None, dq0=None) -> None:
+        self.q = None if q0 is None else np.asarray(q0, dtype=float)
+        self.dq = np.zeros(3) if dq0 is None else np.asarray(dq0, dtype=float)
 
-    def update(self, t: float, q) -> tuple[np.ndarray, np.ndarray]:
+    def update(self, q) -> np.ndarray:
         q = np.asarray(q, dtype=float)
         if self.q is not None:
             self.dq = self.dq + self.a * ((q - self.q) / self.dt - self.dq)
         self.q = q
-        return q, self.dq
+        return self.dq
+
+
+class StateVariableFilter:
+    """Velocities from quantized angles by a critically damped second-order filter per axis.
+
+    ``x'' = w² (q - x) - 2 w x'``, so ``x'`` is the derivative of ``q`` seen through the low
+    pass ``w² / (s + w)²``. A raw difference of encoder counts jumps by one count per sample
+    (88 deg/s for a 4096-count encoder at 1 kHz); this filter spreads each count over
+    about ``2 / w`` seconds instead. Integrated exactly for constant input over a sample.
+
+    >>> est = StateVariableFilter(dt=1e-3, w=25.0)
+    >>> est.reset([0.0, 0.0, 0.0])
+    >>> for k in range(1, 2001):                  # a ramp of 0.1 rad/s on the first axis
+    ...     dq = est.update([1e-4 * k, 0.0, 0.0])
+    >>> round(float(dq[0]), 4), float(dq[1])
+    (0.1, 0.0)
+    """
+
+    def __init__(self, dt: float, w: float = 25.0):
+        from scipy.linalg import expm
+
+        self.dt, self.w = float(dt), float(w)
+        A = np.array([[0.0, 1.0, 0.0], [-w * w, -2 * w, w * w], [0.0, 0.0, 0.0]])
+        E = expm(A * self.dt)          # zero-order hold of the input q over a sample
+        self.Ad, self.bd = E[:2, :2], E[:2, 2]
+        self.reset()
+
+    def reset(self, q0=None, dq0=None) -> None:
+        self.x = None if q0 is None else np.asarray(q0, dtype=float).copy()
+        self.dq = np.zeros(3) if dq0 is None else np.asarray(dq0, dtype=float).copy()
+
+    def update(self, q) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        if self.x is None:
+            self.x = q.copy()
+            return self.dq
+        (a11, a12), (a21, a22) = self.Ad
+        b1, b2 = self.bd
+        x, v = self.x, self.dq
+        self.x = a11 * x + a12 * v + b1 * q
+        self.dq = a21 * x + a22 * v + b2 * q
+        return self.dq
 
 
 @dataclass
@@ -125,7 +170,7 @@ class Loop:
     log : RunLog, optional
         Receives one row per sample (columns: the standard ones plus :data:`LOG_COLUMNS`).
     estimator : object, optional
-        ``update(t, q) -> (q, dq)``; default :class:`DifferenceEstimator`.
+        ``update(q) -> dq`` and ``reset(q0)``; default :class:`StateVariableFilter`.
     K_f : float
         Thrust per motor volt, N/V (default from the rig's parameters or the defaults).
     overrun : {"log", "stop"}
@@ -147,7 +192,7 @@ class Loop:
         self.rig, self.controller, self.plan, self.log = rig, controller, plan, log
         cfg = rig.config
         self.safety = safety or Safety(cfg, rig.sample_time)
-        self.estimator = estimator or DifferenceEstimator(rig.sample_time)
+        self.estimator = estimator or StateVariableFilter(rig.sample_time)
         if K_f is None:
             params = getattr(rig, "params", None)
             if params is None:
@@ -177,7 +222,10 @@ class Loop:
             if hasattr(self.controller, "reset"):
                 self.controller.reset()
             if hasattr(self.estimator, "reset"):
-                self.estimator.reset()
+                try:
+                    self.estimator.reset(list(self.safety.last_q))
+                except TypeError:
+                    self.estimator.reset()
             self._fly()
         except SafetyFault as exc:
             rig.zero_outputs()
@@ -199,7 +247,8 @@ class Loop:
                 # the motors stopped.
                 t, q = self._last
                 log.write((t, q[0], q[1], q[2], math.nan, math.nan, math.nan, math.nan, math.nan,
-                           0.0, 0.0, 0.0, 0.0, PHASES.index("done"), math.nan, self._misses))
+                           0.0, 0.0, 0.0, 0.0, math.nan, math.nan, PHASES.index("done"),
+                           math.nan, self._misses))
             log.close(status, result=result.to_dict(), rig=rig.info())
         return result
 
@@ -207,7 +256,9 @@ class Loop:
         rig, safety, est, ctrl, plan, log = (self.rig, self.safety, self.estimator,
                                              self.controller, self.plan, self.log)
         perf = time.perf_counter
-        inv_kf = 1.0 / self.K_f
+        est_update = est.update
+        K_f = self.K_f
+        inv_kf = 1.0 / K_f
         deadline, policy, max_over = self.deadline, self.overrun, self.max_overruns
         compute, cycle = self.compute, self.cycle
         phase_index = {p: i for i, p in enumerate(PHASES)}
@@ -226,7 +277,7 @@ class Loop:
             if phase == "done":
                 return
             safety.check_measurement(q)
-            q, dq = est.update(t, q)
+            dq = est_update(q)
             safety.check_rates(dq)
             F_b, F_f = ctrl.step(t, q, dq)
             s = plan.output_scale(t) * inv_kf
@@ -249,7 +300,8 @@ class Loop:
             ref = plan.evaluate(t, 0)
             if log is not None:
                 log.write((t, q[0], q[1], q[2], dq[0], dq[1], dq[2], ref[0, 0], ref[1, 0],
-                           F_b, F_f, v_b, v_f, phase_index[phase], dt_c * 1e6, self._misses))
+                           K_f * v_b, K_f * v_f, v_b, v_f, F_b, F_f, phase_index[phase],
+                           dt_c * 1e6, self._misses))
             if self.status is not None and self._samples % status_every == 0:
                 self.status({"t": t, "phase": phase, "e1": q[0] - ref[0, 0],
                              "e2": q[1] - ref[1, 0], "V_b": v_b, "V_f": v_f,

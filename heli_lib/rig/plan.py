@@ -24,6 +24,8 @@ Examples
 (27.5, 0.0)
 >>> plan.output_scale(plan.duration - 0.75)
 0.5
+>>> bool(np.allclose(plan.evaluate(20.0), plan.evaluate(20.0 + 1e-7)))   # table vs exact
+True
 """
 from __future__ import annotations
 
@@ -58,6 +60,8 @@ class FlightPlan:
     land_margin : float
         The landing transition ends this far above the table (rad); the ramp-down covers
         the rest.
+    sample_time : float
+        The loop's sample time: the plan is tabulated at these instants.
     """
 
     preset: Reference
@@ -67,6 +71,7 @@ class FlightPlan:
     landing_time: float = 6.0
     rampdown_time: float = 1.5
     land_margin: float = math.radians(2.0)
+    sample_time: float = 1e-3
 
     def __post_init__(self):
         for name in ("takeoff_time", "landing_time", "rampdown_time"):
@@ -84,6 +89,13 @@ class FlightPlan:
         object.__setattr__(self, "_landing", Transition(
             self.takeoff_time + cut, self.landing_time, float(y_cut[1]),
             self.rest_elevation - self.land_margin))
+        # The Gevrey series cost about half a millisecond per evaluation, too much for a
+        # 1 ms loop: tabulate the whole run once at the sample times (vectorised, fast) and
+        # look samples up; times off the grid are computed exactly.
+        n = int(math.floor(self.duration / self.sample_time)) + 2
+        grid = np.arange(n) * self.sample_time
+        object.__setattr__(self, "_table", self._compute(grid, self.order))
+        object.__setattr__(self, "_inv_dt", 1.0 / self.sample_time)
 
     # -- Reference interface (what the controller asks) -------------------------------------
     @property
@@ -107,22 +119,37 @@ class FlightPlan:
         """Outputs y1, y2 and derivatives 0..order at ``t``: shape ``(2, order+1)``."""
         k = self.order if order is None else order
         t = float(t)
-        if t < self.takeoff_time:
-            out = np.zeros((2, k + 1))
-            out[0, 0] = self.preset.y1.initial
-            out[1] = self._takeoff.evaluate(t, k)
-            return out
-        if t < self.flight_end:
-            return self.preset.evaluate(t - self.takeoff_time, k)
-        out = np.zeros((2, k + 1))
-        out[0, 0] = self._y_cut[0]
-        out[1] = self._landing.evaluate(t, k)
-        return out
+        i = round(t * self._inv_dt)
+        table = self._table
+        if 0 <= i < table.shape[2] and abs(i * self.sample_time - t) < 1e-9:
+            return table[:, : k + 1, i].copy()
+        return self._compute(np.array([t]), k)[:, :, 0]
+
+    def jets(self, t: float, order: int = 4) -> tuple[list[float], list[float]]:
+        """(y1 jet, y2 jet) at ``t`` as float lists of length order+1 (the controller's path)."""
+        y = self.evaluate(t, order)
+        return y[0].tolist(), y[1].tolist()
 
     def evaluate_array(self, t, order: int | None = None) -> np.ndarray:
         """Vectorised :meth:`evaluate`: shape ``(2, order+1, N)``."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        return np.stack([self.evaluate(ti, order) for ti in t], axis=-1)
+        k = self.order if order is None else order
+        return self._compute(np.atleast_1d(np.asarray(t, dtype=float)), k)
+
+    def _compute(self, t: np.ndarray, k: int) -> np.ndarray:
+        out = np.zeros((2, k + 1, t.size))
+        t_to, t_fl = self.takeoff_time, self.flight_end
+        a = t < t_to
+        b = (t >= t_to) & (t < t_fl)
+        c = t >= t_fl
+        if a.any():
+            out[0, 0, a] = self.preset.y1.initial
+            out[1, :, a] = self._takeoff.evaluate(t[a], k).T
+        if b.any():
+            out[:, :, b] = self.preset.evaluate_array(t[b] - t_to, k)
+        if c.any():
+            out[0, 0, c] = self._y_cut[0]
+            out[1, :, c] = self._landing.evaluate(t[c], k).T
+        return out
 
     # -- phases ---------------------------------------------------------------------------
     def phase(self, t: float) -> str:

@@ -1,10 +1,9 @@
 """The ``sim`` rig: the full-plant simulator behind the rig interface.
 
-The plant is the full Lagrangian model (:class:`heli_lib.HelicopterModel`) with joint
-friction and the mechanical stops of the rig: the table under the body at rest
-(q2 = +27.5°), the elevation range of 63.5° and the pitch stops at ±32°. It is integrated
-with a fixed-step Runge-Kutta scheme at the sample time, the thrust held constant over a
-sample (the rig's DAC holds the voltage). The angles pass through quantizing, slightly
+The plant is the simulator's full plant (:class:`heli_lib.sim.plant.FullPlant`: the full
+Lagrangian model with stick-slip joint friction, RK4 over each sample with the voltage held
+as the rig's DAC holds it) plus the mechanical stops of the rig: the table under the body at
+rest (q2 = +27.5°), the elevation range of 63.5° and the pitch stops at ±32°. The angles pass through quantizing, slightly
 noisy encoders (:class:`heli_lib.sim.sensors.Encoders`), zeroed at rest like the lab rig.
 
 ``speedup`` paces the simulation against the wall clock: 1 is real time (a lab rehearsal),
@@ -40,7 +39,11 @@ STOPS = {1: (math.radians(27.5 - 63.5), math.radians(27.5)),
 
 
 class Plant:
-    """The simulated helicopter: state, motor voltages in, one sample step at a time.
+    """The simulated helicopter on its stand: the full plant plus the mechanical stops.
+
+    Wraps :class:`heli_lib.sim.plant.FullPlant` (full model, stick-slip friction, RK4 over
+    each sample) and adds what a free model lacks: the table under the body and the stops
+    of elevation and pitch (:data:`STOPS`), inelastic, acting between steps.
 
     Parameters
     ----------
@@ -49,9 +52,9 @@ class Plant:
     q0, dq0 : sequence of 3 float, optional
         Initial angles (default :data:`REST`) and velocities (default 0).
     friction : bool
-        Viscous and (smoothed) Coulomb friction per joint from ``params.friction``.
+        Stick-slip joint friction from ``params.friction``.
     stops : bool
-        Inelastic mechanical stops (:data:`STOPS`).
+        The mechanical stops.
 
     Examples
     --------
@@ -62,43 +65,39 @@ class Plant:
     """
 
     def __init__(self, params=None, q0=None, dq0=None, friction: bool = True, stops: bool = True):
-        from .. import HelicopterModel, Parameters
+        from ..params import Parameters
+        from ..sim.plant import FullPlant
 
         self.params = Parameters.default() if params is None else params
-        self.model = HelicopterModel(self.params)
-        self.K_f = float(self.params.actuator.K_f)
-        self.v_max = float(self.params.actuator.v_max)
-        self.q = np.array(REST if q0 is None else q0, dtype=float)
-        self.dq = np.zeros(3) if dq0 is None else np.array(dq0, dtype=float)
-        self.t = 0.0
-        fr = self.params.friction
-        self.viscous = np.asarray(fr.viscous, float) if friction else np.zeros(3)
-        self.coulomb = np.asarray(fr.coulomb, float) if friction else np.zeros(3)
+        self.plant = FullPlant(self.params, friction=friction)
+        self.plant.reset(REST if q0 is None else q0, (0.0, 0.0, 0.0) if dq0 is None else dq0)
         self.stops = stops
+        self.t = 0.0
 
-    def _accel(self, q, dq, F):
-        # Coulomb friction smoothed over 1 mrad/s: a stiff but integrable stand-in for stiction.
-        tau = -self.viscous * dq - self.coulomb * np.tanh(dq / 1e-3)
-        return self.model.forward_dynamics(q, dq, F, tau)
+    @property
+    def q(self) -> list[float]:
+        """True angles [q1, q2, q3], rad."""
+        return self.plant.q
+
+    @property
+    def dq(self) -> list[float]:
+        """True velocities, rad/s."""
+        return self.plant.v
 
     def step(self, v_b: float, v_f: float, dt: float) -> None:
         """Advance by ``dt`` with motor voltages ``v_b``, ``v_f`` held (V)."""
-        lim = self.v_max
-        F = np.array([self.K_f * min(max(v_b, -lim), lim), self.K_f * min(max(v_f, -lim), lim)])
-        q, dq = self.q, self.dq
-        # Classical RK4 on (q, dq); the stops act between steps.
-        k1q, k1v = dq, self._accel(q, dq, F)
-        k2q, k2v = dq + 0.5 * dt * k1v, self._accel(q + 0.5 * dt * k1q, dq + 0.5 * dt * k1v, F)
-        k3q, k3v = dq + 0.5 * dt * k2v, self._accel(q + 0.5 * dt * k2q, dq + 0.5 * dt * k2v, F)
-        k4q, k4v = dq + dt * k3v, self._accel(q + dt * k3q, dq + dt * k3v, F)
-        self.q = q + dt / 6.0 * (k1q + 2 * k2q + 2 * k3q + k4q)
-        self.dq = dq + dt / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        pl = self.plant
+        pl.advance((v_b, v_f), dt)
         if self.stops:
+            q, v = pl.q, pl.v
             for j, (lo, hi) in STOPS.items():
-                if self.q[j] > hi:
-                    self.q[j], self.dq[j] = hi, min(self.dq[j], 0.0)
-                elif self.q[j] < lo:
-                    self.q[j], self.dq[j] = lo, max(self.dq[j], 0.0)
+                if q[j] > hi and v[j] >= 0.0 or q[j] < lo and v[j] <= 0.0:
+                    # Inelastic stop: the joint rests against it; friction re-decides the
+                    # mode at the next step (a zero velocity is a stick/slip boundary).
+                    q[j] = hi if q[j] > hi else lo
+                    v[j] = 0.0
+                elif q[j] > hi or q[j] < lo:
+                    q[j] = min(max(q[j], lo), hi)
         self.t += dt
 
 
