@@ -153,14 +153,21 @@ class StickSlip:
         return a, (f1, f2, f3)
 
 
-def release_overloaded(fr: StickSlip, D, rhs, v, stuck, dirs):
+def release_overloaded(fr: StickSlip, D, rhs, v, stuck, dirs, free=()):
     """Free stuck joints whose holding torque exceeds the breakaway torque.
 
     The worst joint (largest holding torque over breakaway torque) is freed first, in the
     direction of the net torque, and the others are re-checked, since freeing one joint
-    changes what the others must hold. Returns new ``(stuck, dirs)`` lists.
+    changes what the others must hold. Joints listed in ``free`` are freed first whatever
+    their torque (a breakaway located within a step lands on the limit only to rounding).
+    Returns new ``(stuck, dirs)`` lists.
     """
     stuck, dirs = list(stuck), list(dirs)
+    if free:
+        _, f = fr.accel(D, rhs, v, stuck, dirs)
+        for i in free:
+            if stuck[i]:
+                stuck[i], dirs[i] = False, (-1.0 if f[i] > 0 else 1.0)
     for _ in range(3):
         if not (stuck[0] or stuck[1] or stuck[2]):
             break
@@ -179,7 +186,7 @@ def release_overloaded(fr: StickSlip, D, rhs, v, stuck, dirs):
     return stuck, dirs
 
 
-def settle_modes(fr: StickSlip, D, rhs, v, stuck, dirs):
+def settle_modes(fr: StickSlip, D, rhs, v, stuck, dirs, stop=(), free=()):
     """Mode changes at a step boundary: stick stopped joints, free overloaded ones.
 
     Parameters
@@ -190,6 +197,9 @@ def settle_modes(fr: StickSlip, D, rhs, v, stuck, dirs):
         Velocities at the end of the last step.
     stuck, dirs : 3 bools, 3 floats
         Modes and directions during the last step.
+    stop, free : sequences of int
+        Joints known to have stopped, or to have reached breakaway, at this instant (events
+        located within a step).
 
     Returns
     -------
@@ -204,10 +214,10 @@ def settle_modes(fr: StickSlip, D, rhs, v, stuck, dirs):
     """
     stuck, v = list(stuck), list(v)
     for i in range(3):
-        if not stuck[i] and (v[i] * dirs[i] <= 0.0 or abs(v[i]) < fr.v_stick):
+        if not stuck[i] and (i in stop or v[i] * dirs[i] <= 0.0 or abs(v[i]) < fr.v_stick):
             # stopped (or reversed) within the last step: try to hold it
             stuck[i], v[i] = True, 0.0
-    stuck, dirs = release_overloaded(fr, D, rhs, v, stuck, dirs)
+    stuck, dirs = release_overloaded(fr, D, rhs, v, stuck, dirs, free)
     return stuck, dirs, v
 
 
@@ -304,12 +314,13 @@ def integrate_hybrid(forces: Callable, fr: StickSlip, t_span, q0, v0, t_eval=Non
     t_eval = np.array([t1]) if t_eval is None else np.asarray(t_eval, float)
     q, v = np.array(q0, float), np.array(v0, float)
     if modes is None:
-        stuck = [vi == 0.0 for vi in v]
+        stuck = [bool(vi == 0.0) for vi in v]
         dirs = [1.0 if vi >= 0 else -1.0 for vi in v]
-        D, rhs = forces(t0, q, v)
-        stuck, dirs = release_overloaded(fr, D, rhs, v, stuck, dirs)
     else:
-        stuck, dirs = list(modes[0]), list(modes[1])
+        stuck, dirs = [bool(s) for s in modes[0]], [float(d) for d in modes[1]]
+    # the forces may have jumped (a new hold interval): free what they overload now
+    D, rhs = forces(t0, q, v)
+    stuck, dirs = release_overloaded(fr, D, rhs, v, stuck, dirs)
     out_q = np.full((3, t_eval.size), np.nan)
     out_v = np.full((3, t_eval.size), np.nan)
     t, n_events = t0, 0
