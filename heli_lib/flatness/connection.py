@@ -14,6 +14,7 @@ from typing import Sequence
 import sympy as sp
 
 __all__ = ["christoffel_first_kind", "christoffel_second_kind", "covariant_derivative",
+           "solve_metric",
            "lowered_covariant_derivative", "lowered_covariant_derivative_along"]
 
 
@@ -104,4 +105,26 @@ def covariant_derivative(D: sp.Matrix, q: Sequence[sp.Symbol], X, i: int) -> sp.
     """
     D = sp.Matrix(D)
     low = lowered_covariant_derivative(D, q, X, i)
-    return D.LUsolve(low).applyfunc(sp.cancel)
+    return solve_metric(D, low, q)
+
+
+def solve_metric(D: sp.Matrix, rhs: sp.Matrix, q: Sequence[sp.Symbol]) -> sp.Matrix:
+    """``D⁻¹ rhs`` as adj(D) rhs / det D, simplified modulo sin² + cos² - 1 when possible.
+
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x")
+    >>> solve_metric(sp.diag(1, sp.cos(x)), sp.Matrix([1, sp.sin(x)]), [x]).T
+    Matrix([[1, sin(x)/cos(x)]])
+    """
+    from .errors import FlatnessError
+    from .trigpoly import TrigAlgebra
+
+    D, rhs = sp.Matrix(D), sp.Matrix(rhs)
+    A = TrigAlgebra(q)
+    try:
+        Dp, rp = D.applyfunc(A.to_poly), rhs.applyfunc(A.to_poly)
+    except FlatnessError:  # e.g. undefined functions: plain elimination, no simplification
+        return D.LUsolve(rhs)
+    det = A.simplify_poly(Dp.det(method="berkowitz"))
+    num = Dp.adjugate(method="berkowitz") * rp
+    return num.applyfunc(lambda e: A.from_poly(A.simplify_poly(e / det)))

@@ -122,12 +122,43 @@ def first_integrals(eta, q, algebra: TrigAlgebra | None = None):
     candidates = [i for i in range(len(q)) if i not in zero]
     if not candidates:
         raise OutputsNotFound("η vanishes identically")
-    # Prefer a component that does not depend on q: the ratios are then simplest.
-    candidates.sort(key=lambda i: (bool(_free_coords(eta[i], q)), i))
-    reasons = []
+    # Prefer an angle as the parameter of the characteristics (an angle as the unknown of
+    # an ODE brings inverse trig functions), then a component of η free of q.
+    angles = {a.args[0] for e in eta for a in e.atoms(sp.sin, sp.cos, sp.tan)}
+    candidates.sort(key=lambda i: (q[i] not in angles, bool(_free_coords(eta[i], q)), i))
+    reasons, found = [], []
     for k in candidates:
         try:
-            return _try_with(k, eta, q, A, set(zero)), k
+            found.append((_tidy(_try_with(k, eta, q, A, set(zero)), A), k))
         except (OutputsNotFound, NotImplementedError, ValueError) as exc:
             reasons.append(f"q_{k + 1}: {exc}")
-    raise OutputsNotFound("; ".join(reasons))
+            continue
+        if all(_rational(y, A) for y in found[-1][0]):
+            break  # good enough; further dsolve attempts only cost time
+    if not found:
+        raise OutputsNotFound("; ".join(reasons))
+    # Several completing coordinates may work; keep the simplest outputs (rational in
+    # q, sin q, cos q preferred: inverse trig from dsolve brings branches and roots).
+    return min(found, key=lambda f: (not all(_rational(y, A) for y in f[0]),
+                                     sum(sp.count_ops(y) for y in f[0])))
+
+
+def _rational(expr, A: TrigAlgebra) -> bool:
+    try:
+        A.to_poly(expr)
+    except Exception:
+        return False
+    return not sp.sympify(expr).has(sp.Piecewise, sp.Pow) or all(
+        p.exp.is_Integer for p in sp.sympify(expr).atoms(sp.Pow))
+
+
+def _tidy(outputs, A: TrigAlgebra):
+    """The shortest of a few exactly equal forms of each output."""
+    out = []
+    for y in outputs:
+        forms = [y]
+        if _rational(y, A):
+            s = A.simplify(y)
+            forms += [s, sp.expand(s)]
+        out.append(min(forms, key=sp.count_ops))
+    return out

@@ -6,6 +6,7 @@ from functools import cached_property
 
 import sympy as sp
 
+from .connection import solve_metric
 from .rank import RankResult
 from .regularity import RegularityResult
 from .trigpoly import RationalPoint, TrigAlgebra
@@ -113,10 +114,7 @@ class FlatnessReport:
     @cached_property
     def V(self) -> sp.Matrix:
         """Columns ζ, ∇_{∂1}ζ, ..., ∇_{∂n}ζ as vector fields (solves with D; on demand)."""
-        A = self.algebra
-        Dp = sp.Matrix(self.D).applyfunc(A.to_poly)
-        Vp = Dp.LUsolve(self.V_lowered.applyfunc(A.to_poly))
-        return Vp.applyfunc(lambda e: A.from_poly(A.simplify_poly(e)))
+        return solve_metric(self.D, self.V_lowered, self.q)
 
     # -- presentation ---------------------------------------------------------------
     def verdict(self) -> str:
