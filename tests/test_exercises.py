@@ -63,10 +63,15 @@ def test_reference_passes_its_checker(ex):
 
 
 def _equivalent_form(value):
-    """The same function written differently: + a_h (sin² q2 + cos² q2 - 1), entrywise."""
-    q2, a_h = sp.Symbol("q2", real=True), sp.Symbol("a_h", real=True)
-    zero = a_h * (sp.sin(q2) ** 2 + sp.cos(q2) ** 2 - 1)
-    return to_matrix(value).applyfunc(lambda e: sp.expand(e + zero))
+    """The same function written differently: + x (sin² x + cos² x - 1), entrywise."""
+    M = to_matrix(value)
+    free = sorted(M.free_symbols, key=lambda s: s.name)
+    if free:
+        x = free[0]
+        zero = x * (sp.sin(x) ** 2 + sp.cos(x) ** 2 - 1)
+    else:
+        zero = sp.sin(sp.pi / 6) - sp.Rational(1, 2)
+    return M.applyfunc(lambda e: sp.expand(e + zero))
 
 
 @pytest.mark.parametrize("ex", ALL)

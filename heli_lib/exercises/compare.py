@@ -167,9 +167,11 @@ def _is_rate(name: str) -> bool:
     return name.startswith(("dq", "ddq")) and name.lstrip("d")[1:].isdigit()
 
 
-def _domain(name: str, spec: Spec) -> tuple[float, float]:
+def _domain(name: str, spec: Spec, positive: frozenset = frozenset()) -> tuple[float, float]:
     if name in spec.domains:
         return spec.domains[name]
+    if name in positive:
+        return (0.2, 1.2)
     if _is_angle(name):
         return (-1.2, 1.2)          # away from cos = 0, where several formulas are singular
     if _is_rate(name):
@@ -179,7 +181,8 @@ def _domain(name: str, spec: Spec) -> tuple[float, float]:
     return (-1.5, 1.5)
 
 
-def _points(names: list[str], spec: Spec, seed_text: str) -> list[tuple[dict[str, float], bool]]:
+def _points(names: list[str], spec: Spec, seed_text: str,
+            positive: frozenset = frozenset()) -> list[tuple[dict[str, float], bool]]:
     """Deterministic random points; the flag says whether parameters are the defaults."""
     rng = np.random.default_rng(zlib.crc32(seed_text.encode()))
     defaults = _parameter_defaults()
@@ -188,7 +191,7 @@ def _points(names: list[str], spec: Spec, seed_text: str) -> list[tuple[dict[str
         at_default = k < N_DEFAULT_POINTS
         pt = {}
         for n in names:
-            lo, hi = _domain(n, spec)
+            lo, hi = _domain(n, spec, positive)
             v = float(rng.uniform(lo, hi))
             if at_default and n in defaults and n not in spec.domains:
                 v = defaults[n]
@@ -352,8 +355,8 @@ def _diagnose(A_pts, E_pts, spec, mistake_pts, rtol, atol) -> list[str]:
     nonzero = np.abs(E_pts) > 1e-9 * max(1.0, float(np.abs(E_pts).max()))
     if _close(A_pts, -E_pts, rtol, atol).all():
         return ["your answer is exactly the negative of the expected one: a sign error. "
-                "Check the sign convention (v = -w × a for a revolute twist; q2 > 0 lowers "
-                "the helicopter body; thrust points along +z of the motor frame)."]
+                "Check the sign conventions of the exercise (e.g. v = -w × a for a twist, "
+                "q2 > 0 lowers the helicopter body)."]
     neg = _close(A_pts, -E_pts, rtol, atol).all(axis=0) & nonzero.any(axis=0) & \
         ~_close(A_pts, E_pts, rtol, atol).all(axis=0)
     if neg.any():
@@ -425,7 +428,8 @@ def _compare_symbolic(exercise, A, E, spec, hints) -> Feedback:
         mistake_syms |= {s.name for s in to_matrix(m.value).free_symbols if s.name in universe}
     names = sorted(set(used) | mistake_syms, key=_sort_key)
     syms = [universe[n] for n in names]
-    pts = _points(names, spec, exercise)
+    positive = frozenset(n for n in names if universe[n].is_positive)
+    pts = _points(names, spec, exercise, positive)
     E_pts = _evaluate(E, names, syms, pts)
     finite = np.isfinite(E_pts).reshape(len(pts), -1).all(axis=1)
     pts = [p for p, ok in zip(pts, finite) if ok]
