@@ -49,3 +49,48 @@ class HoverPD:
         B = m.input_matrix(q)[1:, :]
         F = np.linalg.solve(B, Q[1:])
         return float(F[0]), float(F[1])
+
+
+def flatness_run(tmp_path, preset, kind="quanser", duration=None, wrap=None, takeoff_time=6.0,
+                 overrun="log", deadline=None, config=None, **rig_kw):
+    """Fly ``preset`` (a Reference) on a rig; returns (result, columns, meta, rig).
+
+    ``wrap(controller) -> controller`` lets a test inject faults into the controller.
+    """
+    from heli_lib import Parameters
+    from heli_lib.control.controller import FlatnessController
+    from heli_lib.rig import RigConfig, connect
+    from heli_lib.rig.loop import LOG_COLUMNS, Loop
+    from heli_lib.rig.plan import FlightPlan
+    from heli_lib.runlog import RunLog, read_run
+
+    cfg = config or RigConfig.example()
+    rig = connect(kind, cfg, **rig_kw)
+    plan = FlightPlan(preset, cfg.rest_angles[1], duration_preset=duration,
+                      takeoff_time=takeoff_time)
+    ctl = FlatnessController(Parameters.default(), plan)
+    if wrap is not None:
+        ctl = wrap(ctl)
+    path = tmp_path / "run.csv"
+    log = RunLog(path, extra_columns=LOG_COLUMNS, meta={"plan": plan.to_dict()})
+    result = Loop(rig, ctl, plan, log=log, overrun=overrun, deadline=deadline).run()
+    cols, meta = read_run(path)
+    return result, cols, meta, rig
+
+
+class Faulty:
+    """Wraps a controller; from ``t_fault`` on, ``fault(t, F)`` decides what it returns."""
+
+    def __init__(self, inner, t_fault, fault):
+        self.inner, self.t_fault, self.fault = inner, t_fault, fault
+        self.calls_after = 0
+
+    def reset(self):
+        self.inner.reset()
+
+    def step(self, t, q, dq):
+        F = self.inner.step(t, q, dq)
+        if t >= self.t_fault:
+            self.calls_after += 1
+            return self.fault(t, F)
+        return F

@@ -248,11 +248,12 @@ class _Reader:
         n_enc, n_ao = BOARDS[board.type]
         enc_table = self.table(data, "encoders", _SECTIONS["encoders"])
         encoders = tuple(self.read_encoder(enc_table, axis, n_enc) for axis in AXES)
-        channels = [e.channel for e in encoders]
-        if len(set(channels)) != 3:
-            dup = next(a for a, c in zip(AXES, channels) if channels.count(c) > 1)
-            self.fail(f"encoders.{dup}.channel",
-                      f"channel {encoders[AXES.index(dup)].channel} is used by two axes")
+        seen: dict[int, str] = {}
+        for axis, e in zip(AXES, encoders):
+            if e.channel in seen:
+                self.fail(f"encoders.{axis}.channel", f"channel {e.channel} is used by two axes "
+                          f"({seen[e.channel]} and {axis})")
+            seen[e.channel] = axis
         motors = self.read_motors(self.table(data, "motors", _SECTIONS["motors"]), n_ao)
         safety = self.read_safety(self.table(data, "safety", _SECTIONS["safety"]), encoders,
                                   board.sample_rate)

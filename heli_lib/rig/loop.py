@@ -4,7 +4,7 @@ One sample of :meth:`Loop.run`::
 
     t, q  = rig.read()                      # blocks on the sample clock
     safety.check_measurement(q)             # finite, no encoder jump, inside the envelope
-    dq    = estimator.update(q)             # velocities from angles
+    _, dq = estimator.update(q)             # velocities from angles
     safety.check_rates(dq)
     F     = controller.step(t, q, dq)       # thrusts (F_b, F_f), N
     V     = safety.limit(scale(t) * F / K_f)  # finite, limited, slew-limited volts
@@ -49,83 +49,12 @@ import numpy as np
 from .plan import PHASES
 from .safety import Safety, SafetyFault, startup_check
 
-__all__ = ["Loop", "RunResult", "DifferenceEstimator", "StateVariableFilter", "OVERRUN_POLICIES", "LOG_COLUMNS"]
+__all__ = ["Loop", "RunResult", "OVERRUN_POLICIES", "LOG_COLUMNS"]
 
 OVERRUN_POLICIES = ("log", "stop")
 #: Columns the loop adds to the run log after the standard ones. ``F_b``, ``F_f`` are the
 #: thrusts applied (K_f times the limited voltages), ``F_*_cmd`` what the controller asked.
 LOG_COLUMNS = ("F_b_cmd", "F_f_cmd", "phase", "compute_us", "deadline_misses")
-
-
-class DifferenceEstimator:
-    """Velocities by a first-order filtered backward difference (time constant ``tau``).
-
-    The stand-in when no estimator is given; it has the interface of the estimators of
-    :mod:`heli_lib.control` (``reset(q0=None)``, ``update(q) -> dq``).
-
-    >>> est = DifferenceEstimator(dt=0.001, tau=0.0)
-    >>> est.reset([0.0, 0.0, 0.0])
-    >>> np.round(est.update([0.001, 0.0, -0.002]), 6).tolist()
-    [1.0, 0.0, -2.0]
-    """
-
-    def __init__(self, dt: float, tau: float = 0.01):
-        self.dt = float(dt)
-        self.a = self.dt / (self.dt + tau) if tau > 0 else 1.0
-        self.reset()
-
-    def reset(self, q0=None, dq0=None) -> None:
-        self.q = None if q0 is None else np.asarray(q0, dtype=float)
-        self.dq = np.zeros(3) if dq0 is None else np.asarray(dq0, dtype=float)
-
-    def update(self, q) -> np.ndarray:
-        q = np.asarray(q, dtype=float)
-        if self.q is not None:
-            self.dq = self.dq + self.a * ((q - self.q) / self.dt - self.dq)
-        self.q = q
-        return self.dq
-
-
-class StateVariableFilter:
-    """Velocities from quantized angles by a critically damped second-order filter per axis.
-
-    ``x'' = w² (q - x) - 2 w x'``, so ``x'`` is the derivative of ``q`` seen through the low
-    pass ``w² / (s + w)²``. A raw difference of encoder counts jumps by one count per sample
-    (88 deg/s for a 4096-count encoder at 1 kHz); this filter spreads each count over
-    about ``2 / w`` seconds instead. Integrated exactly for constant input over a sample.
-
-    >>> est = StateVariableFilter(dt=1e-3, w=25.0)
-    >>> est.reset([0.0, 0.0, 0.0])
-    >>> for k in range(1, 2001):                  # a ramp of 0.1 rad/s on the first axis
-    ...     dq = est.update([1e-4 * k, 0.0, 0.0])
-    >>> round(float(dq[0]), 4), float(dq[1])
-    (0.1, 0.0)
-    """
-
-    def __init__(self, dt: float, w: float = 25.0):
-        from scipy.linalg import expm
-
-        self.dt, self.w = float(dt), float(w)
-        A = np.array([[0.0, 1.0, 0.0], [-w * w, -2 * w, w * w], [0.0, 0.0, 0.0]])
-        E = expm(A * self.dt)          # zero-order hold of the input q over a sample
-        self.Ad, self.bd = E[:2, :2], E[:2, 2]
-        self.reset()
-
-    def reset(self, q0=None, dq0=None) -> None:
-        self.x = None if q0 is None else np.asarray(q0, dtype=float).copy()
-        self.dq = np.zeros(3) if dq0 is None else np.asarray(dq0, dtype=float).copy()
-
-    def update(self, q) -> np.ndarray:
-        q = np.asarray(q, dtype=float)
-        if self.x is None:
-            self.x = q.copy()
-            return self.dq
-        (a11, a12), (a21, a22) = self.Ad
-        b1, b2 = self.bd
-        x, v = self.x, self.dq
-        self.x = a11 * x + a12 * v + b1 * q
-        self.dq = a21 * x + a22 * v + b2 * q
-        return self.dq
 
 
 @dataclass
@@ -170,7 +99,9 @@ class Loop:
     log : RunLog, optional
         Receives one row per sample (columns: the standard ones plus :data:`LOG_COLUMNS`).
     estimator : object, optional
-        ``update(q) -> dq`` and ``reset(q0)``; default :class:`StateVariableFilter`.
+        ``reset(q0)`` and ``update(q) -> (q_filtered, dq)`` (the controller gets the
+        measured angles and the estimated rates); default
+        :class:`heli_lib.control.estimator.VelocityEstimator` at the rig's sample time.
     K_f : float
         Thrust per motor volt, N/V (default from the rig's parameters or the defaults).
     overrun : {"log", "stop"}
@@ -192,7 +123,11 @@ class Loop:
         self.rig, self.controller, self.plan, self.log = rig, controller, plan, log
         cfg = rig.config
         self.safety = safety or Safety(cfg, rig.sample_time)
-        self.estimator = estimator or StateVariableFilter(rig.sample_time)
+        if estimator is None:
+            from ..control.estimator import VelocityEstimator
+
+            estimator = VelocityEstimator(rig.sample_time)
+        self.estimator = estimator
         if K_f is None:
             params = getattr(rig, "params", None)
             if params is None:
@@ -222,10 +157,7 @@ class Loop:
             if hasattr(self.controller, "reset"):
                 self.controller.reset()
             if hasattr(self.estimator, "reset"):
-                try:
-                    self.estimator.reset(list(self.safety.last_q))
-                except TypeError:
-                    self.estimator.reset()
+                self.estimator.reset(np.array(self.safety.last_q))
             self._fly()
         except SafetyFault as exc:
             rig.zero_outputs()
@@ -277,7 +209,7 @@ class Loop:
             if phase == "done":
                 return
             safety.check_measurement(q)
-            dq = est_update(q)
+            dq = est_update(q)[1]
             safety.check_rates(dq)
             F_b, F_f = ctrl.step(t, q, dq)
             s = plan.output_scale(t) * inv_kf
