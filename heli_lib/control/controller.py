@@ -176,11 +176,15 @@ class FlatnessController:
         if isinstance(dq, np.ndarray):
             dq = dq.tolist()
         self._check_angles(t, q)
-        u1, u2, w, e1dd, e1ddd = _g.control_law(q, dq, xi, r1, r2, self._c, self._k)
+        try:
+            u1, u2, w, e1dd, e1ddd = _g.control_law(q, dq, xi, r1, r2, self._c, self._k)
+        except ZeroDivisionError:  # exactly singular: the u2 coefficient is 0
+            raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", 0.0, "w != 0",
+                                   "the coefficient of u2 in q1⁽⁴⁾ vanishes") from None
         if not abs(w) >= self.singular_tol * self._w_scale or not math.isfinite(u2):
             raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", w,
                                    f"|w| >= {self.singular_tol * self._w_scale:.3g} N m",
-                                   "the coefficient of u2 in q1'''' vanishes")
+                                   "the coefficient of u2 in q1⁽⁴⁾ vanishes")
         return LawOutput(u1, u2, w, q[0] - r1[0], dq[0] - r1[1], e1dd, e1ddd,
                          q[1] - r2[0], dq[1] - r2[1])
 

@@ -1,0 +1,95 @@
+"""Controller: gains, saturation and anti-windup, sampled vs continuous form, singular errors."""
+import math
+
+import numpy as np
+import pytest
+
+from heli_lib import Parameters
+from heli_lib.control.controller import FlatnessController, Gains
+from heli_lib.control.errors import SingularityError
+from heli_lib.control.reference import elevation_preset, travel_preset
+
+P = Parameters.default()
+
+
+def test_default_gains_are_binomial_coefficients():
+    g = Gains.default()
+    # independent: coefficients of (s + 1.5)^5 and (s + 2.5)^3 by polynomial multiplication
+    c1 = np.poly([-1.5] * 5)[1:][::-1]      # (k10, ..., k14)
+    c2 = np.poly([-2.5] * 3)[1:][::-1]
+    np.testing.assert_allclose(g.k1, c1, rtol=1e-12)
+    np.testing.assert_allclose(g.k2, c2, rtol=1e-12)
+    A1, A2 = g.error_matrices()
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A2)), [-2.5] * 3, atol=1e-4)
+
+
+def test_gains_reject_unstable_poles():
+    with pytest.raises(ValueError, match="left half-plane"):
+        Gains.from_poles([-1, -1, -1, -1, 0.5], [-2] * 3)
+    with pytest.raises(ValueError, match="order 3"):
+        Gains.from_poles([-1] * 5, [-2] * 2)
+
+
+def test_step_matches_continuous_law_and_integrates():
+    ref = elevation_preset()
+    ctl = FlatnessController(P, ref)
+    q, dq = [0.0, 0.01, 0.0], [0.0, 0.0, 0.0]
+    F = ctl.step(0.0, q, dq)
+    out = ctl.law(0.0, q, dq, [0.0, 0.0])
+    assert F == pytest.approx((0.5 * (out.u1 + out.u2), 0.5 * (out.u1 - out.u2)), rel=1e-14)
+    ctl.step(0.001, q, dq)
+    assert ctl.xi == pytest.approx([0.0, 0.001 * 0.01], rel=1e-12)  # rectangle rule
+    ctl.reset()
+    assert ctl.xi == [0.0, 0.0]
+    with pytest.raises(ValueError, match="time went back"):
+        ctl.step(1.0, q, dq)
+        ctl.step(0.5, q, dq)
+
+
+def test_saturation_and_anti_windup():
+    ref = travel_preset()
+    ctl = FlatnessController(P, ref)
+    # a large elevation error below the reference: the law wants a big thrust
+    q, dq = [0.0, 1.0, 0.0], [0.0, 2.0, 0.0]
+    F_b, F_f = ctl.step(0.0, q, dq)
+    assert ctl.saturated
+    vm, K_f = P.actuator.v_max, P.actuator.K_f
+    assert max(abs(v) for v in ctl.last_voltages) == pytest.approx(vm)
+    assert max(abs(F_b), abs(F_f)) == pytest.approx(K_f * vm)
+    ctl.step(0.001, q, dq)
+    assert ctl.xi == [0.0, 0.0]            # held while saturated
+    free = FlatnessController(P, ref, anti_windup=False)
+    free.step(0.0, q, dq)
+    free.step(0.001, q, dq)
+    assert free.xi[1] == pytest.approx(0.001 * 1.0)
+
+
+def test_singular_configurations_raise_with_time_not_nan():
+    ctl = FlatnessController(P, travel_preset())
+    with pytest.raises(SingularityError, match=r"t = 3\.0000 s: cos q3"):
+        ctl.step(3.0, [0.0, 0.0, math.pi / 2], [0.0, 0.0, 0.0])
+    with pytest.raises(SingularityError, match="cos q2"):
+        ctl.step(4.0, [0.0, -math.pi / 2, 0.0], [0.0, 0.0, 0.0])
+    # w = a_x u1 + a3 s2 s3^2 = 0: choose the elevation rate that makes u1 vanish at q = 0
+    c, g = ctl.coefficients, ctl.gains
+    dq2 = c.a1 / (c.d22 * g.k2[2])       # then d22 v2 + a1 = 0, so u1 = 0
+    with pytest.raises(SingularityError, match="coefficient of u2"):
+        ctl.step(5.0, [0.0, 0.0, 0.0], [0.0, dq2, 0.0])
+    for bad in ([0.0, 0.0, math.pi / 2 + 1e-12], [0.0, math.pi / 2, 0.1]):
+        with pytest.raises(SingularityError):
+            ctl.law(0.0, bad, [0.0, 0.0, 0.0], [0.0, 0.0])
+
+
+def test_nlsys_form_agrees_with_methods():
+    import control
+    ref = travel_preset()
+    ctl = FlatnessController(P, ref)
+    sys = ctl.as_nlsys()
+    assert isinstance(sys, control.NonlinearIOSystem)
+    assert sys.nstates == 2 and sys.ninputs == 6 and sys.noutputs == 2
+    x = np.array([0.01, -0.02])
+    t = 20.0
+    u = np.array([ref.evaluate(t)[0, 0] + 0.01, 0.02, 0.01, 0.0, 0.01, 0.0])
+    np.testing.assert_allclose(sys.output(t, x, u), ctl.output(t, u[:3], u[3:], x))
+    np.testing.assert_allclose(sys.dynamics(t, x, u), ctl.integrator_rates(t, u[:3], u[3:], x))
+    np.testing.assert_allclose(sys.dynamics(t, x, u), [0.01, 0.02], rtol=1e-9)

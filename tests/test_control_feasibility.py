@@ -1,0 +1,71 @@
+"""Flat parametrization details and the feasibility check: clear errors, never NaN thrusts."""
+import math
+
+import numpy as np
+import pytest
+
+from heli_lib import Parameters
+from heli_lib.control.errors import (InfeasibleReferenceError, NoPitchSolutionError,
+                                     SingularityError)
+from heli_lib.control.feasibility import check_reference
+from heli_lib.control.flat import FlatParametrization
+from heli_lib.control.reference import elevation_preset, travel_preset
+
+P = Parameters.default()
+
+
+def test_pitch_root_solves_implicit_equation_and_matches_27a():
+    flat = FlatParametrization.from_parameters(P)
+    c = flat.coefficients
+    ref = travel_preset()
+    for t in (10.0, 20.0, 40.0, 50.0):   # not 30 s: the inflection point, where q3 = 0
+        pt = flat.point(ref.evaluate(t), t)
+        y = ref.evaluate(t)
+        s3, c2 = math.sin(pt.q[2]), math.cos(pt.q[1])
+        # (27a): q1'' = -(a_x/d11) c2 s3 u1 holds at the root, (27b) with q2'' = y2''
+        assert -(c.a_x / c.d11) * c2 * s3 * pt.u1 == pytest.approx(y[0, 2], rel=1e-10, abs=1e-15)
+        assert abs(pt.q[2]) > 1e-4   # a real pitch during the transition
+
+
+def test_pitch_rates_by_finite_differences():
+    flat = FlatParametrization.from_parameters(P)
+    ref = travel_preset()
+    t = np.linspace(14.0, 16.0, 2001)
+    tr = flat.along(ref, t)
+    h = t[1] - t[0]
+    np.testing.assert_allclose(np.gradient(tr.q[2], h)[5:-5], tr.dq[2][5:-5], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(np.gradient(tr.dq[2], h)[5:-5], tr.ddq3[5:-5], rtol=0, atol=1e-7)
+
+
+def test_presets_are_feasible_with_margins():
+    for ref in (travel_preset(), elevation_preset()):
+        rep = check_reference(P, ref, dt=0.05)
+        assert rep.max_abs_voltage < 0.5 * P.actuator.v_max
+        assert rep.max_abs_pitch_deg < 10
+        assert np.isfinite(rep.voltages).all()
+
+
+@pytest.mark.parametrize("ref,exc,pattern", [
+    (travel_preset(duration=8.0), InfeasibleReferenceError, r"at t = \d+\.\d+ s: pitch q3 .* 32°"),
+    (travel_preset(duration=2.0), InfeasibleReferenceError, r"at t = \d+\.\d+ s: V_[bf] .* 24 V"),
+    (elevation_preset(duration=1.0), SingularityError, r"at t = \d+\.\d+ s: w = .*coefficient of u2"),
+    (elevation_preset(amplitude=-1.5, duration=10.0), SingularityError, r"at t = \d+\.\d+ s: cos q2"),
+], ids=["pitch", "voltage", "w", "cos q2"])
+def test_infeasible_references_are_refused_with_time_and_limit(ref, exc, pattern):
+    with pytest.raises(exc, match=pattern) as info:
+        check_reference(P, ref, dt=0.01)
+    # the reported time lies inside the manoeuvre
+    assert 5.0 <= info.value.t <= ref.duration
+    assert isinstance(info.value, ValueError)
+
+
+def test_no_pitch_root_is_a_clear_error():
+    flat = FlatParametrization.from_parameters(P)
+    # at q2 = 90° below horizontal no thrust direction gives travel acceleration:
+    y = np.zeros((2, 6))
+    y[0, 2] = 1.0          # demanded travel acceleration
+    y[1, 0] = math.pi / 2  # cos q2 = 0
+    with pytest.raises(NoPitchSolutionError, match="t = 7.0000 s"):
+        flat.point(y, 7.0)
+    with pytest.raises(ValueError, match="shape"):
+        flat.point(np.zeros((2, 3)))
