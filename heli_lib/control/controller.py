@@ -149,7 +149,7 @@ class FlatnessController:
         self._k = self.gains.as_tuple()
         self.K_f = float(params.actuator.K_f)
         self.v_max = float(params.actuator.v_max)
-        self._w_scale = abs(self.coefficients.a_x * self.coefficients.hover_thrust())
+        self._w_min = self.singular_tol * abs(self.coefficients.a_x * self.coefficients.hover_thrust())
         self.reset()
 
     # -- state -------------------------------------------------------------------------
@@ -165,6 +165,13 @@ class FlatnessController:
     # -- the law -----------------------------------------------------------------------
     def law(self, t: float, q, dq, xi, yd=None) -> LawOutput:
         """The unsaturated law (29), (32) at time ``t`` with integrator states ``xi``."""
+        q, dq, r1, r2 = self._inputs(t, q, dq, yd)
+        u1, u2, w, e1dd, e1ddd = self._raw(t, q, dq, xi, r1, r2)
+        return LawOutput(u1, u2, w, q[0] - r1[0], dq[0] - r1[1], e1dd, e1ddd,
+                         q[1] - r2[0], dq[1] - r2[1])
+
+    def _inputs(self, t, q, dq, yd):
+        # plain float lists: the generated math code is several times slower on numpy scalars
         if yd is None:
             r1, r2 = self.reference.jets(t, 4)
         else:
@@ -175,18 +182,21 @@ class FlatnessController:
             q = q.tolist()
         if isinstance(dq, np.ndarray):
             dq = dq.tolist()
+        return q, dq, r1, r2
+
+    def _raw(self, t, q, dq, xi, r1, r2):
         self._check_angles(t, q)
         try:
-            u1, u2, w, e1dd, e1ddd = _g.control_law(q, dq, xi, r1, r2, self._c, self._k)
+            out = _g.control_law(q, dq, xi, r1, r2, self._c, self._k)
         except ZeroDivisionError:  # exactly singular: the u2 coefficient is 0
             raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", 0.0, "w != 0",
                                    "the coefficient of u2 in q1⁽⁴⁾ vanishes") from None
-        if not abs(w) >= self.singular_tol * self._w_scale or not math.isfinite(u2):
+        w = out[2]
+        if not abs(w) >= self._w_min or not math.isfinite(out[1]):
             raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", w,
-                                   f"|w| >= {self.singular_tol * self._w_scale:.3g} N m",
+                                   f"|w| >= {self._w_min:.3g} N m",
                                    "the coefficient of u2 in q1⁽⁴⁾ vanishes")
-        return LawOutput(u1, u2, w, q[0] - r1[0], dq[0] - r1[1], e1dd, e1ddd,
-                         q[1] - r2[0], dq[1] - r2[1])
+        return out
 
     def _check_angles(self, t, q):
         c2, c3 = math.cos(q[1]), math.cos(q[2])
@@ -223,10 +233,11 @@ class FlatnessController:
             if not (self.anti_windup and self._hold):
                 self.xi[0] += dt * self._e_prev[0]
                 self.xi[1] += dt * self._e_prev[1]
-        out = self.law(t, q, dq, self.xi, yd)
-        F_b, F_f, V_b, V_f, sat = self.saturate(out.u1, out.u2)
+        q, dq, r1, r2 = self._inputs(t, q, dq, yd)
+        u1, u2 = self._raw(t, q, dq, self.xi, r1, r2)[:2]
+        F_b, F_f, V_b, V_f, sat = self.saturate(u1, u2)
         self._t_prev = t
-        self._e_prev = (out.e1, out.e2)
+        self._e_prev = (q[0] - r1[0], q[1] - r2[0])
         self._hold = sat
         self.saturated = sat
         self.last_voltages = (V_b, V_f)
