@@ -94,3 +94,17 @@ def test_runtime_does_not_import_sympy():
             "print('sympy' in sys.modules)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_fast_law_with_hoisted_constants_equals_plain_law():
+    from heli_lib.control.controller import Gains
+    from heli_lib.generated import controller_math as g
+    c = Coefficients.from_parameters(heli_lib.Parameters.default()).as_tuple()
+    k = Gains.default().as_tuple()
+    kc = g.control_constants(c, k)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        x = rng.uniform(-0.5, 0.5, 18).tolist()
+        args = (x[0:3], x[3:6], x[6:8], x[8:13], x[13:18])
+        np.testing.assert_allclose(g.control_law_fast(*args, kc), g.control_law(*args, c, k),
+                                   rtol=1e-11, atol=1e-13)

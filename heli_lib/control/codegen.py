@@ -17,7 +17,7 @@ from . import symbolic_controller as SC
 from . import symbolic_flat as SF
 from .jets import gain_symbols, integrator_symbols, reference_jets
 
-__all__ = ["generate", "function_exprs", "CONTROL_OUTPUTS", "FLAT_OUTPUTS"]
+__all__ = ["generate", "function_exprs", "hoist_constants", "CONTROL_OUTPUTS", "FLAT_OUTPUTS"]
 
 CONTROL_OUTPUTS = ("u1", "u2", "w", "e1dd", "e1ddd")
 FLAT_OUTPUTS = ("dq3", "ddq3", "u1", "u2", "dR_dq3")
@@ -81,10 +81,59 @@ def function_exprs() -> dict[str, tuple[tuple[str, ...], list, str]]:
     }
 
 
+def hoist_constants(exprs: list, constants: set) -> tuple[list, list, list]:
+    """Split ``exprs`` into per-rig constants and the rest.
+
+    Common subexpressions that depend on ``constants`` only (1/a_x, d22 k21, k21 - k22², ...)
+    are computed once per rig instead of at every sample. Returns ``(names, values, rest)``:
+    symbols of the hoisted constants (including the raw constants still used), their
+    expressions in ``constants``, and ``exprs`` rewritten in those symbols.
+
+    >>> a, b, x = sp.symbols("a b x")
+    >>> hoist_constants([x / (a * b) + 1 / (a * b)], {a, b})
+    ([kc0], [1/(a*b)], [kc0*x + kc0])
+    """
+    repl, red = sp.cse(exprs, symbols=sp.numbered_symbols("_h"))
+    hoisted, known, rest_repl = {}, set(constants), []
+    for sym, e in repl:
+        if e.free_symbols <= known:
+            hoisted[sym] = e
+            known.add(sym)
+        else:
+            rest_repl.append((sym, e))
+    for sym, e in reversed(rest_repl):
+        red = [r.xreplace({sym: e}) for r in red]
+    names = [sp.Symbol(f"kc{i}", real=True) for i in range(len(hoisted))]
+    ren = dict(zip(hoisted, names))
+    values = []
+    for sym, e in hoisted.items():  # expand earlier hoisted symbols into constants
+        for prev, pe in hoisted.items():
+            if prev == sym:
+                break
+            e = e.xreplace({prev: pe})
+        values.append(e)
+    rest = [r.xreplace(ren) for r in red]
+    used = sorted({s for r in rest for s in r.free_symbols} & set(constants), key=str)
+    return names + used, values + used, rest
+
+
+def _fast_control(kind: str) -> list[str]:
+    args = _args()
+    an, exprs, doc = function_exprs()["control_law"]
+    consts = set(args["c"][1]) | set(args["k"][1])
+    names, values, rest = hoist_constants(exprs, consts)
+    head = function_source("control_constants", [args["c"], args["k"]], values,
+                           "Per-rig constants kc of control_law_fast from c and k; compute once.", kind)
+    body = function_source("control_law_fast", [args[a] for a in an[:5]] + [("kc", names)], rest,
+                           doc + " Same as control_law with kc = control_constants(c, k).", kind)
+    return [head, body]
+
+
 def _module(kind: str) -> str:
     args = _args()
     funcs = [function_source(name, [args[a] for a in an], exprs, doc, kind)
              for name, (an, exprs, doc) in function_exprs().items()]
+    funcs += _fast_control(kind)
     doc = (f"Flatness-based controller and flat parametrization of (27) ({kind}).\n\n"
            "c = coefficients(p) (p in PARAM_NAMES order); r1, r2 are the jets (y, y', ..., y⁽⁴⁾);\n"
            "k = (k10, ..., k14, k20, k21, k22); xi = (e1I, e2I).")

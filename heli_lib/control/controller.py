@@ -147,6 +147,7 @@ class FlatnessController:
         self.singular_tol = float(singular_tol)
         self._c = self.coefficients.as_tuple()
         self._k = self.gains.as_tuple()
+        self._kc = tuple(float(v) for v in _g.control_constants(self._c, self._k))
         self.K_f = float(params.actuator.K_f)
         self.v_max = float(params.actuator.v_max)
         self._w_min = self.singular_tol * abs(self.coefficients.a_x * self.coefficients.hover_thrust())
@@ -187,7 +188,7 @@ class FlatnessController:
     def _raw(self, t, q, dq, xi, r1, r2):
         self._check_angles(t, q)
         try:
-            out = _g.control_law(q, dq, xi, r1, r2, self._c, self._k)
+            out = _g.control_law_fast(q, dq, xi, r1, r2, self._kc)
         except ZeroDivisionError:  # exactly singular: the u2 coefficient is 0
             raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", 0.0, "w != 0",
                                    "the coefficient of u2 in q1⁽⁴⁾ vanishes") from None

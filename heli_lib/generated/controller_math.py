@@ -162,3 +162,65 @@ def flat_state(q3, r1, r2, c):
     _c36 = _c10*_c17 - _c11*_c17*a3 + _c11*_c6*a3 - _c17*_c4*a2 + _c2*_c33 + _c20*_c33 - _c6*_c9*a3 + _c7*a2
     _c37 = -_c13*_c14*r1_4 - _c13*_c22*r2_2 + _c24*(_c13*(_c29 + _c30*_c5 - _c36*r2_1) + _c28*(_c0*_c3*_c8*a2 - _c32 - _c35 + _c4*d11*r1_2)) + _c25*_c26*r2_4 + _c28*_c29 + r2_1*(_c13*(-_c18*_c30 - r2_1*(-2*_c17*_c31 - 4*_c25*_c8*a2 + 2*_c32 + _c35)) - _c28*_c36) + r2_3*(-_c18*_c26*r2_1 + _c23*_c27*_c3*_c4*d22)
     return [_c24, _c37, (-_c19 - _c2 - _c34 + _c8*a2)/(_c4*a_x), (_c21*_c3 + _c37*d33)/a_y, _c12]
+
+
+def control_constants(c, k):
+    '''Per-rig constants kc of control_law_fast from c and k; compute once.'''
+    a1, a2, a3, d11, d22, d33, a_x, a_y = c
+    k10, k11, k12, k13, k14, k20, k21, k22 = k
+    _c0 = 1/d33
+    return [1/a_x, 1/d11, _c0, _c0*a_y, k20 - k21*k22, k21 - k22**2, a1, a2, a3, a_x, d22, k10, k11, k12, k13, k14, k20, k21, k22]
+
+
+def control_law_fast(q, dq, xi, r1, r2, kc):
+    '''(u1, u2, w, e1dd, e1ddd) of the controller (29), (32): w = a_x u1 + a3 s2 s3^2, e1dd, e1ddd = 2nd, 3rd derivative of e1. Same as control_law with kc = control_constants(c, k).'''
+    q1, q2, q3 = q
+    dq1, dq2, dq3 = dq
+    e1I, e2I = xi
+    r1_0, r1_1, r1_2, r1_3, r1_4 = r1
+    r2_0, r2_1, r2_2, r2_3, r2_4 = r2
+    kc0, kc1, kc2, kc3, kc4, kc5, a1, a2, a3, a_x, d22, k10, k11, k12, k13, k14, k20, k21, k22 = kc
+    _c0 = cos(q3)
+    _c1 = 1/_c0
+    _c2 = q2 - r2_0
+    _c3 = -_c2*k21 - e2I*k20 - k22*(dq2 - r2_1) + r2_2
+    _c4 = cos(q2)
+    _c5 = sin(q2)
+    _c6 = _c0*a3
+    _c7 = _c4*a1 + _c5*_c6 - _c5*a2
+    _c8 = -_c3*d22 - _c7
+    _c9 = _c1*_c8
+    _c10 = _c9*kc0
+    _c11 = _c8*kc1
+    _c12 = _c11*_c4
+    _c13 = sin(q3)
+    _c14 = _c5*a3
+    _c15 = _c14*kc0
+    _c16 = _c0**(-2)
+    _c17 = _c13*kc0
+    _c18 = _c16*_c17
+    _c19 = _c1*_c13*_c15 + _c18*_c8
+    _c20 = _c13*kc1
+    _c21 = _c20*_c4
+    _c22 = _c13*kc2
+    _c23 = _c21*_c9
+    _c24 = -_c23 - r1_2
+    _c25 = _c20*_c5
+    _c26 = _c0*kc1
+    _c27 = _c1*kc0
+    _c28 = -_c4*_c6 + _c4*a2 + _c5*a1
+    _c29 = _c28*dq2
+    _c30 = _c2*k20
+    _c31 = -_c3*k22 - _c30 - dq2*k21 + k21*r2_1 + k22*r2_2 + r2_3
+    _c32 = _c27*d22
+    _c33 = _c19*dq3 + _c27*_c29 - _c31*_c32
+    _c34 = _c11*_c5
+    _c35 = _c33*a_x
+    _c36 = _c35*_c4
+    _c37 = _c1*_c13*_c5*_c8*dq2*kc1 - _c12*dq3 - _c20*_c36 - r1_3
+    _c38 = _c18*_c31*d22
+    _c39 = _c4*a3
+    _c40 = _c1*_c17*_c39
+    _c41 = _c13**2
+    _c42 = 2*_c41
+    return [_c10, (-_c11*_c22*_c4**2*a3 + _c13*_c4*a_x*kc1*(_c1*_c28*_c3*kc0 - _c19*_c22*_c39 - _c32*(-_c3*kc5 + _c30*k22 - dq2*kc4 + kc4*r2_1 + kc5*r2_2 + r2_4) - _c38*dq3 + dq2*(_c27*_c7*dq2 + dq3*(_c18*_c28 + _c40)) + dq3*(_c18*_c29 - _c38 + _c40*dq2 + dq3*(_c10 + _c15*_c16*_c42 + _c15 + _c42*_c8*kc0/_c0**3))) - _c24*k13 - _c25*_c3*_c9 - _c33*(_c25*a_x*dq2 - _c26*_c4*a_x*dq3) - _c37*k14 - dq2*(_c23*dq2 + _c25*_c35 + _c34*dq3) - dq3*(_c23*dq3 - _c26*_c36 + _c34*dq2) - e1I*k10 - k11*(q1 - r1_0) - k12*(dq1 - r1_1) + r1_4)/(-_c12*kc3 - _c19*_c21*a_x*kc3), _c14*_c41 + _c9, _c24, _c37]
