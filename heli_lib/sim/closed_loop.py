@@ -33,7 +33,7 @@ import numpy as np
 from .plant import Plant
 from .sensors import Encoders
 
-__all__ = ["SimResult", "simulate", "FiniteDifference", "EXTRA_COLUMNS"]
+__all__ = ["SimResult", "simulate", "FiniteDifference", "EXTRA_COLUMNS", "scalar_filter"]
 
 EXTRA_COLUMNS = ("q1_meas", "q2_meas", "q3_meas", "dq1_est", "dq2_est", "dq3_est")
 
@@ -113,6 +113,27 @@ class SimResult:
         return cols
 
 
+def scalar_filter(est):
+    """The per-sample update of a :class:`heli_lib.control.estimator.VelocityEstimator` on
+    plain floats: same discrete filter (its matrices ``Ad, Bd, Cd, Dd``), same state, no
+    numpy call per sample. Returns ``update(q_meas) -> [dq1, dq2, dq3]``; it advances the
+    estimator's own state ``est.x``, which it reads at the first call.
+    """
+    (a11, a12), (a21, a22) = (map(float, r) for r in est.Ad)
+    b1, b2 = map(float, est.Bd)
+    c21, c22 = map(float, est.Cd[1])
+    d2 = float(est.Dd[1])
+    x = [[float(v) for v in est.x[0]], [float(v) for v in est.x[1]]]
+
+    def update(q):
+        x1, x2 = x
+        dq = [c21 * x1[j] + c22 * x2[j] + d2 * q[j] for j in range(3)]
+        x[0] = [a11 * x1[j] + a12 * x2[j] + b1 * q[j] for j in range(3)]
+        x[1] = [a21 * x1[j] + a22 * x2[j] + b2 * q[j] for j in range(3)]
+        return dq
+    return update
+
+
 def _estimator_fn(estimator, q0, Ts):
     """A callable ``q_meas -> dq_est`` from whatever estimator object was given."""
     if estimator is None:
@@ -122,13 +143,34 @@ def _estimator_fn(estimator, q0, Ts):
             estimator.reset(q0)
         except TypeError:
             estimator.reset()
+    if all(hasattr(estimator, a) for a in ("Ad", "Bd", "Cd", "Dd", "x")) and \
+            getattr(estimator, "n", 3) == 3:
+        return scalar_filter(estimator)
     for name in ("update", "step", "estimate"):
         fn = getattr(estimator, name, None)
         if callable(fn):
-            return fn
-    if callable(estimator):
-        return estimator
-    raise TypeError(f"estimator {estimator!r} has no update(q) method")
+            break
+    else:
+        if not callable(estimator):
+            raise TypeError(f"estimator {estimator!r} has no update(q) method")
+        fn = estimator
+
+    def update(q):
+        out = fn(q)
+        if isinstance(out, tuple) and len(out) == 2:   # (filtered angles, rates)
+            out = out[1]
+        return [float(x) for x in out]
+    return update
+
+
+def _accepts_yd(step) -> bool:
+    """Whether a controller's step takes precomputed reference jets as ``yd``."""
+    import inspect
+
+    try:
+        return "yd" in inspect.signature(step).parameters
+    except (TypeError, ValueError):
+        return False
 
 
 def simulate(plant: Plant, controller, reference=None, duration: float | None = None,
@@ -187,16 +229,22 @@ def simulate(plant: Plant, controller, reference=None, duration: float | None = 
         controller.reset()
     step = controller.step if hasattr(controller, "step") else controller
     t_arr = np.arange(n) * Ts
+    yd_all = None
     if reference is not None:
-        q_ref = np.asarray(reference.evaluate_array(t_arr, 0))[:, 0, :]
+        # the whole reference at once (vectorised): values for the log, and the jets for a
+        # controller that accepts them precomputed (``step(t, q, dq, yd=...)``)
+        yd_all = np.asarray(reference.evaluate_array(t_arr, 4))
+        q_ref = yd_all[:, 0, :]
     else:
         q_ref = np.zeros((2, n))
+    takes_yd = yd_all is not None and _accepts_yd(step)
     est = None if exact_state else _estimator_fn(estimator, list(q0), Ts)
     K_f = plant.K_f
     if volts is None:
         def volts(F):
             return F[0] / K_f, F[1] / K_f
-    out = np.empty((n, 19))
+    rows = []
+    keep = rows.append
     measure = encoders.measure_scalar
     advance, saturate = plant.advance, plant.saturate
     bar = None
@@ -215,11 +263,17 @@ def simulate(plant: Plant, controller, reference=None, duration: float | None = 
         else:
             dqc = est(qm)
             qc = qm
-        F = step(t, qc, dqc)
+        if takes_yd:
+            yd = yd_all[:, :, k].tolist()
+            F = step(t, qc, dqc, yd)
+            r1, r2 = yd[0][0], yd[1][0]
+        else:
+            F = step(t, qc, dqc)
+            r1, r2 = float(q_ref[0, k]), float(q_ref[1, k])
         Vb, Vf = saturate(volts(F))
-        row = (t, q[0], q[1], q[2], v[0], v[1], v[2], q_ref[0, k], q_ref[1, k],
+        row = (t, q[0], q[1], q[2], v[0], v[1], v[2], r1, r2,
                F[0], F[1], Vb, Vf, qm[0], qm[1], qm[2], dqc[0], dqc[1], dqc[2])
-        out[k] = row
+        keep(row)
         if write is not None:
             write(row)
         advance((Vb, Vf), Ts, n_sub)
@@ -227,7 +281,7 @@ def simulate(plant: Plant, controller, reference=None, duration: float | None = 
             bar.update(chunk * Ts)
     if bar is not None:
         bar.close()
-    o = out.T
+    o = np.array(rows, dtype=float).reshape(n, 19).T
     return SimResult(t=o[0], q=o[1:4], dq=o[4:7], q_ref=o[7:9], F=o[9:11], V=o[11:13],
                      q_meas=o[13:16], dq_est=o[16:19],
                      meta={"plant": plant.name, "Ts": Ts, "n_sub": n_sub,

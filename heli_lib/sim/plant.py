@@ -237,7 +237,6 @@ class Plant:
                 t0 = terms(q0, v0)
                 self.n_evals += 1
             stuck, dirs = self.stuck, self.dirs
-            f0 = None
             if fr.active and (stop or free or stuck[0] or stuck[1] or stuck[2]
                               or v0[0] * dirs[0] <= 0.0 or v0[1] * dirs[1] <= 0.0
                               or v0[2] * dirs[2] <= 0.0):
@@ -248,12 +247,10 @@ class Plant:
                     t0 = terms(q0, v0)
                     self.n_evals += 1
                 self.stuck, self.dirs = stuck, dirs
-                if stuck[0] or stuck[1] or stuck[2]:
-                    f0 = fr.accel(self._D9(t0), self._rhs(t0, Fb, Ff), v0, stuck, dirs)[1]
             acc = self._accel_from_terms(Fb, Ff, stuck, dirs)
             q1, v1, t1 = rk(acc, q0, v0, t0, left)
             theta, stop, free = (None, (), ()) if not fr.active else \
-                self._event(Fb, Ff, v0, v1, t1, f0, stuck, dirs)
+                self._event(Fb, Ff, v0, v1, t0, t1, stuck, dirs)
             if theta is not None and theta * left > 1e-12:
                 hp = theta * left
                 q1, v1, t1 = rk(acc, q0, v0, t0, hp)
@@ -265,8 +262,11 @@ class Plant:
             if left <= 0.0:
                 return
 
-    def _event(self, Fb, Ff, v0, v1, t1, f0, stuck, dirs):
-        """Earliest stop or breakaway within the step: (fraction, stop, free) or Nones."""
+    def _event(self, Fb, Ff, v0, v1, t0, t1, stuck, dirs):
+        """Earliest stop or breakaway within the step: (fraction, stop, free) or Nones.
+
+        ``t0``, ``t1`` are the model terms at the start and the end of the step.
+        """
         fr = self.friction
         best, stop, free = None, (), ()
         for i in range(3):
@@ -274,10 +274,13 @@ class Plant:
                 th = v0[i] / (v0[i] - v1[i])
                 if best is None or th < best:
                     best, stop, free = th, (i,), ()
-        if f0 is not None:
+        if stuck[0] or stuck[1] or stuck[2]:
             f1 = fr.accel(self._D9(t1), self._rhs(t1, Fb, Ff), v1, stuck, dirs)[1]
+            f0 = None
             for i in range(3):
                 if stuck[i] and abs(f1[i]) > fr.static[i]:
+                    if f0 is None:  # holding torques at the start, only when needed
+                        f0 = fr.accel(self._D9(t0), self._rhs(t0, Fb, Ff), v0, stuck, dirs)[1]
                     a0, a1 = abs(f0[i]), abs(f1[i])
                     th = (fr.static[i] - a0) / (a1 - a0) if a1 > a0 else 0.0
                     if best is None or th < best:

@@ -1,0 +1,163 @@
+"""The paper's manoeuvres as ready simulations: plant, controller, encoders, estimator, log.
+
+Both presets start in steady hover at q = 0: the plant at rest (all joints stuck), the
+controller's integrators at zero and the reference at rest, so the first command is the
+hover thrust that balances gravity (``u1 = F_b + F_f``, equal motors).
+
+- ``travel``: the paper's Fig. 3, travel 0 to 360° at constant elevation (70 s).
+- ``elevation``: the paper's Fig. 4, elevation up by 15° and back, travel held (70 s).
+
+Examples
+--------
+>>> scn = make_scenario("elevation", plant="simplified")
+>>> res = scn.run(duration=0.2)
+>>> res.t.size, scn.plant.name
+(200, 'simplified')
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .closed_loop import EXTRA_COLUMNS, SimResult, simulate
+from .plant import Plant, make_plant
+from .sensors import Encoders
+
+__all__ = ["SCENARIOS", "Scenario", "make_scenario", "reference_for", "run_scenario"]
+
+SCENARIOS = ("travel", "elevation")
+
+
+def reference_for(name: str):
+    """The preset reference of a scenario (``heli_lib.control.reference``)."""
+    from ..control.reference import elevation_preset, travel_preset
+
+    presets = {"travel": travel_preset, "elevation": elevation_preset}
+    if name not in presets:
+        raise ValueError(f"unknown scenario {name!r}: expected one of {', '.join(SCENARIOS)}")
+    return presets[name]()
+
+
+@dataclass
+class Scenario:
+    """Everything one simulated run needs; :meth:`run` runs it."""
+
+    name: str
+    params: Any
+    plant: Plant
+    controller: Any
+    reference: Any
+    encoders: Encoders
+    estimator: Any
+    Ts: float = 1e-3
+    settings: dict = field(default_factory=dict)
+
+    def meta(self) -> dict:
+        """Sidecar content: what was simulated, with which parameters, gains and trajectory."""
+        from ..runlog import params_meta
+
+        ctl = self.controller
+        gains = ctl.gains.to_dict() if hasattr(getattr(ctl, "gains", None), "to_dict") else None
+        return {
+            "kind": "simulation",
+            "scenario": self.name,
+            "plant": self.plant.name,
+            "parameters": params_meta(self.params),
+            "gains": gains,
+            "trajectory": self.reference.to_dict(),
+            "controller": ctl.to_dict() if hasattr(ctl, "to_dict") else repr(ctl),
+            "sample_time": self.Ts,
+            "integrator": {"method": self.plant.method, "steps_per_sample": 1},
+            "friction": self.plant.friction.active,
+            "encoders": {"counts_per_rev": self.encoders.counts_per_rev.tolist(),
+                         "noise_counts": self.encoders.noise_counts},
+            "estimator": {"type": type(self.estimator).__name__,
+                          "cutoff_hz": getattr(self.estimator, "cutoff_hz", None),
+                          "damping": getattr(self.estimator, "damping", None)},
+        } | self.settings
+
+    def run(self, duration: float | None = None, log_path: str | Path | None = None,
+            progress: bool = False, exact_state: bool = False) -> SimResult:
+        """Simulate from steady hover; with ``log_path`` write the run log as it goes."""
+        log = None
+        if log_path is not None:
+            from ..runlog import RunLog
+
+            log = RunLog(log_path, extra_columns=EXTRA_COLUMNS,
+                         meta=self.meta() | {"duration": duration or self.reference.duration})
+        try:
+            res = simulate(self.plant, self.controller, self.reference, duration=duration,
+                           Ts=self.Ts, encoders=self.encoders, estimator=self.estimator,
+                           exact_state=exact_state, log=log, progress=progress)
+        except BaseException as exc:
+            if log is not None:
+                log.close("failed", error=f"{type(exc).__name__}: {exc}")
+            raise
+        e_travel, e_elev = res.max_errors_deg()
+        res.meta.update(scenario=self.name, max_error_deg={"travel": e_travel,
+                                                            "elevation": e_elev})
+        if log is not None:
+            log.close("complete", max_error_deg=res.meta["max_error_deg"])
+        return res
+
+
+def make_scenario(name: str, plant: str = "full", params=None, friction: bool | None = None,
+                  noise_counts: float = 0.0, seed: int = 0, method: str = "bs3", gains=None,
+                  cutoff_hz: float = 10.0, Ts: float = 1e-3) -> Scenario:
+    """Build a scenario.
+
+    Parameters
+    ----------
+    name : {"travel", "elevation"}
+    plant : {"full", "simplified"}
+        The full plant has stick-slip friction unless ``friction=False``; the simplified
+        plant has none unless ``friction=True``.
+    params : Parameters, optional
+        Default ``Parameters.default()``.
+    noise_counts, seed : float, int
+        Encoder noise (counts, before rounding) and its seed.
+    method : {"bs3", "rk4"}
+        The plant's integrator.
+    gains : heli_lib.control.controller.Gains, optional
+    cutoff_hz : float
+        Cut-off of the velocity estimator.
+    """
+    from .. import Parameters
+    from ..control.controller import FlatnessController
+    from ..control.estimator import VelocityEstimator
+
+    params = Parameters.default() if params is None else params
+    ref = reference_for(name)
+    pl = make_plant(plant, params, friction, method=method)
+    ctl = FlatnessController(params, ref, gains)
+    enc = Encoders(noise_counts=noise_counts, seed=seed)
+    est = VelocityEstimator(Ts, cutoff_hz=cutoff_hz)
+    return Scenario(name, params, pl, ctl, ref, enc, est, Ts)
+
+
+def run_scenario(name: str, out: str | Path | None = None, plant: str = "full",
+                 duration: float | None = None, plot: bool = True, progress: bool = False,
+                 **kw) -> tuple[SimResult, dict[str, Path]]:
+    """Make and run a scenario; with ``out`` (a CSV path) write the log, sidecar and PNG.
+
+    Returns the result and the written files (``csv``, ``json``, ``png``).
+    """
+    scn = make_scenario(name, plant=plant, **kw)
+    if duration is not None and not (duration > 0 and math.isfinite(duration)):
+        raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
+    res = scn.run(duration=duration, log_path=out, progress=progress)
+    files: dict[str, Path] = {}
+    if out is not None:
+        from ..runlog import sidecar_path
+
+        out = Path(out)
+        files = {"csv": out, "json": sidecar_path(out)}
+        if plot:
+            from ..plots import plot_run
+
+            png = out.with_suffix(".png")
+            plot_run(out, png)
+            files["png"] = png
+    return res, files
