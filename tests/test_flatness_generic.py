@@ -157,6 +157,32 @@ def test_cart_pole_is_not_configuration_flat_with_hand_derived_minor():
     assert _zero(rep.V[:, 1].norm())  # ∇_{∂x}ζ = 0
 
 
+def test_rank_n_minus_1_but_19_fails_is_not_flat():
+    # A free particle pushed along q2 only: V = span{d/dq1}, eta = d/dq2, y = q1, but
+    # q1'' = 0 does not involve q2, so the unactuated equation cannot determine z = q2.
+    p1, p2 = sp.symbols("p1 p2")
+    rep = flatness.analyze(sp.eye(2), sp.Matrix([[0, 1]]), [p1, p2], U=0)
+    assert rep.rank == 1 and list(rep.eta) == [0, 1] and list(rep.flat_outputs) == [p1]
+    assert rep.regularity.holds is False and rep.configuration_flat is False
+    undecided = flatness.analyze(sp.eye(2), sp.Matrix([[0, 1]]), [p1, p2])  # no U
+    assert undecided.configuration_flat is None
+    assert any("no potential" in nt for nt in undecided.notes)
+
+
+def test_rank_below_n_minus_1_is_reported_undecided():
+    p = sp.symbols("p1:4")
+    rep = flatness.analyze(sp.eye(3), sp.Matrix([[0, 1, 0], [0, 0, 1]]), p)
+    assert rep.rank == 1 and rep.configuration_flat is None and rep.eta is None
+    assert any("not unique" in nt for nt in rep.notes)
+
+
+def test_latex_of_a_flat_and_a_non_flat_system():
+    flat = flatness.analyze(*pvtol()).latex()
+    assert r"\partial_{\theta}" in flat and "y &=" in flat and r"L_\eta" in flat
+    nonflat = flatness.analyze(*cart_pole()).latex(minor_expression=True)
+    assert r"\det[\zeta, \nabla_{\partial_{\theta}}\zeta] &=" in nonflat
+
+
 # --------------------------------------------------------------------------- symbolic vs numeric
 @pytest.mark.parametrize("system", [pvtol, crane, acrobot, cart_pole])
 def test_symbolic_V_agrees_with_finite_differences_at_random_points(system):

@@ -188,12 +188,19 @@ def analyze(D, P, q: Sequence[sp.Symbol], U=None, *, seed: int = 0) -> FlatnessR
         return rep
     rep.flat_outputs = sp.Matrix(outs)
     rep.complement = q[k]
-    rep.regularity = check_regularity(D, q, zeta, rep.eta, list(rep.flat_outputs), k, U,
-                                      G1=G1, seed=rng.randint(0, 10**6), algebra=A)
+    try:
+        rep.regularity = check_regularity(D, q, zeta, rep.eta, list(rep.flat_outputs), k, U,
+                                          G1=G1, seed=rng.randint(0, 10**6), algebra=A)
+    except FlatnessError as exc:
+        notes.append(f"regularity (19) not checked: {exc}")
+        return rep
     rep.configuration_flat = rep.regularity.holds
     if U is None:
         notes.append("no potential U given: (19) was checked without the gravity term")
         if not rep.regularity.holds:
             rep.configuration_flat = None  # the gravity term might still depend on z
+    elif not rep.regularity.holds:
+        notes.append("η is unique up to scale, so every candidate y is a function of these "
+                     "outputs: none satisfies (19)")
     return rep
 

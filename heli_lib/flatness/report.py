@@ -6,7 +6,7 @@ from functools import cached_property
 
 import sympy as sp
 
-from .connection import solve_metric
+from .connection import christoffel_first_kind, solve_metric
 from .rank import RankResult
 from .regularity import RegularityResult
 from .trigpoly import RationalPoint, TrigAlgebra
@@ -149,24 +149,32 @@ class FlatnessReport:
         lines += [f"  note: {nt}" for nt in self.notes]
         return "\n".join(lines)
 
-    def latex(self) -> str:
-        """LaTeX (amsmath) summary for the book."""
+    @cached_property
+    def christoffel(self) -> list:
+        """Christoffel symbols of the first kind of D, ``[k][i][j] = Γ_kij``."""
+        return christoffel_first_kind(self.D, self.q)
+
+    def latex(self, minor_expression: bool = False) -> str:
+        """LaTeX (amsmath ``align*``) summary for the book.
+
+        ``minor_expression=True`` also prints the proving minor of V as a formula (computed
+        on demand; cheap for a constant metric, slow for a large symbolic one).
+        """
         L = sp.latex
         q = self.q
-        vec = " + ".join(f"\\left({L(c)}\\right)\\partial_{{{L(qi)}}}"
-                         for c, qi in zip(self.annihilator, q) if c != 0)
-        out = [r"\begin{align*}", f"\\zeta &= {vec}, \\\\",
+        out = [r"\begin{align*}", f"\\zeta &= {_field_tex(self.annihilator, q)}, \\\\",
                f"\\operatorname{{rank}} V &= {self.rank} \\quad (n = {self.n})"]
         if self.minor is not None:
             out[-1] += r", \\"
-            out.append(f"\\det[{', '.join(_label_tex(c) for c in self.minor.columns)}]"
-                       f"&\\ne 0 \\quad\\text{{(value {L(self.minor.value)} at a rational "
-                       "point)}")
+            det = f"\\det[{', '.join(_label_tex(c) for c in self.minor.columns)}]"
+            if minor_expression:
+                out.append(f"{det} &= {L(self.minor.expression())} \\ne 0")
+            else:
+                out.append(f"{det} &\\ne 0 \\quad\\text{{(value {L(self.minor.value)} at a "
+                           "rational point)}")
         if self.eta is not None:
-            ev = " + ".join(f"\\left({L(c)}\\right)\\partial_{{{L(qi)}}}"
-                            for c, qi in zip(self.eta, q) if c != 0)
             out[-1] += r", \\"
-            out.append(f"\\eta &= {ev}")
+            out.append(f"\\eta &= {_field_tex(self.eta, q)}")
         if self.flat_outputs is not None:
             out[-1] += r", \\"
             out.append("y &= \\left(" + ", ".join(L(y) for y in self.flat_outputs)
@@ -177,6 +185,27 @@ class FlatnessReport:
                        f"{L(self.regularity.derivative)} \\ne 0")
         out.append(r"\end{align*}")
         return "\n".join(out)
+
+
+def _field_tex(components, q) -> str:
+    """c1 ∂_{q1} + ... with unit coefficients dropped."""
+    terms = []
+    for c, qi in zip(components, q):
+        d = f"\\partial_{{{sp.latex(qi)}}}"
+        if c == 0:
+            continue
+        if c == 1:
+            terms.append(("+", d))
+        elif c == -1:
+            terms.append(("-", d))
+        elif sp.sympify(c).could_extract_minus_sign():
+            terms.append(("-", f"\\left({sp.latex(-c)}\\right){d}"))
+        else:
+            terms.append(("+", f"\\left({sp.latex(c)}\\right){d}"))
+    if not terms:
+        return "0"
+    text = ("-" if terms[0][0] == "-" else "") + terms[0][1]
+    return text + "".join(f" {sgn} {t}" for sgn, t in terms[1:])
 
 
 def _label_tex(label: str) -> str:

@@ -164,7 +164,8 @@ class TrigAlgebra:
             display[sp.sin(qi)] = values[si]
             display[sp.cos(qi)] = values[ci]
         for sym in sorted(set(symbols) - set(self.s) - set(self.c), key=str):
-            values[sym] = rat()
+            # any point proves non-vanishing; respect declared signs for readable proofs
+            values[sym] = abs(rat()) if (sym.is_positive or sym.is_nonnegative) else rat()
             display[sym] = values[sym]
         return RationalPoint(values, display)
 
