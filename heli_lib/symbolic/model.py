@@ -250,16 +250,25 @@ def christoffel_first_kind() -> tuple[tuple[tuple[sp.Expr, ...], ...], ...]:
 def christoffel_symbols() -> tuple[tuple[tuple[sp.Expr, ...], ...], ...]:
     """Christoffel symbols of the second kind Γ^i_jk = g^il Γ_ljk (eq. 4), indexed [i][j][k].
 
-    With every inertia a symbol the entries are rational functions; they share the
-    denominator det D, kept as one factor (adjugate over determinant) rather than expanded.
+    With every inertia a symbol the entries are rational functions of considerable size.
+    They are returned *unexpanded*, as (adjugate row · Γ_ljk) / det D with the 3x3 cofactors
+    written out: expanding them costs minutes and gains nothing for evaluation. Use
+    :func:`reduce` on an entry (after substituting numbers for some parameters) when a
+    canonical form is wanted.
     """
     D = mass_matrix()
-    adj = D.adjugate().applyfunc(sp.expand)
-    det = sp.expand(D.det(method="berkowitz"))
+
+    def cof(i, j):
+        r = [x for x in range(3) if x != i]
+        c = [x for x in range(3) if x != j]
+        return (-1) ** (i + j) * (D[r[0], c[0]] * D[r[1], c[1]] - D[r[0], c[1]] * D[r[1], c[0]])
+
+    adj = [[cof(j, i) for j in range(3)] for i in range(3)]  # adjugate = cofactor matrix transposed
+    det = sum(D[0, j] * cof(0, j) for j in range(3))
     G1 = christoffel_first_kind()
     n = 3
     return tuple(
-        tuple(tuple(sp.expand(sum(adj[i, l] * G1[l][j][k] for l in range(n))) / det
+        tuple(tuple(sum(adj[i][l] * G1[l][j][k] for l in range(n)) / det
                     for k in range(n)) for j in range(n))
         for i in range(n)
     )
