@@ -154,3 +154,10 @@ def test_reports_render_for_the_book():
     assert "configuration flat" in str(flat) and "q1, q2" in str(flat)
     assert "not configuration flat" in str(nonflat) and "proving minor" in str(nonflat)
     assert r"\eta" in flat.latex() and r"\det[" in nonflat.latex()
+
+
+def test_upper_bound_with_all_minors_agrees_with_the_bordering_minors():
+    V = case(True, False).V_lowered
+    full = flatness.generic_rank(V, q, bordering=False)
+    assert full.rank == 2 and full.vanishing_minors == 4  # all 3x3 minors of a 3x4 matrix
+    assert flatness.generic_rank(V, q).vanishing_minors == 2

@@ -103,7 +103,7 @@ def _sample(A, Mp, rng, tries=20, extra=()):
 
 def generic_rank(M, symbols: Sequence[sp.Symbol], *, seed: int = 0, points: int = 3,
                  algebra: TrigAlgebra | None = None, poly_form: bool = False,
-                 extra_symbols=(), _retry: int = 0) -> RankResult:
+                 extra_symbols=(), bordering: bool = True, _retry: int = 0) -> RankResult:
     """Generic rank of ``M`` over the functions of ``symbols`` and all other parameters.
 
     Parameters
@@ -117,6 +117,9 @@ def generic_rank(M, symbols: Sequence[sp.Symbol], *, seed: int = 0, points: int 
     extra_symbols : iterable of Symbol
         Symbols (poly form) that get values at the points although ``M`` may not contain
         them (so that related quantities can be evaluated at the same point).
+    bordering : bool
+        Upper bound from the minors bordering the nonzero one (default, enough by the
+        bordering-minor theorem) or, if False, from all (r+1)-minors.
     points : int
         Number of random points tried for the lower bound (the maximal rank is kept).
     algebra, poly_form
@@ -166,23 +169,29 @@ def generic_rank(M, symbols: Sequence[sp.Symbol], *, seed: int = 0, points: int 
     if r == min(m, k):
         upper = f"rank cannot exceed min({m}, {k}) = {r}"
         return RankResult(r, rows, cols, value, pt, lower, upper)
-    # Upper bound: every minor bordering (rows, cols) by one more row and column vanishes.
+    # Upper bound: every minor bordering (rows, cols) by one more row and column vanishes
+    # (or, with bordering=False, literally every (r+1)-minor).
+    if bordering:
+        pairs = [(sorted(rows + (i,)), sorted(cols + (j,)))
+                 for i in range(m) if i not in rows for j in range(k) if j not in cols]
+    else:
+        pairs = [(list(rr), list(cc)) for rr in itertools.combinations(range(m), r + 1)
+                 for cc in itertools.combinations(range(k), r + 1)]
     count = 0
-    for i in (i for i in range(m) if i not in rows):
-        for j in (j for j in range(k) if j not in cols):
-            rr, cc = sorted(rows + (i,)), sorted(cols + (j,))
-            det = Mp.extract(rr, cc).det(method="berkowitz")
-            if not A.is_zero_poly(det):
-                # Unlucky points (probability ~0): this minor is a nonzero function, so the
-                # rank is larger than seen; try fresh points rather than guess.
-                if _retry >= 3:
-                    raise FlatnessError(
-                        f"minor rows {rr}, columns {cc} is nonzero symbolically but vanished "
-                        "at every random point tried")
-                return generic_rank(Mp, symbols, seed=seed + 1000, points=points + 3,
-                                    algebra=A, poly_form=True, extra_symbols=extra_symbols,
-                                    _retry=_retry + 1)
-            count += 1
-    upper = (f"all {count} bordering {r+1}x{r+1} minors vanish identically "
+    for rr, cc in pairs:
+        det = Mp.extract(rr, cc).det(method="berkowitz")
+        if not A.is_zero_poly(det):
+            # Unlucky points (probability ~0): this minor is a nonzero function, so the
+            # rank is larger than seen; try fresh points rather than guess.
+            if _retry >= 3:
+                raise FlatnessError(
+                    f"minor rows {rr}, columns {cc} is nonzero symbolically but vanished "
+                    "at every random point tried")
+            return generic_rank(Mp, symbols, seed=seed + 1000, points=points + 3,
+                                algebra=A, poly_form=True, extra_symbols=extra_symbols,
+                                bordering=bordering, _retry=_retry + 1)
+        count += 1
+    kind = "bordering " if bordering else ""
+    upper = (f"all {count} {kind}{r+1}x{r+1} minors vanish identically "
              "(numerators reduced modulo sin^2+cos^2-1)")
     return RankResult(r, rows, cols, value, pt, lower, upper, count)
