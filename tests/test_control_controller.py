@@ -93,3 +93,28 @@ def test_nlsys_form_agrees_with_methods():
     np.testing.assert_allclose(sys.output(t, x, u), ctl.output(t, u[:3], u[3:], x))
     np.testing.assert_allclose(sys.dynamics(t, x, u), ctl.integrator_rates(t, u[:3], u[3:], x))
     np.testing.assert_allclose(sys.dynamics(t, x, u), [0.01, 0.02], rtol=1e-9)
+
+
+def test_batch_controller_equals_scalar_controller_run_by_run():
+    from heli_lib.control.batch import BatchFlatnessController
+    ref = travel_preset()
+    rng = np.random.default_rng(5)
+    n = 6
+    q = rng.uniform(-0.05, 0.05, (3, n))
+    dq = rng.uniform(-0.05, 0.05, (3, n))
+    y = ref.evaluate(19.0)
+    q[0] += y[0, 0]                         # near the reference ...
+    dq[0] += y[0, 1]
+    q[1, 0], dq[1, 0] = 1.0, 2.0            # ... except run 0, which saturates
+    batch = BatchFlatnessController(P, ref, n)
+    scalars = [FlatnessController(P, ref) for _ in range(n)]
+    for t in (19.0, 19.001, 19.002):
+        F = batch.step(t, q, dq)
+        for j, s in enumerate(scalars):
+            np.testing.assert_allclose(F[:, j], s.step(t, q[:, j], dq[:, j]), rtol=1e-11, atol=1e-14)
+            assert batch.saturated[j] == s.saturated
+            np.testing.assert_allclose(batch.xi[:, j], s.xi, rtol=1e-12, atol=1e-18)
+    assert batch.saturated[0] and not batch.saturated[1:].any()
+    q[2, 3] = math.pi / 2
+    with pytest.raises(SingularityError, match="run 3"):
+        batch.step(19.003, q, dq)

@@ -102,3 +102,14 @@ def test_to_dict_roundtrip_is_json():
     for ref in (travel_preset(), elevation_preset()):
         d = json.loads(json.dumps(ref.to_dict()))
         assert Reference.from_dict(d) == ref
+
+
+def test_scalar_fast_path_equals_vectorised():
+    from heli_lib.control.gevrey import step_scalar
+    taus = [-0.5, 0.0, 1e-300, 1e-3, 0.02, 0.3, 0.5, 0.77, 0.999, 1 - 1e-15, 1.0, 2.0]
+    for sigma in (0.6, 1.1, 2.5):
+        vec = step_function(np.array(taus), sigma, order=7)
+        for j, tau in enumerate(taus):
+            s = np.array(step_scalar(tau, sigma, 7))
+            assert np.isfinite(s).all()
+            np.testing.assert_allclose(s, vec[:, j], rtol=1e-12, atol=1e-13 * np.abs(vec[:, j]).max())

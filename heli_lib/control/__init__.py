@@ -1,0 +1,32 @@
+'''Flatness-based tracking control of the 3-DOF helicopter (the paper's Sections 4.3 and 5).
+
+Runtime modules (no SymPy): :mod:`.gevrey` (Gevrey transitions), :mod:`.reference`
+(references and the presets of Figs. 3 and 4), :mod:`.coefficients` (the simplified model
+(27) numerically), :mod:`.flat` (flat parametrization), :mod:`.feasibility`,
+:mod:`.controller` (:class:`FlatnessController`), :mod:`.batch` (N runs at once),
+:mod:`.estimator` (velocity estimation), :mod:`.errors`.
+
+Build-time modules (SymPy): :mod:`.simplified` (derivation of (27)), :mod:`.symbolic_flat`,
+:mod:`.symbolic_controller` ((28)-(32)), :mod:`.jets`, :mod:`.codegen` (writes
+``heli_lib/generated/controller_*.py``). Importing this package loads none of them.
+
+>>> from heli_lib.control import FlatnessController, travel_preset
+>>> travel_preset().duration
+70.0
+'''
+from __future__ import annotations
+
+from .controller import FlatnessController, Gains
+from .errors import (ControlError, InfeasibleReferenceError, ModelStructureError,
+                     NoPitchSolutionError, SingularityError)
+from .estimator import VelocityEstimator
+from .feasibility import check_reference
+from .flat import FlatParametrization
+from .coefficients import Coefficients, SimplifiedModel
+from .gevrey import Transition
+from .reference import Reference, Signal, elevation_preset, travel_preset
+
+__all__ = ["FlatnessController", "Gains", "ControlError", "InfeasibleReferenceError",
+           "ModelStructureError", "NoPitchSolutionError", "SingularityError", "VelocityEstimator",
+           "check_reference", "FlatParametrization", "Coefficients", "SimplifiedModel",
+           "Transition", "Reference", "Signal", "elevation_preset", "travel_preset"]

@@ -77,26 +77,35 @@ def step_scalar(tau: float, sigma: float = 1.1, order: int = 5) -> list[float]:
     if tau <= 0.0 or tau >= 1.0:
         return [0.0 if tau <= 0.0 else 1.0] + [0.0] * order
     w0 = 4.0 * tau * (1.0 - tau)
-    lin0 = 2.0 * (2.0 * tau - 1.0)
-    g0 = lin0 / w0 ** sigma if w0 > 0.0 else math.copysign(math.inf, lin0)
+    lin0 = 4.0 * tau - 2.0
+    ws = w0 ** sigma                 # underflows to 0 within ~1e-300 of the ends
+    g0 = lin0 / ws if ws > 0.0 else math.copysign(math.inf, lin0)
     if not abs(g0) < _G_CUTOFF:
         return [1.0 if g0 > 0 else 0.0] + [0.0] * order
-    w1, w2, a = 4.0 * (1.0 - 2.0 * tau), -4.0, -sigma
-    P = [w0 ** a]
+    # the recurrences of _series_g and _series_tanh, unrolled on floats (w2 = -4)
+    w1, inv = 4.0 - 8.0 * tau, 1.0 / w0
+    pm1 = w0 ** -sigma
+    pm2 = 0.0
+    G = [lin0 * pm1]
     for k in range(1, order + 1):
-        acc = (a - (k - 1)) * w1 * P[k - 1]
-        if k >= 2:
-            acc += (2.0 * a - (k - 2)) * w2 * P[k - 2]
-        P.append(acc / (k * w0))
-    G = [lin0 * P[0]] + [lin0 * P[k] + 4.0 * P[k - 1] for k in range(1, order + 1)]
+        pk = ((-sigma - k + 1) * w1 * pm1 - 4.0 * (-2.0 * sigma - k + 2) * pm2) * inv / k
+        G.append(lin0 * pk + 4.0 * pm1)
+        pm2, pm1 = pm1, pk
     e = math.exp(-2.0 * abs(g0))
     T = [math.tanh(g0)]
-    S = [4.0 * e / (1.0 + e) ** 2]
-    for k in range(1, order + 1):
-        T.append(sum(j * G[j] * S[k - j] for j in range(1, k + 1)) / k)
-        S.append(-sum(T[j] * T[k - j] for j in range(k + 1)))
+    S = [4.0 * e / ((1.0 + e) * (1.0 + e))]
     out = [1.0 / (1.0 + e) if g0 >= 0 else e / (1.0 + e)]
-    out += [0.5 * _FACT[k] * T[k] for k in range(1, order + 1)]
+    for k in range(1, order + 1):
+        acc = 0.0
+        for j in range(1, k + 1):
+            acc += j * G[j] * S[k - j]
+        tk = acc / k
+        T.append(tk)
+        acc = 0.0
+        for j in range(k + 1):
+            acc += T[j] * T[k - j]
+        S.append(-acc)
+        out.append(0.5 * _FACT[k] * tk)
     return out
 
 
