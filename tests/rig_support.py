@@ -52,7 +52,7 @@ class HoverPD:
 
 
 def flatness_run(tmp_path, preset, kind="quanser", duration=None, wrap=None, takeoff_time=6.0,
-                 overrun="log", deadline=None, config=None, **rig_kw):
+                 overrun="log", deadline=None, config=None, clock=None, **rig_kw):
     """Fly ``preset`` (a Reference) on a rig; returns (result, columns, meta, rig).
 
     ``wrap(controller) -> controller`` lets a test inject faults into the controller.
@@ -73,7 +73,8 @@ def flatness_run(tmp_path, preset, kind="quanser", duration=None, wrap=None, tak
         ctl = wrap(ctl)
     path = tmp_path / "run.csv"
     log = RunLog(path, extra_columns=LOG_COLUMNS, meta={"plan": plan.to_dict()})
-    result = Loop(rig, ctl, plan, log=log, overrun=overrun, deadline=deadline).run()
+    extra = {} if clock is None else {"clock": clock}
+    result = Loop(rig, ctl, plan, log=log, overrun=overrun, deadline=deadline, **extra).run()
     cols, meta = read_run(path)
     return result, cols, meta, rig
 
@@ -81,14 +82,18 @@ def flatness_run(tmp_path, preset, kind="quanser", duration=None, wrap=None, tak
 class Faulty:
     """Wraps a controller; from ``t_fault`` on, ``fault(t, F)`` decides what it returns."""
 
-    def __init__(self, inner, t_fault, fault):
+    def __init__(self, inner, t_fault, fault, use_inner=True):
         self.inner, self.t_fault, self.fault = inner, t_fault, fault
+        self.use_inner = use_inner   # False: the inner controller is not asked after t_fault
         self.calls_after = 0
 
     def reset(self):
         self.inner.reset()
 
     def step(self, t, q, dq):
+        if t >= self.t_fault and not self.use_inner:
+            self.calls_after += 1
+            return self.fault(t, None)
         F = self.inner.step(t, q, dq)
         if t >= self.t_fault:
             self.calls_after += 1

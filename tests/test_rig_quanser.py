@@ -82,17 +82,17 @@ def test_watchdog_expiry_ends_the_run_at_zero_volts(fake, tmp_path):
     from rig_support import Faulty
 
     def stall(ctl):
-        # At t = 3.5 s the loop "hangs" for 0.2 s: the board keeps sampling, nobody reloads.
+        # At t = 5.5 s the loop "hangs" for 0.2 s: the board keeps sampling, nobody reloads.
         def fault(t, F):
             card = fake.last_card
             if card.watchdog_running and not card.watchdog_expired:
                 buf = np.zeros(3 * 200, dtype=np.int32)
                 card.task_read_encoder(card.tasks[0], 200, buf)
             return F
-        return Faulty(ctl, 3.5, fault)
+        return Faulty(ctl, 5.5, fault)
 
     result, cols, meta, rig = flatness_run(tmp_path, elevation_preset(), duration=2.0,
-                                           takeoff_time=3.0, wrap=stall)
+                                           takeoff_time=5.0, wrap=stall)
     card = fake.last_card
     assert result.status == "error" and "watchdog" in result.reason.lower()
     assert ("watchdog_expired" in [e for _, e in card.events])

@@ -111,13 +111,16 @@ class Loop:
     status : callable, optional
         Called as ``status(dict)`` about ten times per simulated second.
     startup_samples : int
-        Samples of the start-up check at 0 V.
+        Samples of the start-up check at 0 V (0.5 s at 1 kHz).
+    clock : callable
+        Seconds for compute-time measurement (``time.perf_counter``; tests pass a clock
+        they control).
     """
 
     def __init__(self, rig, controller, plan, safety: Safety | None = None, log=None,
                  estimator=None, K_f: float | None = None, overrun: str = "log",
                  deadline: float | None = None, status: Callable[[dict], None] | None = None,
-                 startup_samples: int = 100):
+                 startup_samples: int = 500, clock: Callable[[], float] = time.perf_counter):
         if overrun not in OVERRUN_POLICIES:
             raise ValueError(f"overrun policy must be one of {OVERRUN_POLICIES}, got {overrun!r}")
         self.rig, self.controller, self.plan, self.log = rig, controller, plan, log
@@ -140,6 +143,7 @@ class Loop:
         self.max_overruns = cfg.safety.max_overruns
         self.status = status
         self.startup_samples = int(startup_samples)
+        self.clock = clock
         self.compute: list[float] = []
         self.cycle: list[float] = []
 
@@ -187,7 +191,7 @@ class Loop:
     def _fly(self):
         rig, safety, est, ctrl, plan, log = (self.rig, self.safety, self.estimator,
                                              self.controller, self.plan, self.log)
-        perf = time.perf_counter
+        perf = self.clock
         est_update = est.update
         K_f = self.K_f
         inv_kf = 1.0 / K_f
@@ -219,14 +223,15 @@ class Loop:
             dt_c = c1 - c0
             compute.append(dt_c)
             self._samples += 1
+            overrun = None
             if dt_c > deadline:
                 self._misses += 1
                 consecutive += 1
                 if policy == "stop" or consecutive > max_over:
-                    rig.zero_outputs()
-                    raise SafetyFault("overrun", f"deadline overrun at t = {t:.3f} s: compute "
-                                      f"{dt_c * 1e3:.2f} ms > {deadline * 1e3:.2f} ms "
-                                      f"({consecutive} in a row, policy {policy!r})")
+                    rig.zero_outputs()      # first the motors, then the paperwork
+                    overrun = (f"deadline overrun at t = {t:.3f} s: compute {dt_c * 1e3:.2f} ms "
+                               f"> {deadline * 1e3:.2f} ms ({consecutive} in a row, policy "
+                               f"{policy!r})")
             else:
                 consecutive = 0
             ref = plan.evaluate(t, 0)
@@ -234,6 +239,8 @@ class Loop:
                 log.write((t, q[0], q[1], q[2], dq[0], dq[1], dq[2], ref[0, 0], ref[1, 0],
                            K_f * v_b, K_f * v_f, v_b, v_f, F_b, F_f, phase_index[phase],
                            dt_c * 1e6, self._misses))
+            if overrun is not None:
+                raise SafetyFault("overrun", overrun)
             if self.status is not None and self._samples % status_every == 0:
                 self.status({"t": t, "phase": phase, "e1": q[0] - ref[0, 0],
                              "e2": q[1] - ref[1, 0], "V_b": v_b, "V_f": v_f,

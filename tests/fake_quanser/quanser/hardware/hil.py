@@ -62,6 +62,7 @@ class HIL:
         self._card = None
         self.plant = None
         self.t = 0.0
+        self._ticks = 0
         self.analog_writes: list[tuple[float, tuple[int, ...], tuple[float, ...]]] = []
         self.events: list[tuple[float, str]] = []
         self.analog = np.zeros(W.NUM_ANALOG_OUTPUTS)
@@ -83,6 +84,7 @@ class HIL:
         self._card = (card_type, str(card_identifier))
         self.plant = W.FAKE.plant_factory()
         self.t = 0.0
+        self._ticks = 0
         W.FAKE.cards.append(self)
         self._event("open")
 
@@ -236,7 +238,9 @@ class HIL:
     def _advance(self, dt: float) -> None:
         v_b, v_f = self.motor_voltages
         self.plant.step(v_b, v_f, dt)
-        self.t += dt
+        # time as a count of clock ticks: no drift from adding up periods
+        self._ticks += 1
+        self.t = self._ticks * dt
         if (self.watchdog_running and not self.watchdog_expired
                 and self.t - self.watchdog_last_reload > self.watchdog_timeout + 1e-12):
             self.watchdog_expired = True
