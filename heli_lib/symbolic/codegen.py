@@ -25,6 +25,7 @@ GENERATED_DIR = Path(__file__).resolve().parent.parent / "generated"
 GENERATORS: tuple[str, ...] = (
     "heli_lib.symbolic.model_codegen",
     "heli_lib.control.codegen",
+    "heli_lib.sim.codegen",
 )
 
 _NAMESPACES = {
