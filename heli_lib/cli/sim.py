@@ -1,0 +1,73 @@
+"""``heli sim``: simulate one of the paper's manoeuvres, write the run log and its figure.
+
+    heli sim --scenario travel|elevation [--plant full|simplified] [--duration S]
+             [--noise COUNTS] [--seed N] [--params rig.toml] [--no-plot] --out run.csv
+
+writes ``run.csv`` (MODEL.md columns plus ``q1_meas..q3_meas`` and the velocity estimates),
+``run.json`` (parameters, gains, trajectory, software version) and ``run.png`` (desired and
+simulated travel, elevation, pitch and voltages, like the paper's Figs. 3 and 4).
+"""
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+
+def register(sub) -> None:
+    p = sub.add_parser("sim", help="simulate a manoeuvre (full or simplified plant)",
+                       description="Simulate the flatness controller on the full plant (stick-slip "
+                                   "friction, encoder quantization, 1 ms zero-order hold) or on "
+                                   "the simplified model (27); write the log and a figure.")
+    p.add_argument("--scenario", required=True, choices=("travel", "elevation"),
+                   help="travel: Fig. 3 (0 to 360 deg), elevation: Fig. 4 (15 deg up and back)")
+    p.add_argument("--plant", default="full", choices=("full", "simplified"),
+                   help="plant model (default: full)")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="simulated seconds (default: the whole manoeuvre, 70 s)")
+    p.add_argument("--out", required=True, metavar="run.csv", help="run log to write (CSV)")
+    p.add_argument("--noise", type=float, default=0.0, metavar="COUNTS",
+                   help="encoder noise, standard deviation in counts (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the encoder noise")
+    p.add_argument("--params", default=None, metavar="rig.toml",
+                   help="rig parameter file (default: heli_lib's default parameters)")
+    p.add_argument("--no-plot", action="store_true", help="do not draw the PNG")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    from .. import ParameterError, Parameters
+    from ..sim.scenarios import run_scenario
+
+    out = Path(args.out)
+    if out.suffix.lower() != ".csv":
+        print(f"heli sim: --out {out}: expected a .csv file name", file=sys.stderr)
+        return 2
+    if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
+        print(f"heli sim: --duration {args.duration}: must be a positive number of seconds",
+              file=sys.stderr)
+        return 2
+    if args.noise < 0 or not math.isfinite(args.noise):
+        print(f"heli sim: --noise {args.noise}: must be >= 0", file=sys.stderr)
+        return 2
+    try:
+        params = Parameters.from_toml(args.params) if args.params else Parameters.default()
+    except ParameterError as exc:
+        print(f"heli sim: {exc}", file=sys.stderr)
+        return 2
+    try:
+        res, files = run_scenario(args.scenario, out=out, plant=args.plant,
+                                  duration=args.duration, plot=not args.no_plot,
+                                  progress=not args.quiet, params=params,
+                                  noise_counts=args.noise, seed=args.seed)
+    except (ValueError, ArithmeticError) as exc:
+        # e.g. an infeasible reference or a singular configuration: say what and where
+        print(f"heli sim: simulation failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
+    e_travel, e_elev = res.max_errors_deg()
+    print(f"{args.scenario} on the {args.plant} plant, {res.t[-1] + res.meta['Ts']:.1f} s: "
+          f"max tracking error travel {e_travel:.3f} deg, elevation {e_elev:.3f} deg")
+    for kind, path in files.items():
+        print(f"wrote {path}")
+    return 0

@@ -1,0 +1,45 @@
+"""``heli sim``: writes the log, sidecar and figure; refuses bad arguments clearly."""
+import pytest
+
+from heli_lib.cli import main
+from heli_lib.runlog import read_run
+
+
+def test_heli_sim_writes_log_and_png(tmp_path, capsys):
+    out = tmp_path / "runs" / "travel.csv"
+    rc = main(["sim", "--scenario", "travel", "--duration", "1.5", "--out", str(out), "--quiet"])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "max tracking error travel" in text and str(out) in text
+    cols, meta = read_run(out)
+    assert len(cols["t"]) == 1500 and {"q1_meas", "q2_meas", "q3_meas"} <= set(cols)
+    assert meta["plant"] == "full" and meta["scenario"] == "travel"
+    assert out.with_suffix(".png").stat().st_size > 20000
+
+
+def test_heli_sim_simplified_without_plot(tmp_path):
+    out = tmp_path / "e.csv"
+    rc = main(["sim", "--scenario", "elevation", "--plant", "simplified", "--duration", "0.5",
+               "--out", str(out), "--no-plot", "--quiet"])
+    assert rc == 0 and out.exists() and not out.with_suffix(".png").exists()
+    assert read_run(out)[1]["plant"] == "simplified"
+
+
+@pytest.mark.parametrize("args,msg", [
+    (["--duration", "-2", "--out", "x.csv"], "--duration"),
+    (["--out", "x.txt"], "expected a .csv"),
+    (["--noise", "-1", "--out", "x.csv"], "--noise"),
+    (["--params", "missing.toml", "--out", "x.csv"], "file not found"),
+])
+def test_heli_sim_bad_arguments(tmp_path, capsys, monkeypatch, args, msg):
+    monkeypatch.chdir(tmp_path)
+    assert main(["sim", "--scenario", "travel"] + args) == 2
+    assert msg in capsys.readouterr().err
+    assert not (tmp_path / "x.csv").exists()
+
+
+def test_heli_sim_unknown_scenario_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["sim", "--scenario", "hover", "--out", "x.csv"])
+    assert exc.value.code == 2
+    assert "invalid choice: 'hover'" in capsys.readouterr().err
