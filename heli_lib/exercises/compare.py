@@ -420,6 +420,16 @@ def _mistake_points(spec, universe, names, syms, pts, shape):
     return out
 
 
+_MEMO: dict[int, tuple[Spec, dict]] = {}
+
+
+def _memo(spec: Spec, exercise: str, names: list[str]) -> dict:
+    """Per-spec cache of the expected (and mistaken) values at the points: lambdify is the
+    expensive step, and every answer to the same exercise uses the same points."""
+    held, table = _MEMO.setdefault(id(spec), (spec, {}))
+    return table.setdefault((exercise, tuple(names)), {})
+
+
 def _compare_symbolic(exercise, A, E, spec, hints) -> Feedback:
     universe = {s.name: s for s in (*spec.symbols, *E.free_symbols, *A.free_symbols)}
     used = sorted({s.name for s in (*E.free_symbols, *A.free_symbols)}, key=_sort_key)
@@ -428,12 +438,15 @@ def _compare_symbolic(exercise, A, E, spec, hints) -> Feedback:
         mistake_syms |= {s.name for s in to_matrix(m.value).free_symbols if s.name in universe}
     names = sorted(set(used) | mistake_syms, key=_sort_key)
     syms = [universe[n] for n in names]
-    positive = frozenset(n for n in names if universe[n].is_positive)
-    pts = _points(names, spec, exercise, positive)
-    E_pts = _evaluate(E, names, syms, pts)
-    finite = np.isfinite(E_pts).reshape(len(pts), -1).all(axis=1)
-    pts = [p for p, ok in zip(pts, finite) if ok]
-    E_pts = E_pts[finite]
+    memo = _memo(spec, exercise, names)
+    if "E" not in memo:
+        positive = frozenset(n for n in names if universe[n].is_positive)
+        pts = _points(names, spec, exercise, positive)
+        E_pts = _evaluate(E, names, syms, pts)
+        finite = np.isfinite(E_pts).reshape(len(pts), -1).all(axis=1)
+        memo["pts"] = [p for p, ok in zip(pts, finite) if ok]
+        memo["E"] = E_pts[finite]
+    pts, E_pts = memo["pts"], memo["E"]
     A_pts = _evaluate(A, names, syms, pts)
     close = _close(A_pts, E_pts, spec.rtol, spec.atol)
     if close.all():
@@ -443,8 +456,9 @@ def _compare_symbolic(exercise, A, E, spec, hints) -> Feedback:
         note = "" if how else " (the symbolic difference did not simplify within the budget; the random-point test decides)"
         return Feedback(exercise, True, f"{exercise}: correct, equal to heli_lib's result "
                         f"{how}at {len(pts)} random points{note}.", "correct")
-    mistake_pts = _mistake_points(spec, universe, names, syms, pts, E.shape)
-    extra = _diagnose(A_pts, E_pts, spec, mistake_pts, spec.rtol, spec.atol)
+    if "mistakes" not in memo:
+        memo["mistakes"] = _mistake_points(spec, universe, names, syms, pts, E.shape)
+    extra = _diagnose(A_pts, E_pts, spec, memo["mistakes"], spec.rtol, spec.atol)
     bad = ~close
     bad_entries = [tuple(int(v) for v in ij) for ij in np.argwhere(bad.any(axis=0))]
     if not extra:
