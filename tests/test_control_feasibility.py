@@ -54,6 +54,17 @@ def test_presets_are_feasible_with_margins():
 def test_infeasible_references_are_refused_with_time_and_limit(ref, exc, pattern):
     with pytest.raises(exc, match=pattern) as info:
         check_reference(P, ref, dt=0.01)
+    _check_info(info, ref)
+
+
+def test_near_vertical_pitch_is_singular_even_without_pitch_limit():
+    ref = travel_preset(duration=2.0)
+    with pytest.raises(SingularityError, match=r"at t = \d+\.\d+ s: cos q3") as info:
+        check_reference(P, ref, dt=0.01, pitch_limit_deg=90.0, v_max=1e6, min_w_ratio=0.0)
+    _check_info(info, ref)
+
+
+def _check_info(info, ref):
     # the reported time lies inside the manoeuvre
     assert 5.0 <= info.value.t <= ref.duration
     assert isinstance(info.value, ValueError)

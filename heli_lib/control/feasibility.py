@@ -51,6 +51,7 @@ class FeasibilityReport:
 
 def check_reference(params: Parameters, reference, dt: float = 0.01,
                     pitch_limit_deg: float = PITCH_LIMIT_DEG, min_cos_elevation: float = 0.1,
+                    min_cos_pitch: float = 0.1,
                     min_w_ratio: float = 0.2, v_max: float | None = None,
                     approximate: bool = False) -> FeasibilityReport:
     """Check ``reference`` on a grid of step ``dt`` over ``[0, reference.duration]``.
@@ -65,6 +66,8 @@ def check_reference(params: Parameters, reference, dt: float = 0.01,
         Largest allowed |q3|.
     min_cos_elevation : float
         Smallest allowed |cos q2| (the travel torque vanishes at q2 = ±90°).
+    min_cos_pitch : float
+        Smallest allowed |cos q3| (matters only with a pitch limit near 90°).
     min_w_ratio : float
         Smallest allowed |w| relative to its hover value a_x u1(hover).
     v_max : float, optional
@@ -94,6 +97,9 @@ def check_reference(params: Parameters, reference, dt: float = 0.01,
 
     # (index of the first violation, exception) per limit; the earliest in time is raised
     checks = [
+        (np.abs(np.cos(q3)) < min_cos_pitch, lambda j: SingularityError(
+            t[j], "cos q3", math.cos(q3[j]), f"|cos q3| >= {min_cos_pitch:g}",
+            "pitch near ±90°: the thrust has no vertical part")),
         (np.abs(np.cos(q2)) < min_cos_elevation, lambda j: SingularityError(
             t[j], "cos q2", math.cos(q2[j]), f"|cos q2| >= {min_cos_elevation:g}",
             "elevation near ±90°")),
