@@ -153,6 +153,7 @@ class Loop:
         self._misses = self._samples = 0
         self._t = 0.0
         self._last = None
+        self._last_dq = (math.nan, math.nan, math.nan)
         status, reason, kind, startup = "complete", "plan finished", "", {}
         try:
             rig.start()
@@ -182,7 +183,12 @@ class Loop:
                 # The sample that failed, with the 0 V that answered it: the log ends where
                 # the motors stopped.
                 t, q = self._last
-                log.write((t, q[0], q[1], q[2], math.nan, math.nan, math.nan, math.nan, math.nan,
+                dq = self._last_dq
+                try:
+                    ref = self.plan.evaluate(t, 0)[:, 0]
+                except Exception:  # noqa: BLE001 - the row is written whatever the plan does
+                    ref = (math.nan, math.nan)
+                log.write((t, q[0], q[1], q[2], dq[0], dq[1], dq[2], ref[0], ref[1],
                            0.0, 0.0, 0.0, 0.0, math.nan, math.nan, PHASES.index("done"),
                            math.nan, self._misses))
             log.close(status, result=result.to_dict(), rig=rig.info())
@@ -214,6 +220,7 @@ class Loop:
                 return
             safety.check_measurement(q)
             dq = est_update(q)[1]
+            self._last_dq = dq
             safety.check_rates(dq)
             F_b, F_f = ctrl.step(t, q, dq)
             s = plan.output_scale(t) * inv_kf

@@ -1,0 +1,189 @@
+"""``heli run``, ``heli plot``, ``heli replay``: experiments on the (simulated or lab) rig.
+
+    heli run --rig sim|quanser --scenario travel|elevation [--config rig.toml]
+             [--duration S] [--out run.csv] [--speedup X] [--overrun log|stop] [--yes]
+    heli plot run.csv [--out run.png]
+    heli replay run.csv [--out run-replay.png]
+
+``heli run`` takes off from rest, flies the preset and lands, with a live status line (time,
+phase, tracking errors, voltages, deadline misses) on stderr. Before the motors of the real
+rig spin it asks for confirmation, unless ``--yes`` is given. Exit status: 0 when the run
+completed, 1 when it ended by a fault or an error (the reason is printed and in the log),
+2 for bad arguments or configuration, 130 when interrupted.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+
+def register(sub) -> None:
+    p = sub.add_parser("run", help="fly a manoeuvre on the simulated or the lab rig",
+                       description="Take off from rest, fly the preset, land; log every sample.")
+    p.add_argument("--rig", default="sim", choices=("sim", "quanser"),
+                   help="sim: the simulated rig (default); quanser: the lab rig on a HIL board")
+    p.add_argument("--scenario", required=True, choices=("travel", "elevation"),
+                   help="travel: Fig. 3 (0 to 360 deg), elevation: Fig. 4 (15 deg up and back)")
+    p.add_argument("--config", default=None, metavar="rig.toml",
+                   help="rig file (board, wiring, signs, limits); required for --rig quanser")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="fly only the first S seconds of the preset (default: all of it)")
+    p.add_argument("--out", default="run.csv", metavar="run.csv", help="run log (CSV)")
+    p.add_argument("--speedup", type=float, default=1.0, metavar="X",
+                   help="sim rig only: X times real time, 'inf' for no waiting (default 1)")
+    p.add_argument("--overrun", default="log", choices=("log", "stop"),
+                   help="deadline-miss policy: log (fault after many in a row) or stop")
+    p.add_argument("--params", default=None, metavar="params.toml",
+                   help="model parameter file (default: heli_lib's default parameters)")
+    p.add_argument("--yes", action="store_true",
+                   help="do not ask before the real motors spin")
+    p.add_argument("--quiet", action="store_true", help="no live status line")
+    p.set_defaults(func=_run)
+
+    p = sub.add_parser("plot", help="draw a run log like the paper's figures")
+    p.add_argument("log", metavar="run.csv")
+    p.add_argument("--out", default=None, metavar="run.png", help="default: beside the log")
+    p.set_defaults(func=_plot)
+
+    p = sub.add_parser("replay", help="run the simulator on a log's voltages and overlay it")
+    p.add_argument("log", metavar="run.csv")
+    p.add_argument("--out", default=None, metavar="replay.png",
+                   help="default: <log>-replay.png beside the log")
+    p.set_defaults(func=_replay)
+
+
+def _err(msg: str) -> None:
+    print(f"heli: {msg}", file=sys.stderr)
+
+
+class StatusLine:
+    """The live status line: rewritten in place on a terminal, every second otherwise."""
+
+    def __init__(self, stream=None):
+        self.stream = stream or sys.stderr
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.last_t = -math.inf
+        self.width = 0
+
+    def __call__(self, s: dict) -> None:
+        if not self.tty and s["t"] - self.last_t < 1.0:
+            return
+        self.last_t = s["t"]
+        line = (f"t {s['t']:7.2f} s  {s['phase']:<8}  e_travel {math.degrees(s['e1']):+7.3f}°  "
+                f"e_elev {math.degrees(s['e2']):+7.3f}°  V_b {s['V_b']:5.2f} V  "
+                f"V_f {s['V_f']:5.2f} V  misses {s['deadline_misses']}")
+        if self.tty:
+            self.stream.write("\r" + line.ljust(self.width))
+            self.width = len(line)
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+    def end(self) -> None:
+        if self.tty and self.width:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _confirm(rig, args) -> bool:
+    if args.yes or not rig.real_motors:
+        return True
+    info = rig.info()
+    prompt = (f"The motors of the helicopter on {info.get('board')} {info.get('identifier')!r} "
+              f"will spin (scenario {args.scenario}). Keep clear of the propellers. "
+              "Type 'yes' to start: ")
+    if not sys.stdin or not sys.stdin.isatty():
+        _err("refusing to start the real motors without confirmation: run in a terminal "
+             "or pass --yes")
+        return False
+    try:
+        return input(prompt).strip().lower() == "yes"
+    except EOFError:
+        return False
+
+
+def _run(args) -> int:
+    from ..params import ParameterError, Parameters
+    from ..rig import RigConfigError, RigError, connect
+    from ..rig.experiment import run_experiment
+
+    out = Path(args.out)
+    if out.suffix.lower() != ".csv":
+        _err(f"run: --out {out}: expected a .csv file name")
+        return 2
+    if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
+        _err(f"run: --duration {args.duration}: must be a positive number of seconds")
+        return 2
+    if not args.speedup > 0:
+        _err(f"run: --speedup {args.speedup}: must be positive")
+        return 2
+    try:
+        params = Parameters.from_toml(args.params) if args.params else Parameters.default()
+        kw = {"speedup": args.speedup, "params": params} if args.rig == "sim" else {}
+        rig = connect(args.rig, args.config, **kw)
+    except (ParameterError, RigConfigError) as exc:
+        _err(f"run: {exc}")
+        return 2
+    except RigError as exc:
+        _err(f"run: {exc}")
+        return 1
+    if not _confirm(rig, args):
+        rig.close()
+        _err("run: not confirmed; the motors stayed off")
+        return 1
+    status = None if args.quiet else StatusLine()
+    try:
+        result, path = run_experiment(args.rig, args.scenario, duration=args.duration, out=out,
+                                      params=params, overrun=args.overrun, status=status,
+                                      rig_object=rig)
+    except ValueError as exc:  # e.g. a --duration longer than the preset
+        rig.close()
+        _err(f"run: {exc}")
+        return 2
+    finally:
+        if status is not None:
+            status.end()
+    c = result.compute_us
+    timing = (f"compute p50 {c['p50']:.0f} us, p99 {c['p99']:.0f} us" if c else "no samples")
+    print(f"{args.scenario} on the {args.rig} rig: {result.status} after {result.t_end:.2f} s "
+          f"({result.samples} samples): {result.reason}; {timing}; "
+          f"deadline misses {result.deadline_misses}")
+    print(f"wrote {path} and {path.with_suffix('.json')}")
+    if result.status == "interrupted":
+        return 130
+    return 0 if result.status == "complete" else 1
+
+
+def _plot(args) -> int:
+    from ..plots import plot_run
+    from ..runlog import RunLogError
+
+    log = Path(args.log)
+    out = Path(args.out) if args.out else log.with_suffix(".png")
+    try:
+        plot_run(log, out)
+    except (RunLogError, ValueError) as exc:
+        _err(f"plot: {exc}")
+        return 2
+    print(f"wrote {out}")
+    return 0
+
+
+def _replay(args) -> int:
+    from ..rig.experiment import replay
+    from ..runlog import RunLogError
+
+    log = Path(args.log)
+    out = Path(args.out) if args.out else log.with_name(log.stem + "-replay.png")
+    try:
+        rep = replay(log)
+    except (RunLogError, ValueError) as exc:
+        _err(f"replay: {exc}")
+        return 2
+    rep.plot(out)
+    d = rep.max_difference_deg()
+    print(f"replayed {len(rep.t)} samples on the model: largest |model - measured| travel "
+          f"{d[0]:.3f} deg, elevation {d[1]:.3f} deg, pitch {d[2]:.3f} deg")
+    print(f"wrote {out}")
+    return 0

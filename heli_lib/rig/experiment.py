@@ -1,0 +1,196 @@
+"""A complete experiment on a rig, and the replay of its log on the simulator.
+
+:func:`run_experiment` is what ``heli run`` does: connect the rig, wrap the preset in a
+:class:`~heli_lib.rig.plan.FlightPlan` (take-off from rest, the preset, landing), build the
+flatness controller, open the run log, and fly under :class:`~heli_lib.rig.loop.Loop`.
+
+:func:`replay` reads a log and runs the simulated plant on the logged voltages, from the
+logged start, with the voltages held over each sample as the DAC held them. Where model and
+measurement part is what the model misses (friction, parameters, the table...).
+
+Examples
+--------
+>>> import math, tempfile, pathlib
+>>> out = pathlib.Path(tempfile.mkdtemp()) / "run.csv"
+>>> result, path = run_experiment("sim", "elevation", duration=0.5, out=out,
+...                               speedup=math.inf, takeoff_time=4.0, landing_time=5.0)
+>>> result.status, result.samples, path.name
+('complete', 11000, 'run.csv')
+>>> rep = replay(path)
+>>> bool(rep.max_difference_deg()[1] < 0.5)       # model and (simulated) measurement agree
+True
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .config import RigConfig
+
+__all__ = ["run_experiment", "replay", "Replay", "SCENARIOS", "preset"]
+
+SCENARIOS = ("travel", "elevation")
+
+
+def preset(scenario: str):
+    """The paper's manoeuvre ``scenario`` ("travel": Fig. 3, "elevation": Fig. 4)."""
+    from ..control import reference
+
+    if scenario not in SCENARIOS:
+        raise ValueError(f"unknown scenario {scenario!r}; use one of {', '.join(SCENARIOS)}")
+    return getattr(reference, f"{scenario}_preset")()
+
+
+def run_experiment(rig: str = "sim", scenario: str = "travel",
+                   config: RigConfig | str | Path | None = None, duration: float | None = None,
+                   out: str | Path = "run.csv", params=None, overrun: str = "log",
+                   status: Callable[[dict], None] | None = None, takeoff_time: float = 6.0,
+                   landing_time: float = 6.0, rig_object=None, **rig_kw):
+    """Fly ``scenario`` on ``rig`` ("sim" or "quanser"); returns ``(RunResult, csv path)``.
+
+    Parameters
+    ----------
+    rig : {"sim", "quanser"}
+        Which rig (ignored when ``rig_object`` is given).
+    scenario : {"travel", "elevation"}
+        The preset flown between take-off and landing.
+    config : RigConfig or path, optional
+        Rig file (required for "quanser"; the sim rig defaults to the shipped example).
+    duration : float, optional
+        Fly only the first ``duration`` seconds of the preset.
+    out : path
+        The run log (CSV; the JSON sidecar goes beside it).
+    params : Parameters, optional
+        Model parameters of controller (and simulated plant); default ``Parameters.default()``.
+    overrun : {"log", "stop"}
+        Deadline-miss policy of the loop.
+    status : callable, optional
+        Live status callback (see :class:`~heli_lib.rig.loop.Loop`).
+    takeoff_time, landing_time : float
+        Lengths of the take-off and landing transitions, s.
+    rig_object : Rig, optional
+        An already connected rig.
+    **rig_kw
+        Passed to :func:`heli_lib.rig.connect` (e.g. ``speedup`` of the sim rig).
+    """
+    from .. import __version__
+    from ..control.controller import FlatnessController
+    from ..params import Parameters
+    from ..runlog import RunLog, params_meta
+    from . import connect
+    from .loop import LOG_COLUMNS, Loop
+    from .plan import FlightPlan
+
+    params = Parameters.default() if params is None else params
+    ref = preset(scenario)  # before the rig: a bad scenario must not touch the board
+    if rig_object is None:
+        if rig == "sim":
+            rig_kw.setdefault("params", params)
+        rig_object = connect(rig, config, **rig_kw)
+    cfg = rig_object.config
+    plan = FlightPlan(ref, float(cfg.rest_angles[1]), duration_preset=duration,
+                      takeoff_time=takeoff_time, landing_time=landing_time,
+                      sample_time=rig_object.sample_time)
+    controller = FlatnessController(params, plan)
+    out = Path(out)
+    meta = {"kind": f"rig-{rig_object.kind}", "scenario": scenario,
+            "software": {"heli_lib": __version__}, "params": params_meta(params),
+            "gains": controller.gains.to_dict(), "trajectory": plan.to_dict(),
+            "rig": rig_object.info(), "rig_config": _config_meta(cfg),
+            "overrun_policy": overrun, "sample_time": rig_object.sample_time}
+    log = RunLog(out, extra_columns=LOG_COLUMNS, meta=meta)
+    result = Loop(rig_object, controller, plan, log=log, K_f=params.actuator.K_f,
+                  overrun=overrun, status=status).run()
+    return result, out
+
+
+def _config_meta(cfg: RigConfig) -> dict:
+    from dataclasses import asdict
+
+    return {"source": cfg.source, "board": asdict(cfg.board),
+            "encoders": {a: asdict(e) for a, e in zip(("travel", "elevation", "pitch"),
+                                                      cfg.encoders)},
+            "motors": asdict(cfg.motors), "safety": asdict(cfg.safety)}
+
+
+@dataclass
+class Replay:
+    """Measured and replayed (model) angles of a run log, shape (3, N) each, rad."""
+
+    t: np.ndarray
+    measured: np.ndarray
+    model: np.ndarray
+    V: np.ndarray
+    meta: dict
+
+    def max_difference_deg(self) -> tuple[float, float, float]:
+        """Largest |model - measured| per joint over the run, degrees."""
+        d = np.abs(self.model - self.measured)
+        return tuple(float(x) for x in np.degrees(np.nanmax(d, axis=1)))
+
+    def plot(self, out_png: str | Path | None = None):
+        """Model over measurement for travel, elevation, pitch, and the voltages replayed."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+        names = ("travel $q_1$", "elevation $q_2$", "pitch $q_3$")
+        for i, ax in enumerate(axes[:3]):
+            ax.plot(self.t, np.degrees(self.measured[i]), "C0", lw=1.0, label="measured")
+            ax.plot(self.t, np.degrees(self.model[i]), "C3--", lw=1.0, label="model (replay)")
+            ax.set_ylabel(f"{names[i]} (deg)")
+            ax.grid(alpha=0.3)
+            ax.legend(loc="upper left", fontsize=8)
+        axes[3].plot(self.t, self.V[0], "C4", lw=0.8, label="$V_b$")
+        axes[3].plot(self.t, self.V[1], "C5", lw=0.8, label="$V_f$")
+        axes[3].set_ylabel("voltage (V)")
+        axes[3].set_xlabel("time t (s)")
+        axes[3].legend(loc="upper left", fontsize=8, ncol=2)
+        axes[3].grid(alpha=0.3)
+        fig.suptitle(f"replay of {self.meta.get('scenario', 'a run')} on the model")
+        fig.tight_layout()
+        if out_png is not None:
+            out_png = Path(out_png)
+            out_png.parent.mkdir(parents=True, exist_ok=True)
+            fig.savefig(out_png, dpi=110)
+        plt.close(fig)
+        return fig
+
+
+def replay(path: str | Path, params=None) -> Replay:
+    """Run the simulated plant (:class:`~heli_lib.rig.sim_rig.Plant`) on a log's voltages.
+
+    The plant starts at the first logged angles at rest; sample k's voltages are held from
+    ``t_k`` to ``t_{k+1}``, as the rig's DAC held them.
+    """
+    from ..params import Parameters
+    from ..runlog import read_run
+    from .sim_rig import Plant
+
+    cols, meta = read_run(path)
+    t = np.asarray(cols["t"], float)
+    if t.size < 2:
+        raise ValueError(f"{path}: a replay needs at least two samples, the log has {t.size}")
+    if params is None:
+        values = (meta.get("params") or {}).get("source")
+        params = Parameters.default() if not values or "default" in values else \
+            Parameters.from_toml(values)
+    q_meas = np.array([cols["q1"], cols["q2"], cols["q3"]])
+    V = np.array([cols["V_b"], cols["V_f"]])
+    q0 = q_meas[:, 0]
+    plant = Plant(params, q0=q0)
+    model = np.empty_like(q_meas)
+    model[:, 0] = q0
+    for k in range(t.size - 1):
+        dt = t[k + 1] - t[k]
+        if dt > 0:
+            v_b, v_f = V[0, k], V[1, k]
+            plant.step(0.0 if math.isnan(v_b) else v_b, 0.0 if math.isnan(v_f) else v_f, dt)
+        model[:, k + 1] = plant.q
+    return Replay(t, q_meas, model, V, meta)
