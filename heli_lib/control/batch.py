@@ -68,7 +68,7 @@ class BatchFlatnessController:
                 j = int(np.argmax(bad))
                 raise SingularityError(t, f"{name} (run {j})", v[j], f"|{name}| >= {s.singular_tol:g}")
         with np.errstate(divide="ignore", invalid="ignore"):
-            u1, u2, w, _, _ = _gn.control_law_fast(q, dq, self.xi, r1, r2, self._kc)
+            u1, u2, w, _, _, _, _ = _gn.control_law_fast(q, dq, self.xi, r1, r2, self._kc)
         bad = ~(np.abs(w) >= s._w_min) | ~np.isfinite(u2)
         if bad.any():
             j = int(np.argmax(bad))

@@ -19,7 +19,7 @@ from .jets import gain_symbols, integrator_symbols, reference_jets
 
 __all__ = ["generate", "function_exprs", "hoist_constants", "CONTROL_OUTPUTS", "FLAT_OUTPUTS"]
 
-CONTROL_OUTPUTS = ("u1", "u2", "w", "e1dd", "e1ddd")
+CONTROL_OUTPUTS = ("u1", "u2", "w", "e1dd", "e1ddd", "c2", "c3")
 FLAT_OUTPUTS = ("dq3", "ddq3", "u1", "u2", "dR_dq3")
 
 
@@ -72,8 +72,8 @@ def function_exprs() -> dict[str, tuple[tuple[str, ...], list, str]]:
                            "Accelerations of the simplified model (27); u = (u1, u2)."),
         "control_law": (("q", "dq", "xi", "r1", "r2", "c", "k"),
                         [closed(U1), closed(U2), closed(w), closed(q1dd - r1[2]),
-                         closed(q1ddd - r1[3])],
-                        "(u1, u2, w, e1dd, e1ddd) of the controller (29), (32): w = a_x u1 + a3 s2 s3^2, e1dd, e1ddd = 2nd, 3rd derivative of e1."),
+                         closed(q1ddd - r1[3]), sp.cos(q[1]), sp.cos(q[2])],
+                        "(u1, u2, w, e1dd, e1ddd, cos q2, cos q3) of the controller (29), (32): w = a_x u1 + a3 s2 s3^2, e1dd, e1ddd = 2nd, 3rd derivative of e1."),
         "flat_residual": (("q3", "r1", "r2", "c"), R, "R(q3; y) of the implicit pitch equation."),
         "flat_state": (("q3", "r1", "r2", "c"),
                        [q3d_e, q3dd_e.xreplace({q3d: q3d_e}), U1f, U2f, R.diff(q[2])],

@@ -167,7 +167,7 @@ class FlatnessController:
     def law(self, t: float, q, dq, xi, yd=None) -> LawOutput:
         """The unsaturated law (29), (32) at time ``t`` with integrator states ``xi``."""
         q, dq, r1, r2 = self._inputs(t, q, dq, yd)
-        u1, u2, w, e1dd, e1ddd = self._raw(t, q, dq, xi, r1, r2)
+        u1, u2, w, e1dd, e1ddd, _, _ = self._raw(t, q, dq, xi, r1, r2)
         return LawOutput(u1, u2, w, q[0] - r1[0], dq[0] - r1[1], e1dd, e1ddd,
                          q[1] - r2[0], dq[1] - r2[1])
 
@@ -186,12 +186,13 @@ class FlatnessController:
         return q, dq, r1, r2
 
     def _raw(self, t, q, dq, xi, r1, r2):
-        self._check_angles(t, q)
         try:
             out = _g.control_law_fast(q, dq, xi, r1, r2, self._kc)
-        except ZeroDivisionError:  # exactly singular: the u2 coefficient is 0
+        except ZeroDivisionError:  # exactly singular: cos q3 = 0, cos q2 = 0 or w = 0
+            self._check_angles(t, math.cos(q[1]), math.cos(q[2]))
             raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", 0.0, "w != 0",
                                    "the coefficient of u2 in q1⁽⁴⁾ vanishes") from None
+        self._check_angles(t, out[5], out[6])
         w = out[2]
         if not abs(w) >= self._w_min or not math.isfinite(out[1]):
             raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", w,
@@ -199,8 +200,7 @@ class FlatnessController:
                                    "the coefficient of u2 in q1⁽⁴⁾ vanishes")
         return out
 
-    def _check_angles(self, t, q):
-        c2, c3 = math.cos(q[1]), math.cos(q[2])
+    def _check_angles(self, t, c2, c3):
         if abs(c3) < self.singular_tol:
             raise SingularityError(t, "cos q3", c3, f"|cos q3| >= {self.singular_tol:g}",
                                    "pitch at ±90°: the thrust has no vertical part")
