@@ -119,6 +119,8 @@ def browser():
 
 
 def _check_page(browser, server: str, html_root: Path, rel: str) -> None:
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
     ctx = browser.new_context(viewport={"width": 1280, "height": 900})
     page = ctx.new_page()
     errors: list[str] = []
@@ -141,7 +143,10 @@ def _check_page(browser, server: str, html_root: Path, rel: str) -> None:
     try:
         resp = page.goto(server + rel, wait_until="load")
         assert resp is not None and resp.ok, f"{rel}: HTTP {resp.status if resp else 'none'}"
-        page.wait_for_load_state("networkidle")
+        try:  # an animation (to_jshtml) may keep swapping data: images; don't wait forever
+            page.wait_for_load_state("networkidle", timeout=10_000)
+        except PlaywrightTimeout:
+            pass
         mj = page.evaluate(_MATHJAX_DONE_JS)
         images = page.evaluate(_IMAGES_JS)
         text = page.evaluate(_RAW_MATH_JS)
