@@ -10,7 +10,35 @@ parts:
     numbered: true
     chapters:
       - file: chapters/01_rig
+        sections:
+          - file: chapters/exercises/ex01_rig
       - file: chapters/02_rigid_motions
+        sections:
+          - file: chapters/exercises/ex02_rigid_motions
+      - file: chapters/03_kinematics
+        sections:
+          - file: chapters/exercises/ex03_kinematics
+      - file: chapters/04_dynamics
+        sections:
+          - file: chapters/exercises/ex04_dynamics
+      - file: chapters/05_simulation
+        sections:
+          - file: chapters/exercises/ex05_simulation
+  - caption: Flatness-based control
+    numbered: true
+    chapters:
+      - file: chapters/06_geometry
+        sections:
+          - file: chapters/exercises/ex06_geometry
+      - file: chapters/07_non_flatness
+        sections:
+          - file: chapters/exercises/ex07_non_flatness
+      - file: chapters/08_flat_modification
+        sections:
+          - file: chapters/exercises/ex08_flat_modification
+      - file: chapters/09_trajectories
+        sections:
+          - file: chapters/exercises/ex09_trajectories
   - caption: Back matter
     chapters:
       - file: book/bibliography
