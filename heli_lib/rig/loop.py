@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import math
 import time
+import traceback
 from dataclasses import asdict, dataclass, field
 from typing import Callable
 
@@ -70,6 +71,7 @@ class RunResult:
     compute_us: dict = field(default_factory=dict)   # p50, p99, max of the compute time
     cycle_us: dict = field(default_factory=dict)     # the same for compute + logging
     startup: dict = field(default_factory=dict)
+    traceback: str = ""         # where an exception came from (status "error")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -153,6 +155,7 @@ class Loop:
         self._misses = self._samples = 0
         self._t = 0.0
         self._last = None
+        self._traceback = ""
         self._last_dq = (math.nan, math.nan, math.nan)
         status, reason, kind, startup = "complete", "plan finished", "", {}
         try:
@@ -173,11 +176,12 @@ class Loop:
         except Exception as exc:  # noqa: BLE001 - any failure must end at 0 V, then be reported
             rig.zero_outputs()
             status, reason, kind = "error", f"{type(exc).__name__}: {exc}", "exception"
+            self._traceback = traceback.format_exc()
         finally:
             rig.zero_outputs()
             rig.close()
         result = RunResult(status, reason, self._samples, self._t, kind, self._misses,
-                           _stats(self.compute), _stats(self.cycle), startup)
+                           _stats(self.compute), _stats(self.cycle), startup, self._traceback)
         if log is not None:
             if status != "complete" and self._last is not None:
                 # The sample that failed, with the 0 V that answered it: the log ends where
