@@ -29,6 +29,8 @@ __all__ = ["FlatPoint", "FlatTrajectory", "FlatParametrization"]
 
 _EDGE = 1e-9            # bracket (-pi/2 + _EDGE, pi/2 - _EDGE): cos q3 > 0 strictly
 _DR_TOL = 1e-9          # relative |dR/dq3| below which the implicit function theorem fails
+_SCAN = 36              # 5° intervals: finds every root apart by more than that
+_GRID = [-math.pi / 2 + _EDGE + (math.pi - 2 * _EDGE) * i / _SCAN for i in range(_SCAN + 1)]
 
 
 @dataclass(frozen=True)
@@ -83,11 +85,13 @@ class FlatParametrization:
         """From a rig's parameters (see :meth:`Coefficients.from_parameters`)."""
         return cls(Coefficients.from_parameters(params, approximate))
 
-    def pitch(self, yjet, t: float = float("nan"), guess: float | None = None) -> float:
-        """The root q3 of R(q3; y) = 0 in (-90°, 90°).
+    def pitch(self, yjet, t: float = float("nan")) -> float:
+        """The root q3 of R(q3; y) = 0 in (-90°, 90°) nearest to level pitch.
 
-        Raises :class:`NoPitchSolutionError` when R has no sign change there (no thrust
-        direction realises the demanded travel acceleration at that elevation).
+        R is sampled on :data:`_SCAN` intervals of (-90°, 90°); of the intervals where it
+        changes sign, the one nearest q3 = 0 is refined by :func:`scipy.optimize.brentq`.
+        Raises :class:`NoPitchSolutionError` when R has no sign change (no thrust direction
+        realises the demanded travel acceleration at that elevation).
         """
         r1, r2 = self._jets(yjet)
         c = self._c
@@ -95,15 +99,26 @@ class FlatParametrization:
         def R(x):
             return _g.flat_residual((x,), r1, r2, c)
 
-        lo, hi = -math.pi / 2 + _EDGE, math.pi / 2 - _EDGE
-        Rlo, Rhi = R(lo), R(hi)
-        if not (np.isfinite(Rlo) and np.isfinite(Rhi)) or Rlo * Rhi > 0:
+        vals = [R(x) for x in _GRID]
+        best = None
+        for i in range(_SCAN):
+            a, b = vals[i], vals[i + 1]
+            if not (math.isfinite(a) and math.isfinite(b)):
+                continue
+            if a == 0.0 or a * b < 0.0:
+                mid = abs(_GRID[i] + _GRID[i + 1])
+                if best is None or mid < best[0]:
+                    best = (mid, i)
+        if vals[-1] == 0.0 and best is None:
+            return _GRID[-1]
+        if best is None:
             raise NoPitchSolutionError(
-                t, "R(q3) at q3 = ±90°", Rlo, "a sign change of the implicit pitch equation",
+                t, "R(q3) at q3 = -90°", vals[0], "a sign change of the implicit pitch equation in (-90°, 90°)",
                 "the demanded travel acceleration and elevation need a thrust the pitch cannot give")
-        if Rlo == 0.0:
-            return lo
-        return brentq(R, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
+        i = best[1]
+        if vals[i] == 0.0:
+            return _GRID[i]
+        return brentq(R, _GRID[i], _GRID[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
 
     def point(self, yjet, t: float = float("nan")) -> FlatPoint:
         """Everything at one instant from ``yjet`` of shape (2, K >= 5) (rows y1, y2)."""
