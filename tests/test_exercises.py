@@ -23,8 +23,9 @@ HEADER = ("---\njupytext:\n  text_representation:\n    extension: .md\n    forma
 PAGES = {p.stem: p for p in nbs.exercise_pages()}
 
 
-def _kind(i):
-    return get(i).spec().kind
+def _flat(text: str) -> str:
+    """A message with its line wrapping undone (the checker wraps at 92 columns)."""
+    return " ".join(text.split())
 
 
 def _page_for(chapter):
@@ -93,7 +94,7 @@ def test_placeholder_is_not_yet_answered(ex, placeholder):
 
 def test_partial_placeholder_names_the_open_entries():
     fb = check("rigid_motions.twist_elevation", [0, 0, 0, ..., -1, 0])
-    assert NOT_ANSWERED in fb.message and "(3,)" in fb.message
+    assert NOT_ANSWERED in fb.message and "(3,)" in _flat(fb.message)
 
 
 # -- wrong answers -------------------------------------------------------------------------
@@ -109,8 +110,9 @@ def test_sign_error_fails_with_a_sign_hint(ex):
     fb = check(ex, -to_matrix(spec.expected) if spec.kind == "symbolic"
                else -np.asarray(spec.expected, dtype=float))
     assert not fb.ok
-    assert "sign" in fb.message.lower(), fb.message
-    assert "should be" in fb.message or "expected" in fb.message
+    msg = _flat(fb.message)
+    assert "sign" in msg.lower(), fb.message
+    assert "should be" in msg or "expected" in msg
 
 
 @pytest.mark.parametrize("ex", ALL)
@@ -120,9 +122,9 @@ def test_typical_mistakes_fail_with_their_hint(ex):
     for m in spec.mistakes:
         fb = check(ex, m.value)
         assert not fb.ok, f"{ex}: the mistake {m.name!r} passes"
-        assert m.hint in fb.message, f"{ex}: mistake {m.name!r} got\n{fb.message}"
+        assert _flat(m.hint) in _flat(fb.message), f"{ex}: mistake {m.name!r} got\n{fb.message}"
         if spec.kind not in ("integer", "boolean"):
-            assert re.search(r"(entry \(\d+, \d+\)|component \d+|the value)", fb.message,
+            assert re.search(r"(entry \(\d+, \d+\)|component \d+|the value)", _flat(fb.message),
                              re.I), fb.message
 
 
@@ -143,11 +145,12 @@ def test_one_wrong_entry_is_named_with_its_point(ex):
         name = f"component {r}"
     else:
         name = f"entry ({r}, {c})"
-    assert name in fb.message.lower(), fb.message
-    assert "differ" in fb.message
+    msg = _flat(fb.message)
+    assert name in msg.lower(), fb.message
+    assert "differ" in msg
     if spec.kind == "symbolic" and E.free_symbols:
-        assert re.search(r"(At .* = |With the default|With random)", fb.message), fb.message
-        assert "constant" in fb.message   # the difference 7/3 depends on nothing
+        assert re.search(r"(At .* = |With the default|With random)", msg), fb.message
+        assert "constant" in msg   # the difference 7/3 depends on nothing
 
 
 @pytest.mark.parametrize("ex", [i for i in ALL if i.startswith(("kinematics", "dynamics"))])
@@ -157,19 +160,19 @@ def test_feedback_never_prints_the_whole_solution(ex):
     fb = check(ex, -E)
     for e in E:
         if sp.count_ops(e) > 4:
-            assert str(e) not in fb.message
+            assert _flat(str(e)) not in _flat(fb.message)
 
 
 def test_transposed_jacobian_is_named():
     J = get("kinematics.jacobian_arm").spec().expected
     fb = check("kinematics.jacobian_arm", J.T)
-    assert not fb.ok and "shape (6, 3)" in fb.message and "transpose" in fb.message
+    assert not fb.ok and "shape (6, 3)" in _flat(fb.message) and "transpose" in fb.message
 
 
 def test_missing_zero_column_is_named():
     J = get("kinematics.jacobian_arm").spec().expected
     fb = check("kinematics.jacobian_arm", J[:, :2])
-    assert not fb.ok and "(6, 2)" in fb.message and "zero, not absent" in fb.message
+    assert not fb.ok and "(6, 2)" in _flat(fb.message) and "zero, not absent" in _flat(fb.message)
 
 
 def test_missing_coriolis_term_is_diagnosed_from_the_difference():
@@ -177,12 +180,12 @@ def test_missing_coriolis_term_is_diagnosed_from_the_difference():
     spec = get("dynamics.eom_elevation").spec()
     dq1 = sp.Symbol("dq1", real=True)
     fb = check("dynamics.eom_elevation", spec.expected + sp.Symbol("a_x3") * dq1 ** 2)
-    assert not fb.ok and "dq1" in fb.message and "Coriolis" in fb.message
+    assert not fb.ok and "dq1" in fb.message and "Coriolis" in _flat(fb.message)
 
 
 def test_unknown_symbols_are_named():
     fb = check("rig.body_height", sp.Symbol("height") + sp.Symbol("q2"))
-    assert not fb.ok and "height" in fb.message and "does not know" in fb.message
+    assert not fb.ok and "height" in fb.message and "does not know" in _flat(fb.message)
 
 
 def test_symbols_without_assumptions_match_by_name():

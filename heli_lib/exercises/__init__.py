@@ -12,8 +12,9 @@ Examples
 >>> from heli_lib.exercises import check, ids
 >>> "rigid_motions.twist_elevation" in ids()
 True
->>> print(check("rigid_motions.twist_elevation", ...))  # doctest: +ELLIPSIS
-rigid_motions.twist_elevation: not yet answered. ...
+>>> print(check("rigid_motions.twist_elevation", ...))
+rigid_motions.twist_elevation: not yet answered.
+  Replace the placeholder with your answer and run the cell again.
 """
 from __future__ import annotations
 

@@ -14,6 +14,7 @@ zero (motor heights, products of inertia) and would hide a missing term.
 from __future__ import annotations
 
 import math
+import textwrap
 import zlib
 from dataclasses import dataclass, field
 from functools import cache
@@ -249,9 +250,11 @@ def _fmt_point(pt: dict[str, float], used: Iterable[str], at_default: bool) -> s
 
 
 def _sort_key(name: str):
+    """Coordinates first (q, then dq, then ddq), then everything else by name and index."""
     head = name.rstrip("0123456789")
     num = name[len(head):]
-    return (not (_is_angle(name) or _is_rate(name)), head, int(num) if num else 0)
+    rank = {"q": 0, "dq": 1, "ddq": 2}.get(head, 3) if (_is_angle(name) or _is_rate(name)) else 3
+    return (rank, head, int(num) if num else 0)
 
 
 def _symbolic_zero(d: sp.Expr, angles: Sequence[sp.Symbol]) -> bool | None:
@@ -283,8 +286,20 @@ def _trig_angles(*ms: sp.Matrix) -> list[sp.Symbol]:
     return sorted(angles, key=lambda s: _sort_key(s.name))
 
 
+def _wrap(message: str, width: int = 92) -> str:
+    """Wrap each line of a message, indenting continuation lines under their first word."""
+    out = []
+    for line in message.splitlines():
+        stripped = line.lstrip()
+        lead = line[:len(line) - len(stripped)]
+        hang = lead + " " * (len("Hint: ") if stripped.startswith("Hint: ") else 2)
+        out.append(textwrap.fill(line, width, subsequent_indent=hang, break_long_words=False,
+                                 break_on_hyphens=False) if len(line) > width else line)
+    return "\n".join(out)
+
+
 def compare(exercise: str, answer: Any, spec: Spec, hints: Sequence[str] = ()) -> Feedback:
-    """The feedback for ``answer`` against ``spec`` (see the module docstring).
+    """The feedback for ``answer`` against ``spec`` (see :func:`_compare`), wrapped to 92 columns.
 
     >>> x = sp.Symbol("x", real=True)
     >>> spec = Spec(expected=sp.Matrix([sp.sin(x)**2, 2 * x]), symbols=[x])
@@ -293,10 +308,16 @@ def compare(exercise: str, answer: Any, spec: Spec, hints: Sequence[str] = ()) -
     >>> print(compare("demo", [sp.sin(x)**2, -2 * x], spec).message.splitlines()[0])
     demo: not equal to heli_lib's result. Component 2 differs.
     """
+    fb = _compare(exercise, answer, spec, hints)
+    return Feedback(fb.exercise, fb.ok, _wrap(fb.message), fb.status)
+
+
+def _compare(exercise: str, answer: Any, spec: Spec, hints: Sequence[str] = ()) -> Feedback:
+    """The unwrapped feedback for ``answer`` against ``spec`` (see the module docstring)."""
     holes = placeholder_entries(answer)
     if holes is not None:
         where = "" if holes == [()] else f" (entries at {', '.join(map(str, holes[:4]))} still hold a placeholder)"
-        return Feedback(exercise, False, f"{exercise}: {NOT_ANSWERED}{where}. Replace the "
+        return Feedback(exercise, False, f"{exercise}: {NOT_ANSWERED}{where}.\n  Replace the "
                         "placeholder with your answer and run the cell again.", "not answered")
     if spec.kind in ("integer", "boolean"):
         return _compare_exact(exercise, answer, spec, hints)
