@@ -118,3 +118,34 @@ def test_batch_controller_equals_scalar_controller_run_by_run():
     q[2, 3] = math.pi / 2
     with pytest.raises(SingularityError, match="run 3"):
         batch.step(19.003, q, dq)
+
+
+def test_nlsys_closes_the_loop_with_python_control():
+    import control
+    from scipy.integrate import solve_ivp
+    from heli_lib.control.coefficients import SimplifiedModel
+    ref = elevation_preset()
+    ctl = FlatnessController(P, ref)
+    m = SimplifiedModel(ctl.coefficients)
+    # the plant takes thrusts; (27) takes u1 = F_b + F_f, u2 = F_b - F_f
+    mix = control.ss([], [], [], [[1, 1], [1, -1]], inputs=["F_b", "F_f"], outputs=["u1", "u2"],
+                     name="mix")
+    plant_u = control.nlsys(
+        lambda t, x, u, params: m.rhs(t, x, u), lambda t, x, u, params: x,
+        states=6, inputs=["u1", "u2"], outputs=["q1", "q2", "q3", "dq1", "dq2", "dq3"],
+        name="plant")
+    loop = control.interconnect([plant_u, mix, ctl.as_nlsys()], inputs=[], outputs=["q1", "q2"])
+    x0 = np.zeros(loop.nstates)
+    x0[1] = 0.01                                   # plant's q2 (the plant's states come first)
+    T = np.linspace(0.0, 8.0, 81)
+    resp = control.input_output_response(loop, T, 0, x0, solve_ivp_kwargs={"rtol": 1e-9, "atol": 1e-11})
+
+    def rhs(t, x):
+        q, dq, xi = x[:3].tolist(), x[3:6].tolist(), x[6:8].tolist()
+        out = ctl.law(t, q, dq, xi)
+        return [*dq, *m.accelerations(q, (out.u1, out.u2)), out.e1, out.e2]
+    direct = solve_ivp(rhs, (0, 8.0), x0[:8], t_eval=T, rtol=1e-9, atol=1e-11, method="DOP853")
+    np.testing.assert_allclose(resp.outputs, direct.y[:2], atol=1e-7)
+    # the initial elevation error has decayed while the manoeuvre (from 5 s) goes on
+    assert abs(resp.outputs[1, -1] - ref.evaluate(8.0)[1, 0]) < 1e-6
+    assert abs(ref.evaluate(8.0)[1, 0]) > 1e-3
