@@ -188,6 +188,17 @@ def test_unknown_symbols_are_named():
     assert not fb.ok and "height" in fb.message and "does not know" in _flat(fb.message)
 
 
+def test_an_equation_instead_of_an_expression_is_named():
+    u1 = sp.Symbol("u1")
+    fb = check("rig.hover_thrust", sp.Eq(u1, 1))
+    assert not fb.ok and "equation" in fb.message
+
+
+def test_an_unreadable_answer_gives_feedback_not_a_traceback():
+    fb = check("rigid_motions.twist_elevation", [0, 0, "half of a_h", 0, -1, 0])
+    assert not fb.ok and "could not" in fb.message
+
+
 def test_symbols_without_assumptions_match_by_name():
     a_h, a_z3, a_x3, a_y4, z_m4 = sp.symbols("a_h a_z3 a_x3 a_y4 z_m4")  # no real=True
     fb = check("rig.back_motor_position", [-a_x3, -a_y4, a_h - a_z3 + z_m4])

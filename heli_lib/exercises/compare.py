@@ -321,6 +321,18 @@ def _compare(exercise: str, answer: Any, spec: Spec, hints: Sequence[str] = ()) 
                         "placeholder with your answer and run the cell again.", "not answered")
     if spec.kind in ("integer", "boolean"):
         return _compare_exact(exercise, answer, spec, hints)
+    if isinstance(answer, sp.Equality) or (isinstance(answer, (list, tuple)) and any(
+            isinstance(a, sp.Equality) for a in answer)):
+        return Feedback(exercise, False, f"{exercise}: that is an equation; give the {spec.what} "
+                        "itself (e.g. sp.solve(equation, unknown)[0], or lhs - rhs).")
+    try:
+        return _compare_values(exercise, answer, spec, hints)
+    except Exception as exc:  # a malformed answer must give feedback, never a traceback
+        return Feedback(exercise, False, f"{exercise}: could not evaluate your {spec.what}: "
+                        f"{type(exc).__name__}: {exc}")
+
+
+def _compare_values(exercise: str, answer: Any, spec: Spec, hints: Sequence[str]) -> Feedback:
     E = to_matrix(spec.expected)
     universe = {s.name: s for s in (*spec.symbols, *E.free_symbols)}
     try:
