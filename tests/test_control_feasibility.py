@@ -98,3 +98,10 @@ def test_pitch_root_nearest_level_is_chosen_among_several():
     q3 = flat.pitch(y)
     assert abs(q3) < 0.05
     assert g.flat_residual((q3,), y[0, :5].tolist(), y[1, :5].tolist(), c.as_tuple()) == pytest.approx(0, abs=1e-15)
+
+
+def test_controller_checks_its_reference():
+    from heli_lib.control.controller import FlatnessController
+    assert FlatnessController(P, elevation_preset()).check_feasibility(dt=0.1).max_abs_voltage < 24
+    with pytest.raises(InfeasibleReferenceError, match="V_"):
+        FlatnessController(P, travel_preset(duration=2.0)).check_feasibility()

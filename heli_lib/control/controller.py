@@ -274,6 +274,14 @@ class FlatnessController:
         return control.nlsys(upd, out, name=name, states=["e1I", "e2I"],
                              inputs=["q1", "q2", "q3", "dq1", "dq2", "dq3"], outputs=["F_b", "F_f"])
 
+    def check_feasibility(self, dt: float = 0.01, **limits):
+        """Check the reference against the rig's limits before running (see
+        :func:`heli_lib.control.feasibility.check_reference`); raises on violation,
+        returns the :class:`~heli_lib.control.feasibility.FeasibilityReport`."""
+        from .feasibility import check_reference
+
+        return check_reference(self.params, self.reference, dt=dt, **limits)
+
     def to_dict(self) -> dict:
         """Settings for a run log's sidecar."""
         return {"gains": self.gains.to_dict(), "anti_windup": self.anti_windup,
