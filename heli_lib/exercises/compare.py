@@ -337,7 +337,10 @@ def _compare_values(exercise: str, answer: Any, spec: Spec, hints: Sequence[str]
     universe = {s.name: s for s in (*spec.symbols, *E.free_symbols)}
     try:
         A = to_matrix(answer, universe)
-    except (TypeError, ValueError, sp.SympifyError) as exc:
+    except sp.SympifyError as exc:
+        return Feedback(exercise, False, f"{exercise}: could not read {exc.expr!r} in your "
+                        f"answer as a number or SymPy expression.")
+    except (TypeError, ValueError) as exc:
         return Feedback(exercise, False, f"{exercise}: could not read the answer as a "
                         f"{'matrix' if len(E) > 1 else 'number or expression'}: {exc}")
     Ar = _normalize_shape(A, E)
@@ -347,8 +350,11 @@ def _compare_values(exercise: str, answer: Any, spec: Spec, hints: Sequence[str]
         if A.shape == E.shape[::-1]:
             msg += (" Hint: that is the transposed shape. Did you transpose the matrix "
                     "(e.g. Jᵀ instead of J, rows and columns swapped)?")
+        elif len(A) < len(E) and E.shape[1] > 1:
+            msg += (" Hint: something is missing (a column for a joint that does not move "
+                    "the body is zero, not absent).")
         elif len(A) < len(E):
-            msg += " Hint: something is missing (a column for a joint that does not move the body is zero, not absent)."
+            msg += " Hint: some components are missing."
         return Feedback(exercise, False, msg)
     A, unknown = _rename(Ar, universe)
     if unknown:
