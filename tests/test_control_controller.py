@@ -149,3 +149,17 @@ def test_nlsys_closes_the_loop_with_python_control():
     # the initial elevation error has decayed while the manoeuvre (from 5 s) goes on
     assert abs(resp.outputs[1, -1] - ref.evaluate(8.0)[1, 0]) < 1e-6
     assert abs(ref.evaluate(8.0)[1, 0]) > 1e-3
+
+
+def test_batch_controller_stops_singular_runs_only_when_asked():
+    from heli_lib.control.batch import BatchFlatnessController
+    ref = elevation_preset()
+    q, dq = np.zeros((3, 3)), np.zeros((3, 3))
+    q[2, 1] = math.pi / 2
+    batch = BatchFlatnessController(P, ref, 3, on_singular="stop")
+    F = batch.step(1.0, q, dq)
+    assert batch.failed.tolist() == [False, True, False]
+    assert F[:, 1].tolist() == [0.0, 0.0] and np.isfinite(F).all()
+    np.testing.assert_allclose(F[:, 0], FlatnessController(P, ref).step(1.0, q[:, 0], dq[:, 0]))
+    q[2, 1] = 0.0
+    assert batch.step(1.001, q, dq)[:, 1].tolist() == [0.0, 0.0]   # stays stopped

@@ -32,10 +32,18 @@ class BatchFlatnessController:
         As for :class:`FlatnessController` (the design is shared by all runs).
     n : int
         Number of runs.
+    on_singular : {"raise", "stop"}
+        ``"raise"``: a run near a singularity raises :class:`SingularityError` (naming the
+        run); ``"stop"``: the run is marked in :attr:`failed` and gets 0 V from then on,
+        while the other runs go on (for Monte-Carlo statistics).
     """
 
     def __init__(self, params: Parameters, reference, n: int, gains: Gains | None = None,
-                 anti_windup: bool = True, singular_tol: float = 1e-3, approximate: bool = False):
+                 anti_windup: bool = True, singular_tol: float = 1e-3, approximate: bool = False,
+                 on_singular: str = "raise"):
+        if on_singular not in ("raise", "stop"):
+            raise ValueError(f"on_singular must be 'raise' or 'stop', got {on_singular!r}")
+        self.on_singular = on_singular
         self.scalar = FlatnessController(params, reference, gains, anti_windup, singular_tol, approximate)
         self.reference, self.n = reference, int(n)
         self._kc = self.scalar._kc
@@ -49,6 +57,7 @@ class BatchFlatnessController:
         self._hold = np.zeros(self.n, dtype=bool)
         self.saturated = np.zeros(self.n, dtype=bool)
         self.last_voltages = np.zeros((2, self.n))
+        self.failed = np.zeros(self.n, dtype=bool)
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray, yd=None) -> np.ndarray:
         """Thrusts (2, n) for states q, dq of shape (3, n) at sample time ``t``."""
@@ -61,19 +70,23 @@ class BatchFlatnessController:
             self.xi += dt * self._e_prev * grow
         yd = self.reference.evaluate(t) if yd is None else np.asarray(yd)
         r1, r2 = yd[0, :5].tolist(), yd[1, :5].tolist()
-        c2, c3 = np.cos(q[1]), np.cos(q[2])
-        for name, v in (("cos q3", c3), ("cos q2", c2)):
-            bad = np.abs(v) < s.singular_tol
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            u1, u2, w, _, _, c2, c3 = _gn.control_law_fast(q, dq, self.xi, r1, r2, self._kc)
+            checks = (
+                ("cos q3", c3, np.abs(c3) < s.singular_tol, f"|cos q3| >= {s.singular_tol:g}"),
+                ("cos q2", c2, np.abs(c2) < s.singular_tol, f"|cos q2| >= {s.singular_tol:g}"),
+                ("w = a_x u1 + a3 sin q2 sin² q3", w, ~(np.abs(w) >= s._w_min) | ~np.isfinite(u2),
+                 f"|w| >= {s._w_min:.3g} N m"),
+            )
+        for name, v, bad, limit in checks:
+            bad = np.broadcast_to(bad, (self.n,)) & ~self.failed
             if bad.any():
-                j = int(np.argmax(bad))
-                raise SingularityError(t, f"{name} (run {j})", v[j], f"|{name}| >= {s.singular_tol:g}")
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u1, u2, w, _, _, _, _ = _gn.control_law_fast(q, dq, self.xi, r1, r2, self._kc)
-        bad = ~(np.abs(w) >= s._w_min) | ~np.isfinite(u2)
-        if bad.any():
-            j = int(np.argmax(bad))
-            raise SingularityError(t, f"w = a_x u1 + a3 sin q2 sin² q3 (run {j})", w[j],
-                                   f"|w| >= {s._w_min:.3g} N m", "the coefficient of u2 vanishes")
+                if self.on_singular == "raise":
+                    j = int(np.argmax(bad))
+                    raise SingularityError(t, f"{name} (run {j})", np.broadcast_to(v, (self.n,))[j], limit)
+                self.failed |= bad
+        u1 = np.where(self.failed, 0.0, u1)
+        u2 = np.where(self.failed, 0.0, u2)
         V = np.stack([0.5 * (u1 + u2), 0.5 * (u1 - u2)]) / s.K_f
         sat = (np.abs(V) > s.v_max).any(axis=0)
         V = np.clip(V, -s.v_max, s.v_max)
