@@ -72,6 +72,13 @@ def main() -> int:
     ctl.reset()
     t_hold = median_us(lambda: ctl.step(60.0, q, dq))
 
+    from heli_lib.control.batch import BatchFlatnessController
+    N = 100
+    batch = BatchFlatnessController(p, ref, N)
+    Q = np.tile(np.array(q)[:, None], (1, N))
+    DQ = np.tile(np.array(dq)[:, None], (1, N))
+    t_batch = median_us(lambda: batch.step(t, Q, DQ, yd), calls=200)
+
     def row(label, v):
         print(f"  {label:<36s} {v[0]:8.2f} µs wall   {v[1]:8.2f} µs CPU")
 
@@ -85,6 +92,9 @@ def main() -> int:
     row("transition, reference evaluated", t_step)
     row("transition, reference precomputed", t_pre)
     row("hold, reference evaluated", t_hold)
+    print(f"BatchFlatnessController.step, {N} runs at once (numpy):")
+    row(f"per call ({N} runs)", t_batch)
+    row("per run", (t_batch[0] / N, t_batch[1] / N))
     return 0
 
 
