@@ -50,12 +50,55 @@ import numpy as np
 from .plan import PHASES
 from .safety import Safety, SafetyFault, startup_check
 
-__all__ = ["Loop", "RunResult", "OVERRUN_POLICIES", "LOG_COLUMNS"]
+__all__ = ["Loop", "RunResult", "ScalarRates", "OVERRUN_POLICIES", "LOG_COLUMNS"]
 
 OVERRUN_POLICIES = ("log", "stop")
 #: Columns the loop adds to the run log after the standard ones. ``F_b``, ``F_f`` are the
 #: thrusts applied (K_f times the limited voltages), ``F_*_cmd`` what the controller asked.
 LOG_COLUMNS = ("F_b_cmd", "F_f_cmd", "phase", "compute_us", "deadline_misses")
+
+
+class ScalarRates:
+    """The loop's fast path of :class:`heli_lib.control.estimator.VelocityEstimator`.
+
+    Same discrete filter (its matrices ``Ad, Bd, Cd, Dd``, its state), stepped on plain
+    floats: numpy's per-call overhead on 2x3 arrays costs more than the arithmetic. Returns
+    the rates only (the loop passes measured angles to the controller).
+
+    >>> from heli_lib.control.estimator import VelocityEstimator
+    >>> ref, fast = VelocityEstimator(1e-3), ScalarRates(VelocityEstimator(1e-3))
+    >>> ref.reset([0.0, 0.1, 0.0]); fast.reset([0.0, 0.1, 0.0])
+    >>> for k in range(50):
+    ...     q = [1e-3 * k, 0.1 - 2e-4 * k, 0.01 * math.sin(k)]
+    ...     a, b = ref.update(q)[1], fast.update(q)
+    >>> bool(np.allclose(a, b, rtol=0, atol=1e-12))
+    True
+    """
+
+    def __init__(self, estimator):
+        self.est = estimator
+        (self.a00, self.a01), (self.a10, self.a11) = np.asarray(estimator.Ad, float).tolist()
+        self.b0, self.b1 = np.asarray(estimator.Bd, float).tolist()
+        (self.c00, self.c01), (self.c10, self.c11) = np.asarray(estimator.Cd, float).tolist()
+        self.d0, self.d1 = np.asarray(estimator.Dd, float).tolist()
+        self.reset(np.zeros(3))
+
+    def reset(self, q0) -> None:
+        self.est.reset(q0)
+        x = np.asarray(self.est.x, float)
+        self.x0, self.x1 = x[0].tolist(), x[1].tolist()
+
+    def update(self, q) -> list[float]:
+        a00, a01, a10, a11 = self.a00, self.a01, self.a10, self.a11
+        b0, b1, c10, c11, d1 = self.b0, self.b1, self.c10, self.c11, self.d1
+        x0, x1 = self.x0, self.x1
+        out = [0.0, 0.0, 0.0]
+        for j in (0, 1, 2):
+            y, u, v = float(q[j]), x0[j], x1[j]
+            out[j] = c10 * u + c11 * v + d1 * y
+            x0[j] = a00 * u + a01 * v + b0 * y
+            x1[j] = a10 * u + a11 * v + b1 * y
+        return out
 
 
 @dataclass
@@ -103,7 +146,8 @@ class Loop:
     estimator : object, optional
         ``reset(q0)`` and ``update(q) -> (q_filtered, dq)`` (the controller gets the
         measured angles and the estimated rates); default
-        :class:`heli_lib.control.estimator.VelocityEstimator` at the rig's sample time.
+        :class:`heli_lib.control.estimator.VelocityEstimator` at the rig's sample time
+        (stepped by :class:`ScalarRates`).
     K_f : float
         Thrust per motor volt, N/V (default from the rig's parameters or the defaults).
     overrun : {"log", "stop"}
@@ -131,7 +175,7 @@ class Loop:
         if estimator is None:
             from ..control.estimator import VelocityEstimator
 
-            estimator = VelocityEstimator(rig.sample_time)
+            estimator = ScalarRates(VelocityEstimator(rig.sample_time))
         self.estimator = estimator
         if K_f is None:
             params = getattr(rig, "params", None)
@@ -202,7 +246,13 @@ class Loop:
         rig, safety, est, ctrl, plan, log = (self.rig, self.safety, self.estimator,
                                              self.controller, self.plan, self.log)
         perf = self.clock
-        est_update = est.update
+        if isinstance(est, ScalarRates):
+            est_update = est.update
+        else:
+            upd = est.update
+
+            def est_update(q):
+                return upd(q)[1]
         K_f = self.K_f
         inv_kf = 1.0 / K_f
         deadline, policy, max_over = self.deadline, self.overrun, self.max_overruns
@@ -223,7 +273,7 @@ class Loop:
             if phase == "done":
                 return
             safety.check_measurement(q)
-            dq = est_update(q)[1]
+            dq = est_update(q)
             self._last_dq = dq
             safety.check_rates(dq)
             F_b, F_f = ctrl.step(t, q, dq)
