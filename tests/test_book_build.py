@@ -54,8 +54,8 @@ def test_notebook_pages_executed_and_downloadable(built_book, book_page):
     assert "cell_output" in html, f"{book_page}: no executed output in the page"
     nb_path = built_book.html / "_sources" / f"{book_page}.ipynb"
     assert nb_path.is_file(), f"{book_page}: no downloadable notebook"
-    assert f"_sources/{book_page}.ipynb" in html or \
-        f"_sources/{Path(book_page).name}.ipynb" in html or ".ipynb" in html
+    assert re.search(rf'href="(\.\./)*_sources/{re.escape(book_page)}\.ipynb"', html), \
+        f"{book_page}: the page offers no .ipynb download link"
     nb = json.loads(nb_path.read_text(encoding="utf-8"))
     code = [c for c in nb["cells"] if c["cell_type"] == "code"]
     assert code and all(not c.get("outputs") for c in code), \
