@@ -132,6 +132,7 @@ def test_full_D_symbolic_V_agrees_with_the_numeric_model(modified):
         np.testing.assert_allclose(Vs, Vn, rtol=1e-5, atol=1e-6)
         # rank 3 at the default rig too (smallest singular value well away from 0)
         assert np.linalg.svd(Vn, compute_uv=False)[-1] > 1e-3
+    np.testing.assert_allclose(rep.V_at({**dict(zip(q, qv)), **vals}), Vn, rtol=1e-5, atol=1e-6)
 
 
 def test_modified_forces_at_default_rig_have_numeric_rank_2_only_with_diagonal_D():

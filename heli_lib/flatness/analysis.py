@@ -48,6 +48,12 @@ def normalize(vec_poly, A: TrigAlgebra) -> sp.Matrix:
 
     The first component free of the coordinates is used when there is one (a constant
     scale), otherwise the first component that is not identically zero.
+
+    >>> th, r = sp.symbols("theta r")
+    >>> A = TrigAlgebra([th])
+    >>> v = [A.to_poly(e) for e in (2*r*sp.cos(th), 2*r*sp.sin(th), 2*r**2)]
+    >>> normalize(v, A).applyfunc(A.from_poly).T
+    Matrix([[cos(theta)/r, sin(theta)/r, 1]])
     """
     comps = [A.simplify_poly(e) for e in vec_poly]
     nonzero = [i for i, e in enumerate(comps) if e != 0]

@@ -4,6 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import cached_property
 
+import numpy as np
 import sympy as sp
 
 from .connection import christoffel_first_kind, solve_metric
@@ -47,7 +48,8 @@ class ProvingMinor:
     def expression(self) -> sp.Expr:
         """det of the chosen columns of V as a simplified symbolic expression.
 
-        Computed on demand (it divides by det D, which is large for a full metric).
+        Computed on demand: cheap for a constant metric, very slow for the full D(q) with
+        all inertia parameters symbolic (there ``value`` at the rational point is the proof).
         """
         rep, A = self._report, self._report.algebra
         Vp = rep.V_lowered.applyfunc(A.to_poly)
@@ -113,8 +115,29 @@ class FlatnessReport:
 
     @cached_property
     def V(self) -> sp.Matrix:
-        """Columns ζ, ∇_{∂1}ζ, ..., ∇_{∂n}ζ as vector fields (solves with D; on demand)."""
+        """Columns ζ, ∇_{∂1}ζ, ..., ∇_{∂n}ζ as vector fields (solves with D; on demand).
+
+        Symbolic D⁻¹ is cheap for a constant metric but very large for a full D(q) with all
+        inertia parameters as symbols (minutes); use :meth:`V_at` there.
+        """
         return solve_metric(self.D, self.V_lowered, self.q)
+
+    def V_at(self, values: dict) -> np.ndarray:
+        """V at one point, as floats: ``values`` maps every coordinate and parameter.
+
+        Examples
+        --------
+        >>> x, th = sp.symbols("x theta")
+        >>> from heli_lib.flatness import analyze
+        >>> rep = analyze(sp.Matrix([[2, sp.cos(th)], [sp.cos(th), 1]]), sp.Matrix([[1, 0]]),
+        ...               [x, th])
+        >>> rep.V_at({x: 0.0, th: sp.pi / 2}).round(6)   # ∇_{∂θ}ζ = D⁻¹(-sin θ, 0)
+        array([[ 0. ,  0. , -0.5],
+               [ 1. ,  0. ,  0. ]])
+        """
+        D = np.array(sp.Matrix(self.D).xreplace(values).evalf(), dtype=float)
+        Vl = np.array(self.V_lowered.xreplace(values).evalf(), dtype=float)
+        return np.linalg.solve(D, Vl)
 
     # -- presentation ---------------------------------------------------------------
     def verdict(self) -> str:
