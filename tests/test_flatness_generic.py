@@ -67,6 +67,14 @@ def cart_pole():
     return D, sp.Matrix([[1, 0]]), (x, th)
 
 
+def _kernel_is_eta(rep, q, point) -> bool:
+    """ker T y = span{eta}: eta annihilates every output and the Jacobian has rank n - 1."""
+    ann = all(_zero(sum(rep.eta[i] * sp.diff(yv, q[i]) for i in range(len(q))))
+              for yv in rep.flat_outputs)
+    Jy = np.array(sp.Matrix(rep.flat_outputs).jacobian(q).subs(point).evalf(), float)
+    return ann and np.linalg.matrix_rank(Jy, tol=1e-9) == len(q) - 1
+
+
 def _zero(expr) -> bool:
     """Identically zero: exact when cancel decides it, else at 4 random real points."""
     expr = sp.sympify(expr)
@@ -92,6 +100,7 @@ def test_pvtol_is_configuration_flat_with_the_centre_of_oscillation():
     Jstack = sp.Matrix(list(rep.flat_outputs) + y_lit).jacobian(q)
     vals = {m: 2, J: sp.Rational(1, 3), r: sp.Rational(1, 5), th: sp.Rational(7, 10)}
     assert np.linalg.matrix_rank(np.array(Jstack.subs(vals).evalf(), float), tol=1e-9) == 2
+    assert _kernel_is_eta(rep, q, vals)
     # eta is parallel to the hand-computed kernel (eps cos θ, eps sin θ, 1) of dy_lit.
     eta_lit = sp.Matrix([eps * sp.cos(th), eps * sp.sin(th), 1])
     assert all(_zero(e) for e in rep.eta.cross(eta_lit))
@@ -127,6 +136,7 @@ def test_crane_is_configuration_flat_with_the_load_position():
     Jstack = sp.Matrix(list(rep.flat_outputs) + y_lit).jacobian(q)
     pt = {x: 0.3, l: 1.7, th: 0.4, m: 1.1, M_c: 2.3}
     assert np.linalg.matrix_rank(np.array(Jstack.subs(pt).evalf(), float), tol=1e-9) == 2
+    assert _kernel_is_eta(rep, q, pt)
 
 
 # --------------------------------------------------------------------------- non-flat systems
@@ -149,8 +159,8 @@ def test_cart_pole_is_not_configuration_flat_with_hand_derived_minor():
     rep = flatness.analyze(D, P, q)
     assert rep.rank == 2 and rep.configuration_flat is False
     # zeta = d/dθ; ∇_{∂x}ζ = 0 (D depends on θ only, Γ_{·xθ} = 0); Γ_{x,θθ} = ∂θ D_xθ
-    # = -m l sin θ, Γ_{θ,θθ} = 0, so det[ζ, ∇_{∂θ}ζ] = -(D⁻¹)_{xx} (-m l sin θ)·(-1)...
-    # computed directly: ∇_{∂θ}ζ = D⁻¹(-m l sin θ, 0), det[ζ, w] = -w_x.
+    # = -m l sin θ and Γ_{θ,θθ} = ½ ∂θ D_θθ = 0, so w = ∇_{∂θ}ζ = D⁻¹(-m l sin θ, 0) and
+    # det[ζ, w] = det[[0, w_x], [1, w_θ]] = -w_x.
     w = D.inv() * sp.Matrix([-m * l * sp.sin(th), 0])
     assert rep.minor.columns == ("zeta", "nabla_(d/dtheta) zeta")
     assert _zero(rep.minor.expression() - (-w[0]))
