@@ -103,6 +103,18 @@ def toc_docnames(toc: Path = ROOT / "book" / "_toc.yml") -> list[str]:
     return names
 
 
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Run the tests that need the built book last.
+
+    The notebook tests then execute the chapters first (on all workers) and leave them in
+    the book's execution cache, and the build reuses them instead of executing again.
+    """
+    needs_book = [it for it in items if "built_book" in getattr(it, "fixturenames", ())]
+    if needs_book:
+        rest = [it for it in items if "built_book" not in getattr(it, "fixturenames", ())]
+        items[:] = rest + needs_book
+
+
 def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
     """Parametrize ``book_page`` with every page of the table of contents."""
     if "book_page" in metafunc.fixturenames:
