@@ -4,6 +4,13 @@ After Rathinam & Murray (1998), as applied to the 3-DOF helicopter in Section 4 
 Kugi & Kemmetmüller (2004). Generic: it takes a metric D(q), the input codistribution P and
 the coordinates; nothing here is specific to the helicopter.
 
+Modules: :mod:`.trigpoly` (exact arithmetic in q, sin q, cos q), :mod:`.rank` (proven
+generic rank), :mod:`.connection` (Christoffel symbols, covariant derivatives),
+:mod:`.analysis` (:func:`analyze`), :mod:`.outputs` (first integrals of η),
+:mod:`.regularity` (conditions (19)), :mod:`.pde` (condition (24)), :mod:`.report`,
+:mod:`.numeric` (finite-difference cross-check), :mod:`.helicopter` (the four cases of the
+rig).
+
 >>> import sympy as sp
 >>> from heli_lib import flatness
 >>> q1, q2 = sp.symbols("q1 q2")

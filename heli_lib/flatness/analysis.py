@@ -82,8 +82,8 @@ def _check_inputs(D, P, q, A, rng):
     rD = generic_rank(Dp, q, algebra=A, poly_form=True, seed=rng.randint(0, 10**6))
     if rD.rank < n:
         raise FlatnessError(
-                f"metric D is singular: its generic rank is {rD.rank} < n = {n} "
-                f"({rD.upper_proof})")
+            f"metric D is singular: its generic rank is {rD.rank} < n = {n} "
+            f"({rD.upper_proof})")
     rP = generic_rank(Pp, q, algebra=A, poly_form=True, seed=rng.randint(0, 10**6))
     if rP.rank != n - 1:
         if rP.rank < n - 1:
