@@ -183,6 +183,20 @@ def test_missing_coriolis_term_is_diagnosed_from_the_difference():
     assert not fb.ok and "dq1" in fb.message and "Coriolis" in _flat(fb.message)
 
 
+def test_a_term_hidden_by_default_zeros_is_found():
+    """z_m4 = 0 by default: a missing z_m4 only shows at random parameter values."""
+    E = get("rig.back_motor_position").spec().expected
+    fb = check("rig.back_motor_position", E - sp.Matrix([0, 0, sp.Symbol("z_m4")]))
+    msg = _flat(fb.message)
+    assert not fb.ok and "agrees at the default parameters" in msg and "random parameter" in msg
+
+
+def test_a_missing_parameter_is_named():
+    E = get("dynamics.mass_entry_elevation").spec().expected
+    fb = check("dynamics.mass_entry_elevation", E - sp.Symbol("I2yy", real=True))
+    assert not fb.ok and "depends on I2yy; your answer does not" in _flat(fb.message)
+
+
 def test_unknown_symbols_are_named():
     fb = check("rig.body_height", sp.Symbol("height") + sp.Symbol("q2"))
     assert not fb.ok and "height" in fb.message and "does not know" in _flat(fb.message)

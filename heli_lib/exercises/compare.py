@@ -239,7 +239,7 @@ def _fmt(z: complex) -> str:
 
 def _fmt_point(pt: dict[str, float], used: Iterable[str], at_default: bool) -> str:
     defaults = _parameter_defaults()
-    shown = [n for n in sorted(used, key=_sort_key) if not (at_default and n in defaults)]
+    shown = [n for n in sorted(used, key=_sort_key) if n not in defaults]
     where = ", ".join(f"{n} = {pt[n]:.4g}" for n in shown)
     if not any(n in defaults for n in used):
         return "At " + where if where else "Here"
@@ -442,6 +442,21 @@ def _dependence_hint(A: sp.Matrix, E: sp.Matrix, bad_entries) -> list[str]:
     return [hint + "."]
 
 
+def _parameter_hint(A: sp.Matrix, E: sp.Matrix, close: np.ndarray, pts) -> list[str]:
+    """Hints from *where* the answer fails: only off the defaults, or for lack of a symbol."""
+    at_default = np.array([d for _, d in pts])
+    point_ok = close.reshape(len(pts), -1).all(axis=1)
+    if at_default.any() and point_ok[at_default].all() and not point_ok[~at_default].all():
+        return ["your answer agrees at the default parameters but not for other values: a "
+                "term with a parameter that is zero by default (motor heights z_m4, z_m5, "
+                "centre-of-mass offsets y_i, products of inertia) is missing or wrong."]
+    missing = sorted({s.name for s in E.free_symbols} - {s.name for s in A.free_symbols},
+                     key=_sort_key)
+    if missing:
+        return [f"the expected result depends on {', '.join(missing)}; your answer does not."]
+    return []
+
+
 def _mistake_points(spec, universe, names, syms, pts, shape):
     out = []
     for m in spec.mistakes:
@@ -500,6 +515,8 @@ def _compare_symbolic(exercise, A, E, spec, hints) -> Feedback:
     extra = _diagnose(A_pts, E_pts, spec, memo["mistakes"], spec.rtol, spec.atol)
     bad = ~close
     bad_entries = [tuple(int(v) for v in ij) for ij in np.argwhere(bad.any(axis=0))]
+    if not extra:
+        extra = _parameter_hint(A, E, close, pts)
     if not extra:
         extra = _dependence_hint(A, E, bad_entries)
     extra = list(extra) + list(hints)
