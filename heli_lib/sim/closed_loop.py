@@ -204,7 +204,9 @@ def simulate(plant: Plant, controller, reference=None, duration: float | None = 
     n_sub : int
         Integration steps per sample.
     volts : callable, optional
-        ``(F_b, F_f) -> (V_b, V_f)``; default ``F / K_f``. The plant saturates at ``v_max``.
+        ``(F_b, F_f) -> (V_b, V_f)``; default: the controller's ``last_voltages`` when it
+        has them (its own thrust-to-voltage map), else ``F / K_f`` with the plant's K_f.
+        The plant saturates at ``v_max``.
     log : heli_lib.runlog.RunLog, optional
         Receives every sample (columns of MODEL.md plus :data:`EXTRA_COLUMNS`).
     progress : bool
@@ -240,7 +242,11 @@ def simulate(plant: Plant, controller, reference=None, duration: float | None = 
     takes_yd = yd_all is not None and _accepts_yd(step)
     est = None if exact_state else _estimator_fn(estimator, list(q0), Ts)
     K_f = plant.K_f
-    if volts is None:
+    if volts is None and hasattr(controller, "last_voltages"):
+        # the controller's own thrust-to-voltage map (its K_f may differ from the plant's)
+        def volts(F):
+            return controller.last_voltages
+    elif volts is None:
         def volts(F):
             return F[0] / K_f, F[1] / K_f
     rows = []

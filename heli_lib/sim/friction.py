@@ -256,12 +256,24 @@ def accel_batch(fr_viscous, fr_coulomb, D, rhs, v, stuck, dirs):
     return a, np.where(stuck, held, fslip)
 
 
-def settle_modes_batch(fr_viscous, fr_coulomb, fr_static, D, rhs, v, stuck, dirs, v_stick=1e-9):
-    """:func:`settle_modes` for N systems at once; returns new ``(stuck, dirs, v)`` arrays."""
+def settle_modes_batch(fr_viscous, fr_coulomb, fr_static, D, rhs, v, stuck, dirs, v_stick=1e-9,
+                       stop=None, free=None):
+    """:func:`settle_modes` for N systems at once; returns new ``(stuck, dirs, v)`` arrays.
+
+    ``stop``, ``free`` are optional (3, N) masks of joints known to have stopped or to have
+    reached breakaway at this instant.
+    """
     stuck = stuck | (v * dirs <= 0.0) | (np.abs(v) < v_stick)
+    if stop is not None:
+        stuck = stuck | stop
     v = np.where(stuck, 0.0, v)
     static = np.broadcast_to(np.asarray(fr_static, float).reshape(3, -1), v.shape)
     dirs = dirs.copy()
+    if free is not None and (free & stuck).any():
+        _, f = accel_batch(fr_viscous, fr_coulomb, D, rhs, v, stuck, dirs)
+        go = free & stuck
+        stuck = stuck & ~go
+        dirs = np.where(go, np.where(f > 0, -1.0, 1.0), dirs)
     for _ in range(3):
         if not stuck.any():
             break
