@@ -265,6 +265,7 @@ def test_make_exercises_writes_student_notebooks(tmp_path):
         nb = nbformat.read(str(p), as_version=4)
         text = "\n".join(c.source for c in nb.cells)
         assert "{solution}" not in text and "answer = ..." in text
+        assert "{exercise}" not in text and "#### Exercise: " in text
         assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code")
 
 

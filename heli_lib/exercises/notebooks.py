@@ -5,7 +5,8 @@ exercise is an ``{exercise}`` directive, a code cell whose answer is a placehold
 (``answer = ...``) followed by ``print(check("<id>", answer))``, and the reference solution
 in a ``{solution}`` dropdown for the rendered book. The student copies written here are
 ``.ipynb`` files without outputs and *without* the solution blocks (``--solutions`` keeps
-them), in a git-ignored build folder.
+them), in a git-ignored build folder; the exercise boxes become plain headings, which
+Jupyter renders.
 
 Examples
 --------
@@ -22,7 +23,7 @@ import re
 import sys
 from pathlib import Path
 
-__all__ = ["ROOT", "SOURCE", "OUTPUT", "exercise_pages", "read_page", "strip_solutions",
+__all__ = ["ROOT", "SOURCE", "OUTPUT", "exercise_pages", "read_page", "strip_solutions", "plain_markdown",
            "solution_code", "checked_ids", "student_notebook", "write_notebooks", "main"]
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -33,6 +34,9 @@ OUTPUT = ROOT / "book" / "_build" / "exercises"
 _SOLUTION = re.compile(r"^(?P<fence>`{4,}|:{3,})\{solution\}[^\n]*\n.*?^(?P=fence)[ \t]*(?:\n|$)",
                        re.S | re.M)
 _LABEL = re.compile(r"\{solution\}\s*(\S+)")
+_EXERCISE = re.compile(r"^(`{3,}):?\{exercise\}[ \t]*(?P<title>[^\n]*)\n(?P<body>.*?)^\1[ \t]*$",
+                       re.S | re.M)
+_TARGET = re.compile(r"^\([\w.-]+\)=[ \t]*\n", re.M)
 _CODE = re.compile(r"^```python[ \t]*\n(.*?)^```[ \t]*$", re.S | re.M)
 _CHECK = re.compile(r"check\(\s*[\"']([\w.]+)[\"']")
 
@@ -52,6 +56,23 @@ def read_page(path: Path):
 def strip_solutions(text: str) -> str:
     """Markdown text without its ``{solution}`` blocks."""
     return _SOLUTION.sub("", text)
+
+
+def plain_markdown(text: str) -> str:
+    r"""MyST-only markup turned into what Jupyter renders: exercise boxes become headings.
+
+    >>> print(plain_markdown("(chk-a)=\n```{exercise} Twist\n:label: chk-b\n\nDerive it.\n```\n"))
+    #### Exercise: Twist
+    <BLANKLINE>
+    Derive it.
+    <BLANKLINE>
+    """
+    def box(m):
+        body = "\n".join(line for line in m.group("body").splitlines()
+                         if not line.startswith(":")).strip("\n")
+        title = m.group("title").strip()
+        return f"#### Exercise{': ' + title if title else ''}\n\n{body}"
+    return _EXERCISE.sub(box, _TARGET.sub("", text))
 
 
 def solution_code(text: str) -> list[tuple[str, str]]:
@@ -75,8 +96,9 @@ def student_notebook(path: Path, solutions: bool = False):
     nb = read_page(path)
     cells = []
     for cell in nb.cells:
-        if cell.cell_type == "markdown" and not solutions:
-            cell.source = strip_solutions(cell.source).strip("\n")
+        if cell.cell_type == "markdown":
+            text = cell.source if solutions else strip_solutions(cell.source)
+            cell.source = plain_markdown(text).strip("\n")
             if not cell.source:
                 continue
         if cell.cell_type == "code":
