@@ -1,8 +1,6 @@
 """heli run / plot / replay, and the rig loop's promise never to import SymPy."""
 from __future__ import annotations
 
-import json
-import math
 import subprocess
 import sys
 from pathlib import Path

@@ -12,7 +12,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 from rig_support import FAKE_PATH, flatness_run, use_fake_quanser  # noqa: E402
 
-from heli_lib.rig import RigConfig, RigError, connect  # noqa: E402
+from heli_lib.rig import RigConfig, connect  # noqa: E402
 
 DT = 1e-3
 

@@ -58,7 +58,15 @@ def _err(msg: str) -> None:
 
 
 class StatusLine:
-    """The live status line: rewritten in place on a terminal, every second otherwise."""
+    """The live status line: rewritten in place on a terminal, every second otherwise.
+
+    >>> import io
+    >>> line = StatusLine(io.StringIO())
+    >>> line({"t": 1.0, "phase": "takeoff", "e1": 0.0, "e2": math.radians(-0.5), "V_b": 3.2,
+    ...       "V_f": 3.1, "deadline_misses": 0})
+    >>> print(line.stream.getvalue(), end="")
+    t    1.00 s  takeoff   e_travel  +0.000°  e_elev  -0.500°  V_b  3.20 V  V_f  3.10 V  misses 0
+    """
 
     def __init__(self, stream=None):
         self.stream = stream or sys.stderr

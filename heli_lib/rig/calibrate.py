@@ -88,4 +88,5 @@ def check_move(samples: np.ndarray, axis: str, motion: str, min_deg: float = 2.0
     if delta * want < 0:
         raise CalibrationError(f"{axis}: moved {delta:+.2f} deg for {motion!r}, but the model "
                                f"angle must {words}: flip encoders.{axis}.sign")
-    return f'{axis}: moved {delta:.2f} deg for "{motion}": as expected (the model angle must {words})'
+    return (f'{axis}: moved {delta:.2f} deg for "{motion}": as expected '
+            f"(the model angle must {words})")

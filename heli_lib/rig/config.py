@@ -262,7 +262,8 @@ class _Reader:
     def read_board(self, t) -> BoardConfig:
         kind = self.get(t, "board", "type")
         if kind not in BOARDS:
-            self.fail("board.type", f"unknown board {kind!r}; known boards: {', '.join(sorted(BOARDS))}")
+            self.fail("board.type",
+                      f"unknown board {kind!r}; known boards: {', '.join(sorted(BOARDS))}")
         ident = self.get(t, "board", "identifier")
         if not isinstance(ident, (str, int)) or isinstance(ident, bool):
             self.fail("board.identifier", f"expected a string like \"0\", got {ident!r}")
@@ -272,7 +273,8 @@ class _Reader:
             self.fail("board.watchdog_timeout",
                       f"{timeout} s is shorter than two sample periods ({2.0 / rate} s)")
         if timeout > 1.0:
-            self.fail("board.watchdog_timeout", f"{timeout} s is too long to protect the rig (max 1 s)")
+            self.fail("board.watchdog_timeout",
+                      f"{timeout} s is too long to protect the rig (max 1 s)")
         return BoardConfig(kind, str(ident), rate, timeout)
 
     def read_encoder(self, enc_table, axis: str, n_channels: int) -> EncoderConfig:
@@ -321,7 +323,8 @@ class _Reader:
                       f"(encoders.elevation.offset_deg) lies outside [{lo}, {hi}]")
         pitch = self.number(t, s, "pitch_limit_deg", positive=True)
         if pitch >= 90:
-            self.fail(f"{s}.pitch_limit_deg", f"must be below 90 (cos q3 = 0 is singular), got {pitch}")
+            self.fail(f"{s}.pitch_limit_deg",
+                      f"must be below 90 (cos q3 = 0 is singular), got {pitch}")
         if abs(rest[2]) >= pitch:
             self.fail(f"{s}.pitch_limit_deg",
                       f"the rest pitch {rest[2]} deg lies outside +-{pitch} deg")

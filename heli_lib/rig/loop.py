@@ -216,7 +216,8 @@ class Loop:
             status, reason, kind = "fault", exc.reason, exc.kind
         except KeyboardInterrupt:
             rig.zero_outputs()
-            status, reason, kind = "interrupted", "interrupted by the operator (Ctrl-C)", "interrupt"
+            status, kind = "interrupted", "interrupt"
+            reason = "interrupted by the operator (Ctrl-C)"
         except Exception as exc:  # noqa: BLE001 - any failure must end at 0 V, then be reported
             rig.zero_outputs()
             status, reason, kind = "error", f"{type(exc).__name__}: {exc}", "exception"

@@ -3,8 +3,9 @@
 The plant is the simulator's full plant (:class:`heli_lib.sim.plant.FullPlant`: the full
 Lagrangian model with stick-slip joint friction, RK4 over each sample with the voltage held
 as the rig's DAC holds it) plus the mechanical stops of the rig: the table under the body at
-rest (q2 = +27.5°), the elevation range of 63.5° and the pitch stops at ±32°. The angles pass through quantizing, slightly
-noisy encoders (:class:`heli_lib.sim.sensors.Encoders`), zeroed at rest like the lab rig.
+rest (q2 = +27.5°), the elevation range of 63.5° and the pitch stops at ±32°. The angles
+pass through quantizing, slightly noisy encoders (:class:`heli_lib.sim.sensors.Encoders`),
+zeroed at rest like the lab rig.
 
 ``speedup`` paces the simulation against the wall clock: 1 is real time (a lab rehearsal),
 10 ten times faster, ``math.inf`` as fast as the computer goes (tests, the book).
