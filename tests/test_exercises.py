@@ -153,9 +153,11 @@ def test_one_wrong_entry_is_named_with_its_point(ex):
         assert "constant" in msg   # the difference 7/3 depends on nothing
 
 
-@pytest.mark.parametrize("ex", [i for i in ALL if i.startswith(("kinematics", "dynamics"))])
+@pytest.mark.parametrize("ex", ALL)
 def test_feedback_never_prints_the_whole_solution(ex):
     spec = get(ex).spec()
+    if spec.kind != "symbolic":
+        pytest.skip("numbers: one value at one point is shown, by design")
     E = to_matrix(spec.expected)
     fb = check(ex, -E)
     for e in E:
