@@ -253,6 +253,8 @@ def test_page_solutions_pass(chapter):
             fb = check(ex, loc["answer"])
             assert fb.ok, f"{page.name} {label}: {fb.message}"
             assert "correct" in out.getvalue()
+            if get(ex).spec().kind == "symbolic":   # the student's own form, proven equal
+                assert "symbolically" in fb.message, fb.message
             solved.append(ex)
     assert sorted(solved) == sorted(asked) == sorted(ids(chapter))
 
