@@ -215,6 +215,17 @@ def test_an_unreadable_answer_gives_feedback_not_a_traceback():
     assert not fb.ok and "could not" in fb.message
 
 
+def test_equal_functions_pass_even_where_simplification_gives_up():
+    """atan(tan q2) = q2 on the sampled range; SymPy cannot prove it, the points decide."""
+    from heli_lib.exercises.compare import Spec, compare
+
+    q2 = sp.Symbol("q2", real=True)
+    fb = compare("demo", sp.atan(sp.tan(q2)), Spec(expected=q2, symbols=[q2]))
+    assert fb.ok and "random-point test decides" in _flat(fb.message)
+    assert not compare("demo", sp.atan(sp.tan(q2)) + 1e-3 * q2 ** 3,
+                       Spec(expected=q2, symbols=[q2])).ok
+
+
 def test_symbols_without_assumptions_match_by_name():
     a_h, a_z3, a_x3, a_y4, z_m4 = sp.symbols("a_h a_z3 a_x3 a_y4 z_m4")  # no real=True
     fb = check("rig.back_motor_position", [-a_x3, -a_y4, a_h - a_z3 + z_m4])
