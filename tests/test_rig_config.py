@@ -73,6 +73,10 @@ def test_counts_and_angles_round_trip():
      "does not exist"),
     (lambda d: d["board"].update(watchdog_timeout=0.0005), "board.watchdog_timeout", "shorter"),
     (lambda d: d["motors"].update(gain=3), "motors.gain", "unknown key"),
+    (lambda d: d["board"].update(watchdog_digital_channels=[0, 0]),
+     "board.watchdog_digital_channels", "repeated"),
+    (lambda d: d["board"].update(watchdog_digital_channels="all"),
+     "board.watchdog_digital_channels", "expected a list"),
 ])
 def test_bad_config_is_refused_before_the_board_is_touched(tmp_path, change, key, words):
     fake = use_fake_quanser()

@@ -30,13 +30,15 @@ def test_start_up_follows_quanser_sequence(fake):
     card = fake.last_card
     names = [e for _, e in card.events]
     order = ["open", "set_encoder_quadrature_mode", "set_encoder_counts",
-             "watchdog_set_analog_expiration_state", "task_create_encoder_reader",
+             "watchdog_set_analog_expiration_state", "watchdog_set_digital_expiration_state",
+             "task_create_encoder_reader",
              "watchdog_start", "task_start"]
     assert [n for n in names if n in order] == order
     # 0 V on both motor outputs before anything else is configured
     assert card.analog_writes[0] == (0.0, (1, 0), (0.0, 0.0))
     assert card.quadrature[:3].tolist() == [hw.EncoderQuadratureMode.X4] * 3
     assert card.watchdog_expiration == {0: 0.0, 1: 0.0}
+    assert card.watchdog_digital_expiration == {c: hw.DigitalState.TRISTATE for c in range(8)}
     task = card.tasks[0]
     assert task.frequency == 1000.0 and task.clock == hw.Clock.HARDWARE_CLOCK_0
     assert task.num_samples == hw.HIL.INFINITE and sorted(task.channels.tolist()) == [0, 1, 2]

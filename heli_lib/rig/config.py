@@ -60,6 +60,9 @@ class BoardConfig:
     identifier: str
     sample_rate: float
     watchdog_timeout: float
+    #: digital lines set tristate when the watchdog expires (the Q8 series resets its analog
+    #: outputs to the expiration state only if its digital outputs are configured too)
+    watchdog_digital_channels: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -182,7 +185,8 @@ class RigConfig:
 
 # -- validation ------------------------------------------------------------------------------
 _SECTIONS = {
-    "board": {"type", "identifier", "sample_rate", "watchdog_timeout"},
+    "board": {"type", "identifier", "sample_rate", "watchdog_timeout",
+              "watchdog_digital_channels"},
     "encoders": set(AXES),
     "motors": {"front_channel", "back_channel", "amplifier_gain", "dac_limit", "voltage_limit"},
     "safety": {"elevation_min_deg", "elevation_max_deg", "pitch_limit_deg", "max_rate_deg_s",
@@ -275,7 +279,14 @@ class _Reader:
         if timeout > 1.0:
             self.fail("board.watchdog_timeout",
                       f"{timeout} s is too long to protect the rig (max 1 s)")
-        return BoardConfig(kind, str(ident), rate, timeout)
+        digital = t.get("watchdog_digital_channels", [])
+        if not isinstance(digital, list) or not all(
+                isinstance(c, int) and not isinstance(c, bool) and 0 <= c < 64 for c in digital):
+            self.fail("board.watchdog_digital_channels",
+                      f"expected a list of digital line numbers 0..63, got {digital!r}")
+        if len(set(digital)) != len(digital):
+            self.fail("board.watchdog_digital_channels", f"repeated line in {digital!r}")
+        return BoardConfig(kind, str(ident), rate, timeout, tuple(digital))
 
     def read_encoder(self, enc_table, axis: str, n_channels: int) -> EncoderConfig:
         section = f"encoders.{axis}"

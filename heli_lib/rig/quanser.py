@@ -6,7 +6,8 @@ says how to install it). Start-up follows Quanser's recommended sequence:
 
 1. open the board named in the rig file and write 0 V to both motor outputs;
 2. set the three encoders to 4X quadrature and zero them (the body must lie at rest);
-3. set the watchdog's analog expiration state to 0 V;
+3. set the watchdog's analog expiration state to 0 V (and, for the Q8 series, the digital
+   lines of the rig file to tristate, without which the board keeps its analog outputs);
 4. create an encoder reader task on the three channels, start the watchdog, and start the
    task on hardware clock 0 at the rig's sample rate (1 kHz).
 
@@ -114,6 +115,10 @@ class QuanserRig(Rig):
             card.set_encoder_quadrature_mode(self._enc, 3, modes)
             card.set_encoder_counts(self._enc, 3, np.zeros(3, dtype=np.int32))
             card.watchdog_set_analog_expiration_state(self._ao, 2, self._zeros)
+            dig = np.array(b.watchdog_digital_channels, dtype=np.uint32)
+            if dig.size:
+                states = np.full(dig.size, hw.DigitalState.TRISTATE, dtype=np.int32)
+                card.watchdog_set_digital_expiration_state(dig, dig.size, states)
             self.task = card.task_create_encoder_reader(self.samples_in_buffer, self._enc, 3)
             card.watchdog_start(b.watchdog_timeout)
             card.task_start(self.task, hw.Clock.HARDWARE_CLOCK_0, b.sample_rate, hw.HIL.INFINITE)

@@ -6,7 +6,7 @@ import array
 import numpy as np
 
 from . import world as W
-from .enumerations import Clock, EncoderQuadratureMode
+from .enumerations import Clock, DigitalState, EncoderQuadratureMode
 from .exceptions import (QERR_BUFFER_TOO_SMALL, QERR_CHANNEL_OUT_OF_RANGE,
                          QERR_INVALID_CARD_HANDLE, QERR_INVALID_CARD_TYPE,
                          QERR_INVALID_TASK_HANDLE, QERR_TASK_NOT_STARTED,
@@ -69,6 +69,7 @@ class HIL:
         self.counter_offset = np.zeros(W.NUM_ENCODERS)
         self.quadrature = np.zeros(W.NUM_ENCODERS, dtype=int)
         self.watchdog_expiration: dict[int, float] = {}
+        self.watchdog_digital_expiration: dict[int, int] = {}
         self.watchdog_timeout = 0.0
         self.watchdog_running = False
         self.watchdog_expired = False
@@ -198,6 +199,17 @@ class HIL:
         self.watchdog_expiration.update({int(c): float(x) for c, x in zip(ch, v[:num_channels])})
         self._event("watchdog_set_analog_expiration_state")
 
+    def watchdog_set_digital_expiration_state(self, channels, num_channels, states):
+        self._need_card()
+        ch = self._channels(channels, num_channels, W.NUM_DIGITAL)
+        s = _buffer(states, np.int32, num_channels, "states")
+        for c, state in zip(ch, s[:num_channels]):
+            if state not in (DigitalState.LOW, DigitalState.HIGH, DigitalState.TRISTATE,
+                             DigitalState.NO_CHANGE):
+                raise ValueError(f"unknown digital state {state}")
+            self.watchdog_digital_expiration[int(c)] = int(state)
+        self._event("watchdog_set_digital_expiration_state")
+
     def watchdog_start(self, timeout):
         self._need_card()
         self.watchdog_timeout = float(timeout)
@@ -244,8 +256,11 @@ class HIL:
         if (self.watchdog_running and not self.watchdog_expired
                 and self.t - self.watchdog_last_reload > self.watchdog_timeout + 1e-12):
             self.watchdog_expired = True
-            for c, v in self.watchdog_expiration.items():
-                self.analog[c] = v
+            # Like the Q8 series: the analog expiration state applies only when the digital
+            # outputs are configured as well.
+            if self.watchdog_digital_expiration:
+                for c, v in self.watchdog_expiration.items():
+                    self.analog[c] = v
             self._event("watchdog_expired")
 
     def _raw_counts(self, channel: int) -> float:

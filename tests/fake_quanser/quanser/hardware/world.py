@@ -24,7 +24,7 @@ FRONT_CHANNEL, BACK_CHANNEL = 0, 1
 AMPLIFIER_GAIN = 3.0
 AMPLIFIER_LIMIT = 24.0   # V at the motor
 DAC_LIMIT = 10.0         # V at the board's analog outputs
-NUM_ENCODERS = NUM_ANALOG_OUTPUTS = 8
+NUM_ENCODERS = NUM_ANALOG_OUTPUTS = NUM_DIGITAL = 8
 
 
 def default_plant():
