@@ -116,21 +116,24 @@ class SimResult:
 def scalar_filter(est):
     """The per-sample update of a :class:`heli_lib.control.estimator.VelocityEstimator` on
     plain floats: same discrete filter (its matrices ``Ad, Bd, Cd, Dd``), same state, no
-    numpy call per sample. Returns ``update(q_meas) -> [dq1, dq2, dq3]``; it advances the
+    numpy call per sample. Returns ``update(q_meas) -> (dq1, dq2, dq3)``; it advances the
     estimator's own state ``est.x``, which it reads at the first call.
     """
     (a11, a12), (a21, a22) = (map(float, r) for r in est.Ad)
     b1, b2 = map(float, est.Bd)
     c21, c22 = map(float, est.Cd[1])
     d2 = float(est.Dd[1])
-    x = [[float(v) for v in est.x[0]], [float(v) for v in est.x[1]]]
+    x = [tuple(float(v) for v in est.x[0]), tuple(float(v) for v in est.x[1])]
 
     def update(q):
-        x1, x2 = x
-        dq = [c21 * x1[j] + c22 * x2[j] + d2 * q[j] for j in range(3)]
-        x[0] = [a11 * x1[j] + a12 * x2[j] + b1 * q[j] for j in range(3)]
-        x[1] = [a21 * x1[j] + a22 * x2[j] + b2 * q[j] for j in range(3)]
-        return dq
+        (p1, p2, p3), (r1, r2, r3) = x
+        y1, y2, y3 = q
+        x[0] = (a11 * p1 + a12 * r1 + b1 * y1, a11 * p2 + a12 * r2 + b1 * y2,
+                a11 * p3 + a12 * r3 + b1 * y3)
+        x[1] = (a21 * p1 + a22 * r1 + b2 * y1, a21 * p2 + a22 * r2 + b2 * y2,
+                a21 * p3 + a22 * r3 + b2 * y3)
+        return (c21 * p1 + c22 * r1 + d2 * y1, c21 * p2 + c22 * r2 + d2 * y2,
+                c21 * p3 + c22 * r3 + d2 * y3)
     return update
 
 

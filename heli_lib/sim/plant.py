@@ -126,10 +126,10 @@ class Plant:
     def saturate(self, V) -> tuple[float, float]:
         """Voltages clipped to ``±v_max``; NaN becomes 0 V (motors off)."""
         vm = self.v_max
-        out = []
-        for x in V:
-            out.append(0.0 if x != x else min(max(float(x), -vm), vm))
-        return out[0], out[1]
+        a, b = float(V[0]), float(V[1])
+        a = 0.0 if a != a else (vm if a > vm else (-vm if a < -vm else a))
+        b = 0.0 if b != b else (vm if b > vm else (-vm if b < -vm else b))
+        return a, b
 
     def hover_voltages(self, q: Sequence[float] = (0.0, 0.0, 0.0)) -> tuple[float, float]:
         """Voltages that hold the plant at rest at ``q`` (gravity balance, least squares)."""
@@ -219,9 +219,23 @@ class Plant:
                           0.0 if s3 else B31 * Fb + B32 * Ff - h3 + t3 - b3 * v3 - cc3 * d3)
         return acc
 
+    def _holding(self, acc, t, v, Fb, Ff, stuck):
+        """Holding torques of the stuck joints (``D a - rhs`` in their rows), else 0."""
+        a1, a2, a3 = acc(t, v[0], v[1], v[2])
+        D11, D12, D13, D22, D23, D33, h1, h2, h3, B11, B12, B21, B22, B31, B32 = t
+        t1, t2, t3 = self.tau_ext
+        return ((D11 * a1 + D12 * a2 + D13 * a3 - (B11 * Fb + B12 * Ff - h1 + t1))
+                if stuck[0] else 0.0,
+                (D12 * a1 + D22 * a2 + D23 * a3 - (B21 * Fb + B22 * Ff - h2 + t2))
+                if stuck[1] else 0.0,
+                (D13 * a1 + D23 * a2 + D33 * a3 - (B31 * Fb + B32 * Ff - h3 + t3))
+                if stuck[2] else 0.0)
+
     def _step_with_events(self, F, h):
         Fb, Ff = F
         fr = self.friction
+        active = fr.active
+        static = fr.static
         terms = self.terms
         rk = self._rk4 if self.method == "rk4" else self._bs3
         stop: tuple = ()
@@ -237,20 +251,32 @@ class Plant:
                 t0 = terms(q0, v0)
                 self.n_evals += 1
             stuck, dirs = self.stuck, self.dirs
-            if fr.active and (stop or free or stuck[0] or stuck[1] or stuck[2]
-                              or v0[0] * dirs[0] <= 0.0 or v0[1] * dirs[1] <= 0.0
-                              or v0[2] * dirs[2] <= 0.0):
-                stuck, dirs, vv = settle_modes(fr, self._D9(t0), self._rhs(t0, Fb, Ff), v0,
-                                               stuck, dirs, stop, free)
-                if tuple(vv) != v0:   # a velocity was zeroed: the Coriolis terms change
-                    v0 = tuple(vv)
-                    t0 = terms(q0, v0)
-                    self.n_evals += 1
-                self.stuck, self.dirs = stuck, dirs
             acc = self._accel_from_terms(Fb, Ff, stuck, dirs)
+            f0 = None
+            if active:
+                anystuck = stuck[0] or stuck[1] or stuck[2]
+                need = (stop or free or (not stuck[0] and v0[0] * dirs[0] <= 0.0)
+                        or (not stuck[1] and v0[1] * dirs[1] <= 0.0)
+                        or (not stuck[2] and v0[2] * dirs[2] <= 0.0))
+                if not need and anystuck:
+                    # the usual case: stuck joints stay within breakaway, nothing stopped
+                    f0 = self._holding(acc, t0, v0, Fb, Ff, stuck)
+                    need = ((stuck[0] and abs(f0[0]) > static[0])
+                            or (stuck[1] and abs(f0[1]) > static[1])
+                            or (stuck[2] and abs(f0[2]) > static[2]))
+                if need:
+                    f0 = None
+                    stuck, dirs, vv = settle_modes(fr, self._D9(t0), self._rhs(t0, Fb, Ff),
+                                                   v0, stuck, dirs, stop, free)
+                    if tuple(vv) != v0:   # a velocity was zeroed: Coriolis terms change
+                        v0 = tuple(vv)
+                        t0 = terms(q0, v0)
+                        self.n_evals += 1
+                    self.stuck, self.dirs = stuck, dirs
+                    acc = self._accel_from_terms(Fb, Ff, stuck, dirs)
             q1, v1, t1 = rk(acc, q0, v0, t0, left)
-            theta, stop, free = (None, (), ()) if not fr.active else \
-                self._event(Fb, Ff, v0, v1, t0, t1, stuck, dirs)
+            theta, stop, free = (None, (), ()) if not active else \
+                self._event(acc, Fb, Ff, v0, v1, t0, t1, f0, stuck, dirs)
             if theta is not None and theta * left > 1e-12:
                 hp = theta * left
                 q1, v1, t1 = rk(acc, q0, v0, t0, hp)
@@ -262,12 +288,13 @@ class Plant:
             if left <= 0.0:
                 return
 
-    def _event(self, Fb, Ff, v0, v1, t0, t1, stuck, dirs):
+    def _event(self, acc, Fb, Ff, v0, v1, t0, t1, f0, stuck, dirs):
         """Earliest stop or breakaway within the step: (fraction, stop, free) or Nones.
 
-        ``t0``, ``t1`` are the model terms at the start and the end of the step.
+        ``t0``, ``t1`` are the model terms at the start and the end of the step, ``f0`` the
+        holding torques at the start if already known.
         """
-        fr = self.friction
+        static = self.friction.static
         best, stop, free = None, (), ()
         for i in range(3):
             if not stuck[i] and v0[i] * dirs[i] > 0.0 and v1[i] * dirs[i] < 0.0:
@@ -275,14 +302,13 @@ class Plant:
                 if best is None or th < best:
                     best, stop, free = th, (i,), ()
         if stuck[0] or stuck[1] or stuck[2]:
-            f1 = fr.accel(self._D9(t1), self._rhs(t1, Fb, Ff), v1, stuck, dirs)[1]
-            f0 = None
+            f1 = self._holding(acc, t1, v1, Fb, Ff, stuck)
             for i in range(3):
-                if stuck[i] and abs(f1[i]) > fr.static[i]:
+                if stuck[i] and abs(f1[i]) > static[i]:
                     if f0 is None:  # holding torques at the start, only when needed
-                        f0 = fr.accel(self._D9(t0), self._rhs(t0, Fb, Ff), v0, stuck, dirs)[1]
+                        f0 = self._holding(acc, t0, v0, Fb, Ff, stuck)
                     a0, a1 = abs(f0[i]), abs(f1[i])
-                    th = (fr.static[i] - a0) / (a1 - a0) if a1 > a0 else 0.0
+                    th = (static[i] - a0) / (a1 - a0) if a1 > a0 else 0.0
                     if best is None or th < best:
                         best, stop, free = th, (), (i,)
         return best, stop, free
@@ -290,48 +316,48 @@ class Plant:
     def _rk4(self, acc, q, v, t, h):
         """One classical Runge-Kutta step from terms ``t`` at (q, v); returns the new
         state and the terms there (reused by the next step)."""
-        terms = self.terms
+        pt, k = self._pt, self._k
         q1, q2, q3 = q
         v1, v2, v3 = v
         hh, h6 = 0.5 * h, h / 6.0
         a1, a2, a3 = acc(t, v1, v2, v3)
         x1, x2, x3 = v1 + hh * a1, v2 + hh * a2, v3 + hh * a3
-        e1, e2, e3 = acc(terms((q1 + hh * v1, q2 + hh * v2, q3 + hh * v3), (x1, x2, x3)),
+        e1, e2, e3 = acc(pt((q1 + hh * v1, q2 + hh * v2, q3 + hh * v3), (x1, x2, x3), k),
                          x1, x2, x3)
         y1, y2, y3 = v1 + hh * e1, v2 + hh * e2, v3 + hh * e3
-        f1, f2, f3 = acc(terms((q1 + hh * x1, q2 + hh * x2, q3 + hh * x3), (y1, y2, y3)),
+        f1, f2, f3 = acc(pt((q1 + hh * x1, q2 + hh * x2, q3 + hh * x3), (y1, y2, y3), k),
                          y1, y2, y3)
         z1, z2, z3 = v1 + h * f1, v2 + h * f2, v3 + h * f3
-        g1, g2, g3 = acc(terms((q1 + h * y1, q2 + h * y2, q3 + h * y3), (z1, z2, z3)),
+        g1, g2, g3 = acc(pt((q1 + h * y1, q2 + h * y2, q3 + h * y3), (z1, z2, z3), k),
                          z1, z2, z3)
         qn = (q1 + h6 * (v1 + 2.0 * (x1 + y1) + z1), q2 + h6 * (v2 + 2.0 * (x2 + y2) + z2),
               q3 + h6 * (v3 + 2.0 * (x3 + y3) + z3))
         vn = (v1 + h6 * (a1 + 2.0 * (e1 + f1) + g1), v2 + h6 * (a2 + 2.0 * (e2 + f2) + g2),
               v3 + h6 * (a3 + 2.0 * (e3 + f3) + g3))
         self.n_evals += 4
-        return qn, vn, terms(qn, vn)
+        return qn, vn, pt(qn, vn, k)
 
     def _bs3(self, acc, q, v, t, h):
         """One Bogacki-Shampine step; its last stage is the dynamics at the new state
         (first same as last), whose terms the next step starts from."""
-        terms = self.terms
+        pt, k = self._pt, self._k
         q1, q2, q3 = q
         v1, v2, v3 = v
         h2, h34 = 0.5 * h, 0.75 * h
         w1, w2, w3 = 2.0 / 9.0 * h, 1.0 / 3.0 * h, 4.0 / 9.0 * h
         a1, a2, a3 = acc(t, v1, v2, v3)
         x1, x2, x3 = v1 + h2 * a1, v2 + h2 * a2, v3 + h2 * a3
-        e1, e2, e3 = acc(terms((q1 + h2 * v1, q2 + h2 * v2, q3 + h2 * v3), (x1, x2, x3)),
+        e1, e2, e3 = acc(pt((q1 + h2 * v1, q2 + h2 * v2, q3 + h2 * v3), (x1, x2, x3), k),
                          x1, x2, x3)
         y1, y2, y3 = v1 + h34 * e1, v2 + h34 * e2, v3 + h34 * e3
-        f1, f2, f3 = acc(terms((q1 + h34 * x1, q2 + h34 * x2, q3 + h34 * x3), (y1, y2, y3)),
+        f1, f2, f3 = acc(pt((q1 + h34 * x1, q2 + h34 * x2, q3 + h34 * x3), (y1, y2, y3), k),
                          y1, y2, y3)
         qn = (q1 + w1 * v1 + w2 * x1 + w3 * y1, q2 + w1 * v2 + w2 * x2 + w3 * y2,
               q3 + w1 * v3 + w2 * x3 + w3 * y3)
         vn = (v1 + w1 * a1 + w2 * e1 + w3 * f1, v2 + w1 * a2 + w2 * e2 + w3 * f2,
               v3 + w1 * a3 + w2 * e3 + w3 * f3)
         self.n_evals += 3
-        return qn, vn, terms(qn, vn)
+        return qn, vn, pt(qn, vn, k)
 
 
 class FullPlant(Plant):
@@ -350,7 +376,8 @@ class FullPlant(Plant):
         self._lumped = tuple(_model.lumped_parameters(p))
         super().__init__(params, friction, tau_ext, method)
         k, pt = self.k, _plant.plant_terms
-        self.terms = lambda q, v: pt(q, v, k)  # bound once: no attribute look-ups per call
+        self._pt, self._k = pt, k               # the integrators call pt(q, v, k) directly
+        self.terms = lambda q, v: pt(q, v, k)
 
     def potential_energy(self, q) -> float:
         return float(_model.potential_energy(tuple(q), self._lumped))
@@ -382,6 +409,7 @@ class SimplifiedPlant(Plant):
             return (d11, 0.0, 0.0, d22, 0.0, d33, g1, g2, g3, B11, B12, B21, B22, B31, B32)
 
         self.terms = terms
+        self._pt, self._k = (lambda q, v, k: terms(q, v)), None
 
     def potential_energy(self, q) -> float:
         return float(_model.potential_energy(tuple(q), self._lumped))
