@@ -193,6 +193,11 @@ def test_a_term_hidden_by_default_zeros_is_found():
     assert not fb.ok and "agrees at the default parameters" in msg and "random parameter" in msg
 
 
+def test_a_number_for_a_formula_is_named():
+    fb = check("rig.hover_thrust", 0.9676)
+    assert not fb.ok and "your answer is a number" in _flat(fb.message)
+
+
 def test_a_missing_parameter_is_named():
     E = get("dynamics.mass_entry_elevation").spec().expected
     fb = check("dynamics.mass_entry_elevation", E - sp.Symbol("I2yy", real=True))

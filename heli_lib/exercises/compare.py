@@ -444,6 +444,10 @@ def _dependence_hint(A: sp.Matrix, E: sp.Matrix, bad_entries) -> list[str]:
 
 def _parameter_hint(A: sp.Matrix, E: sp.Matrix, close: np.ndarray, pts) -> list[str]:
     """Hints from *where* the answer fails: only off the defaults, or for lack of a symbol."""
+    if E.free_symbols and not A.free_symbols:
+        names = sorted((s.name for s in E.free_symbols), key=_sort_key)
+        return [f"your answer is a number, but the result is a function of {', '.join(names)}: "
+                "keep the symbols (do not substitute values)."]
     at_default = np.array([d for _, d in pts])
     point_ok = close.reshape(len(pts), -1).all(axis=1)
     if at_default.any() and point_ok[at_default].all() and not point_ok[~at_default].all():
