@@ -39,6 +39,13 @@ parts:
       - file: chapters/09_trajectories
         sections:
           - file: chapters/exercises/ex09_trajectories
+  - caption: In the laboratory
+    numbered: true
+    chapters:
+      - file: chapters/11_lab_rig
+        sections:
+          - file: chapters/exercises/ex11_lab_rig
   - caption: Back matter
     chapters:
+      - file: book/paper_map
       - file: book/bibliography

@@ -9,7 +9,8 @@ Steps
 2. Run Jupyter Book from the repository root with warnings as errors and notebook
    execution through the jupyter-cache (rebuilds re-execute only changed chapters)::
 
-       jupyter-book build . --config book/_config.yml --toc book/_toc.yml --path-output book -W
+       jupyter-book build . --config book/_config.yml --toc book/_toc.yml --path-output book \
+           --freshenv -W --keep-going
 
 3. Scan the built HTML for references to remote assets (scripts, style sheets, fonts,
    images, frames) and fail if any is found: lab computers are often offline.
@@ -192,6 +193,10 @@ def build(strict: bool = True) -> float:
     jb = Path(sys.executable).with_name("jupyter-book")
     cmd = [str(jb) if jb.exists() else "jupyter-book", "build", ".",
            "--config", "book/_config.yml", "--toc", "book/_toc.yml", "--path-output", "book"]
+    # Read every page afresh: a saved Sphinx environment can keep labels of pages that
+    # were renamed or changed (spurious duplicate-label warnings). Reading is cheap; the
+    # expensive part, notebook execution, is cached by jupyter-cache all the same.
+    cmd.append("--freshenv")
     if strict:
         cmd += ["-W", "--keep-going"]
     _log("running " + " ".join(cmd[1:]))
