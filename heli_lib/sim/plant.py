@@ -201,11 +201,21 @@ class Plant:
         s1, s2, s3 = stuck
         if not (s1 or s2 or s3):
             def acc(t, v1, v2, v3):
+                # D a = r with D symmetric positive definite: Cramer's rule inline
                 D11, D12, D13, D22, D23, D33, h1, h2, h3, B11, B12, B21, B22, B31, B32 = t
-                return solve3(D11, D12, D13, D12, D22, D23, D13, D23, D33,
-                              B11 * Fb + B12 * Ff - h1 + t1 - b1 * v1 - cc1 * d1,
-                              B21 * Fb + B22 * Ff - h2 + t2 - b2 * v2 - cc2 * d2,
-                              B31 * Fb + B32 * Ff - h3 + t3 - b3 * v3 - cc3 * d3)
+                r1 = B11 * Fb + B12 * Ff - h1 + t1 - b1 * v1 - cc1 * d1
+                r2 = B21 * Fb + B22 * Ff - h2 + t2 - b2 * v2 - cc2 * d2
+                r3 = B31 * Fb + B32 * Ff - h3 + t3 - b3 * v3 - cc3 * d3
+                m11 = D22 * D33 - D23 * D23
+                m12 = D23 * D13 - D12 * D33
+                m13 = D12 * D23 - D22 * D13
+                m22 = D11 * D33 - D13 * D13
+                m23 = D13 * D12 - D11 * D23
+                m33 = D11 * D22 - D12 * D12
+                inv = 1.0 / (D11 * m11 + D12 * m12 + D13 * m13)
+                return ((m11 * r1 + m12 * r2 + m13 * r3) * inv,
+                        (m12 * r1 + m22 * r2 + m23 * r3) * inv,
+                        (m13 * r1 + m23 * r2 + m33 * r3) * inv)
             return acc
 
         def acc(t, v1, v2, v3):
