@@ -94,19 +94,26 @@ def test_remote_asset_scan_detects_cdn(tmp_path):
 
 
 def test_execution_cache_reused(built_book):
-    """The jupyter-cache holds an up-to-date record for every executed chapter."""
+    """Every executed chapter, as it is now, has its outputs in the execution cache.
+
+    jupyter-cache matches a notebook by the hash of its code cells, so a rebuild of
+    unchanged chapters takes their outputs from the cache instead of executing them.
+    """
     assert built_book.returncode == 0, built_book.log
+    import jupytext
     from jupyter_cache import get_cache
 
     cache = get_cache(ROOT / "book" / "_build" / ".jupyter_cache")
-    cached = {Path(r.uri).resolve() for r in cache.list_project_records()}
-    notebooks = [ROOT / f"{d}.md" for d in _toc() if _is_notebook(d)]
-    missing = [str(n.relative_to(ROOT)) for n in notebooks if n.resolve() not in cached]
-    assert not missing, f"chapters not in the execution cache: {missing}"
-    stale = [str(Path(r.uri).relative_to(ROOT)) for r in cache.list_project_records()
-             if Path(r.uri).resolve() in set(n.resolve() for n in notebooks)
-             and cache.get_cached_project_nb(r.pk) is None]
-    assert not stale, f"chapters whose cached execution is stale: {stale}"
+    missing = []
+    for doc in _toc():
+        if not _is_notebook(doc):
+            continue
+        nb = jupytext.read(ROOT / f"{doc}.md", fmt="md:myst")
+        try:
+            cache.match_cache_notebook(nb)
+        except KeyError:
+            missing.append(doc)
+    assert not missing, f"chapters without cached outputs: {missing}"
 
 
 def _toc() -> list[str]:
