@@ -39,6 +39,9 @@ parts:
       - file: chapters/09_trajectories
         sections:
           - file: chapters/exercises/ex09_trajectories
+      - file: chapters/10_controller
+        sections:
+          - file: chapters/exercises/ex10_controller
   - caption: In the laboratory
     numbered: true
     chapters:
