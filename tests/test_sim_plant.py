@@ -122,3 +122,17 @@ def test_make_plant_and_bad_input():
         FullPlant(P, method="euler")
     with pytest.raises(ValueError, match="tau_ext"):
         FullPlant(P, tau_ext=(0.0, float("inf"), 0.0))
+
+
+def test_simulator_runs_without_sympy():
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "from heli_lib.sim.scenarios import make_scenario\n"
+            "from heli_lib.sim.batched import ParameterBatch, simulate_batch\n"
+            "import heli_lib.plots, heli_lib.runlog\n"
+            "make_scenario('travel').run(duration=0.05)\n"
+            "print('sympy' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

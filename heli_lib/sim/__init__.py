@@ -1,0 +1,14 @@
+"""The simulator: full and simplified plants, stick-slip friction, encoders, the sampled
+closed loop, the paper's scenarios and a batched Monte-Carlo mode.
+
+- :mod:`.friction`: stick-slip joint friction and an event-located reference integrator.
+- :mod:`.plant`: :class:`~.plant.FullPlant` (full model, original forces (20)) and
+  :class:`~.plant.SimplifiedPlant` (model (27)), voltage saturation, ``F = K_f V``.
+- :mod:`.sensors`: quantizing (and optionally noisy) encoders.
+- :mod:`.closed_loop`: controller sampled at 1 ms with zero-order hold.
+- :mod:`.scenarios`: the travel and elevation manoeuvres from steady hover.
+- :mod:`.batched`: many parameter-perturbed runs at once on numpy arrays.
+- :mod:`.codegen`: generator of the fast plant code (build time, needs SymPy).
+
+Nothing here imports SymPy at run time.
+"""

@@ -5,11 +5,20 @@ Both plants take motor voltages, saturate them at ``±v_max`` and produce thrust
 
     D(q) q'' = B(q) F - h(q, q') + f + tau_ext,   h = C(q, q') q' + g(q),
 
-with the friction ``f`` of :mod:`heli_lib.sim.friction`, by fixed-step classical
-Runge-Kutta (RK4) over each zero-order-hold interval. Inputs and friction modes are constant
-within a step, so each step integrates a smooth ODE and keeps fourth order; mode changes
-happen between steps. Each step costs four evaluations of the dynamics: the first one also
-serves the stick/slip decisions at the step boundary.
+with the friction ``f`` of :mod:`heli_lib.sim.friction`, by a fixed-step explicit
+Runge-Kutta method over each zero-order-hold interval:
+
+- ``"bs3"`` (default): Bogacki-Shampine, order 3, first same as last. Its last stage is the
+  dynamics at the new state; the model terms there (D, h, B, which do not depend on the
+  thrust) start the next step, so a step costs three model evaluations.
+- ``"rk4"``: classical Runge-Kutta, order 4, four evaluations per step.
+
+Inputs and friction modes are constant within a step, so each step integrates a smooth ODE
+and keeps its order. A joint that stops, or a stuck joint whose holding torque passes the
+breakaway torque, inside a step is an *event*: its instant is found by linear
+interpolation over the step (of the velocity, or of the holding torque), the step is redone
+up to there, the mode switched, and the rest of the step integrated. Against SciPy's
+``solve_ivp`` with exactly located events the states agree to about 1e-9 rad (tests).
 
 - :class:`FullPlant`: full D(q), C, g and the original forces (20), on the generated
   ``heli_lib/generated/plant_math.py`` (parameter-only work done once per rig).
