@@ -54,3 +54,17 @@ def _jac_arm() -> Spec:
         Mistake("column order", sp.Matrix.hstack(J[:, 1], J[:, 0], J[:, 2]),
                 "columns belong to the joints in order travel, elevation, pitch."),
     ])
+
+
+@exercise("kinematics.front_motor_position", CH, "Where the front motor is at the configuration q")
+def _front_motor() -> Spec:
+    xi, qq = model.joint_twists(), q()
+    g5 = se3.product_of_exponentials(xi, qq, model.motor_reference_configurations()[1])
+    p = model.reduce(g5[:3, 3].applyfunc(sp.expand))
+    q2, q3 = qq[1], qq[2]
+    return Spec(p, symbols=model_symbols(), what="position", mistakes=[
+        Mistake("q2 sign", p.subs(q2, -q2),
+                "sign caution: q2 > 0 lowers the helicopter body (elevation axis w2 = [0, -1, 0])."),
+        Mistake("no pitch", p.subs(q3, 0),
+                "the motor sits off the pitch axis (a_y5 to the side): pitching moves it too."),
+    ])

@@ -77,3 +77,33 @@ def _enc() -> Spec:
         Mistake("travel 4096", np.rint(q / (2 * np.pi / 4096)) * (2 * np.pi / 4096),
                 "the travel encoder has 8192 counts per revolution, elevation and pitch 4096."),
     ])
+
+
+COUPLING_GRID = (np.linspace(-0.5, 0.5, 11), np.linspace(-0.5, 0.5, 11))
+"""(q2 values, q3 values) of the grid on which the coupling of D(q) is measured (rad)."""
+
+
+def coupling(D: np.ndarray) -> float:
+    """Largest normalized off-diagonal entry |D_ij| / sqrt(D_ii D_jj) of a mass matrix.
+
+    >>> coupling(np.diag([1.0, 2.0, 3.0]))
+    0.0
+    """
+    d = np.sqrt(np.diag(D))
+    C = np.abs(D) / np.outer(d, d)
+    return float((C - np.diag(np.diag(C))).max())
+
+
+@exercise("simulation.coupling", CH, "How far is D(q) from diagonal?")
+def _coupling() -> Spec:
+    m = _model()
+    q2s, q3s = COUPLING_GRID
+    mats = [m.mass_matrix([0.0, a, b]) for a in q2s for b in q3s]
+    worst = max(coupling(D) for D in mats)
+    raw = max(float(np.abs(D - np.diag(np.diag(D))).max()) for D in mats)
+    only12 = max(abs(D[0, 1]) / np.sqrt(D[0, 0] * D[1, 1]) for D in mats)
+    return Spec(worst, kind="numeric", rtol=1e-9, what="coupling", mistakes=[
+        Mistake("not normalized", raw, "normalize each entry: |D_ij| / sqrt(D_ii D_jj), so that "
+                "the measure does not depend on units or on the size of the inertias."),
+        Mistake("only D12", only12, "look at every off-diagonal pair (1,2), (1,3) and (2,3)."),
+    ])
