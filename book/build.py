@@ -10,7 +10,7 @@ Steps
    execution through the jupyter-cache (rebuilds re-execute only changed chapters)::
 
        jupyter-book build . --config book/_config.yml --toc book/_toc.yml --path-output book \
-           --freshenv -W --keep-going
+           --all -W --keep-going
 
 3. Scan the built HTML for references to remote assets (scripts, style sheets, fonts,
    images, frames) and fail if any is found: lab computers are often offline.
@@ -196,7 +196,7 @@ def build(strict: bool = True) -> float:
     # Read every page afresh: a saved Sphinx environment can keep labels of pages that
     # were renamed or changed (spurious duplicate-label warnings). Reading is cheap; the
     # expensive part, notebook execution, is cached by jupyter-cache all the same.
-    cmd.append("--freshenv")
+    cmd.append("--all")
     if strict:
         cmd += ["-W", "--keep-going"]
     _log("running " + " ".join(cmd[1:]))
