@@ -238,9 +238,10 @@ class Plant:
                           0.0 if s3 else B31 * Fb + B32 * Ff - h3 + t3 - b3 * v3 - cc3 * d3)
         return acc
 
-    def _holding(self, acc, t, v, Fb, Ff, stuck):
-        """Holding torques of the stuck joints (``D a - rhs`` in their rows), else 0."""
-        a1, a2, a3 = acc(t, v[0], v[1], v[2])
+    def _holding(self, acc, t, v, Fb, Ff, stuck, a=None):
+        """Holding torques of the stuck joints (``D a - rhs`` in their rows), else 0;
+        ``a`` are the accelerations at (t, v) if already known."""
+        a1, a2, a3 = acc(t, v[0], v[1], v[2]) if a is None else a
         D11, D12, D13, D22, D23, D33, h1, h2, h3, B11, B12, B21, B22, B31, B32 = t
         t1, t2, t3 = self.tau_ext
         return ((D11 * a1 + D12 * a2 + D13 * a3 - (B11 * Fb + B12 * Ff - h1 + t1))
@@ -271,20 +272,22 @@ class Plant:
                 self.n_evals += 1
             stuck, dirs = self.stuck, self.dirs
             acc = self._accel_from_terms(Fb, Ff, stuck, dirs)
-            f0 = None
+            f0 = a0 = None
             if active:
                 anystuck = stuck[0] or stuck[1] or stuck[2]
                 need = (stop or free or (not stuck[0] and v0[0] * dirs[0] <= 0.0)
                         or (not stuck[1] and v0[1] * dirs[1] <= 0.0)
                         or (not stuck[2] and v0[2] * dirs[2] <= 0.0))
                 if not need and anystuck:
-                    # the usual case: stuck joints stay within breakaway, nothing stopped
-                    f0 = self._holding(acc, t0, v0, Fb, Ff, stuck)
+                    # the usual case: stuck joints stay within breakaway, nothing stopped;
+                    # the accelerations found here are the step's first stage
+                    a0 = acc(t0, v0[0], v0[1], v0[2])
+                    f0 = self._holding(acc, t0, v0, Fb, Ff, stuck, a0)
                     need = ((stuck[0] and abs(f0[0]) > static[0])
                             or (stuck[1] and abs(f0[1]) > static[1])
                             or (stuck[2] and abs(f0[2]) > static[2]))
                 if need:
-                    f0 = None
+                    f0 = a0 = None
                     stuck, dirs, vv = settle_modes(fr, self._D9(t0), self._rhs(t0, Fb, Ff),
                                                    v0, stuck, dirs, stop, free)
                     if tuple(vv) != v0:   # a velocity was zeroed: Coriolis terms change
@@ -293,12 +296,12 @@ class Plant:
                         self.n_evals += 1
                     self.stuck, self.dirs = stuck, dirs
                     acc = self._accel_from_terms(Fb, Ff, stuck, dirs)
-            q1, v1, t1 = rk(acc, q0, v0, t0, left)
+            q1, v1, t1 = rk(acc, q0, v0, t0, left, a0)
             theta, stop, free = (None, (), ()) if not active else \
                 self._event(acc, Fb, Ff, v0, v1, t0, t1, f0, stuck, dirs)
             if theta is not None and theta * left > 1e-12:
                 hp = theta * left
-                q1, v1, t1 = rk(acc, q0, v0, t0, hp)
+                q1, v1, t1 = rk(acc, q0, v0, t0, hp, a0)
                 left -= hp
             else:
                 left = 0.0
@@ -314,14 +317,26 @@ class Plant:
         holding torques at the start if already known.
         """
         static = self.friction.static
+        s1, s2, s3 = stuck
+        d1, d2, d3 = dirs
+        f1 = None
+        if s1 or s2 or s3:
+            f1 = self._holding(acc, t1, v1, Fb, Ff, stuck)
+        # quick test first: most steps have no event
+        if not ((not s1 and v0[0] * d1 > 0.0 and v1[0] * d1 < 0.0)
+                or (not s2 and v0[1] * d2 > 0.0 and v1[1] * d2 < 0.0)
+                or (not s3 and v0[2] * d3 > 0.0 and v1[2] * d3 < 0.0)
+                or (f1 is not None and ((s1 and abs(f1[0]) > static[0])
+                                        or (s2 and abs(f1[1]) > static[1])
+                                        or (s3 and abs(f1[2]) > static[2])))):
+            return None, (), ()
         best, stop, free = None, (), ()
         for i in range(3):
             if not stuck[i] and v0[i] * dirs[i] > 0.0 and v1[i] * dirs[i] < 0.0:
                 th = v0[i] / (v0[i] - v1[i])
                 if best is None or th < best:
                     best, stop, free = th, (i,), ()
-        if stuck[0] or stuck[1] or stuck[2]:
-            f1 = self._holding(acc, t1, v1, Fb, Ff, stuck)
+        if f1 is not None:
             for i in range(3):
                 if stuck[i] and abs(f1[i]) > static[i]:
                     if f0 is None:  # holding torques at the start, only when needed
@@ -332,14 +347,14 @@ class Plant:
                         best, stop, free = th, (), (i,)
         return best, stop, free
 
-    def _rk4(self, acc, q, v, t, h):
+    def _rk4(self, acc, q, v, t, h, a=None):
         """One classical Runge-Kutta step from terms ``t`` at (q, v); returns the new
         state and the terms there (reused by the next step)."""
         pt, k = self._pt, self._k
         q1, q2, q3 = q
         v1, v2, v3 = v
         hh, h6 = 0.5 * h, h / 6.0
-        a1, a2, a3 = acc(t, v1, v2, v3)
+        a1, a2, a3 = acc(t, v1, v2, v3) if a is None else a
         x1, x2, x3 = v1 + hh * a1, v2 + hh * a2, v3 + hh * a3
         e1, e2, e3 = acc(pt((q1 + hh * v1, q2 + hh * v2, q3 + hh * v3), (x1, x2, x3), k),
                          x1, x2, x3)
@@ -356,7 +371,7 @@ class Plant:
         self.n_evals += 4
         return qn, vn, pt(qn, vn, k)
 
-    def _bs3(self, acc, q, v, t, h):
+    def _bs3(self, acc, q, v, t, h, a=None):
         """One Bogacki-Shampine step; its last stage is the dynamics at the new state
         (first same as last), whose terms the next step starts from."""
         pt, k = self._pt, self._k
@@ -364,7 +379,7 @@ class Plant:
         v1, v2, v3 = v
         h2, h34 = 0.5 * h, 0.75 * h
         w1, w2, w3 = 2.0 / 9.0 * h, 1.0 / 3.0 * h, 4.0 / 9.0 * h
-        a1, a2, a3 = acc(t, v1, v2, v3)
+        a1, a2, a3 = acc(t, v1, v2, v3) if a is None else a
         x1, x2, x3 = v1 + h2 * a1, v2 + h2 * a2, v3 + h2 * a3
         e1, e2, e3 = acc(pt((q1 + h2 * v1, q2 + h2 * v2, q3 + h2 * v3), (x1, x2, x3), k),
                          x1, x2, x3)
