@@ -136,3 +136,23 @@ def test_simulator_runs_without_sympy():
             "print('sympy' in sys.modules)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_batched_terms_equal_the_general_numpy_model():
+    # the batched simulator's plant_numpy against the lead model's batched model_numpy,
+    # for N perturbed rigs at N different states at once
+    from heli_lib.generated import model_numpy, plant_numpy
+
+    rng = np.random.default_rng(7)
+    N = 50
+    p = np.stack([_random_params(rng) for _ in range(N)], axis=1)      # (38, N)
+    q, dq = rng.normal(size=(3, N)), rng.normal(size=(3, N))
+    k = plant_numpy.plant_constants(p)
+    t = [np.broadcast_to(x, (N,)) for x in plant_numpy.plant_terms(q, dq, k)]
+    D = np.array([np.broadcast_arrays(*row, q[0])[:3] for row in model_numpy.mass_matrix(q, p)])
+    h = np.array(np.broadcast_arrays(*model_numpy.bias_forces(q, dq, p), q[0])[:3])
+    B = np.array([np.broadcast_arrays(*row, q[0])[:2] for row in model_numpy.input_matrix(q, p)])
+    np.testing.assert_allclose(np.array(t[:6]), D[[0, 0, 0, 1, 1, 2], [0, 1, 2, 1, 2, 2]],
+                               rtol=1e-11, atol=1e-13)
+    np.testing.assert_allclose(np.array(t[6:9]), h, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(np.array(t[9:15]), B.reshape(6, N), rtol=1e-12, atol=1e-14)
