@@ -16,6 +16,7 @@ A screenshot of every page goes to ``book/_build/screenshots/``.
 """
 from __future__ import annotations
 
+import contextlib
 import functools
 import http.server
 import re
@@ -86,12 +87,10 @@ class _Quiet(http.server.SimpleHTTPRequestHandler):
         pass
 
 
-@pytest.fixture(scope="module")
-def server(built_book):
-    """Serve the built HTML on an ephemeral localhost port; yield the base URL."""
-    if built_book.returncode != 0:
-        pytest.fail(f"book build failed (exit {built_book.returncode}):\n{built_book.log}")
-    handler = functools.partial(_Quiet, directory=str(built_book.html))
+@contextlib.contextmanager
+def _serve(directory: Path):
+    """Serve ``directory`` on an ephemeral localhost port in a thread; yield the base URL."""
+    handler = functools.partial(_Quiet, directory=str(directory))
     httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     thread = threading.Thread(target=httpd.serve_forever, daemon=True)
     thread.start()
@@ -101,6 +100,15 @@ def server(built_book):
         httpd.shutdown()
         httpd.server_close()
         thread.join(timeout=5)
+
+
+@pytest.fixture(scope="module")
+def server(built_book):
+    """Serve the built HTML on localhost; yield the base URL."""
+    if built_book.returncode != 0:
+        pytest.fail(f"book build failed (exit {built_book.returncode}):\n{built_book.log}")
+    with _serve(built_book.html) as url:
+        yield url
 
 
 @pytest.fixture(scope="module")
@@ -118,7 +126,7 @@ def browser():
             b.close()
 
 
-def _check_page(browser, server: str, html_root: Path, rel: str) -> None:
+def _check_page(browser, server: str, html_root: Path, rel: str, shots: Path = SHOTS) -> None:
     from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
     ctx = browser.new_context(viewport={"width": 1280, "height": 900})
@@ -155,8 +163,8 @@ def _check_page(browser, server: str, html_root: Path, rel: str) -> None:
         links = page.evaluate("() => Array.from(document.querySelectorAll('a[href]'))"
                               ".map(a => a.href)")
         final_url = page.url
-        SHOTS.mkdir(parents=True, exist_ok=True)
-        page.screenshot(path=str(SHOTS / (rel.replace("/", "__").removesuffix(".html") + ".png")))
+        shots.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(shots / (rel.replace("/", "__").removesuffix(".html") + ".png")))
     finally:
         ctx.close()
 
@@ -195,3 +203,25 @@ def test_index_page(browser, server, built_book):
 def test_book_page(browser, server, built_book, book_page):
     """Every page of the table of contents passes all browser checks."""
     _check_page(browser, server, built_book.html, book_page + ".html")
+
+
+_BAD_PAGES = {
+    "raw_math.html": ('<main><p class="math">\\(x^2\\)</p></main>', "raw math left untypeset"),
+    "remote.html": ('<main><img src="https://cdn.example.invalid/logo.png"></main>', "requests left localhost"),
+    "broken_img.html": ('<main><img src="missing.png"></main>', "browser errors"),
+    "broken_link.html": ('<main><a href="nowhere.html">x</a><a href="ok.html#nope">y</a></main>',
+                         "internal links that do not resolve"),
+    "js_error.html": ("<main><script>undefinedFunction()</script></main>", "browser errors"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(_BAD_PAGES))
+def test_checks_catch_broken_pages(browser, tmp_path, name):
+    """Each check fails on a page that breaks it (the checks can fail at all)."""
+    (tmp_path / "ok.html").write_text("<main><p id='here'>fine</p></main>")
+    body, message = _BAD_PAGES[name]
+    (tmp_path / name).write_text(f"<!doctype html><html><body>{body}</body></html>")
+    with _serve(tmp_path) as url:
+        _check_page(browser, url, tmp_path, "ok.html", shots=tmp_path)   # a clean page passes
+        with pytest.raises(AssertionError, match=message):
+            _check_page(browser, url, tmp_path, name, shots=tmp_path)
