@@ -81,6 +81,7 @@ sphinx:
     - sphinx_proof
   local_extensions:
     notebook_download: _ext
+    offline_mathjax: _ext
   config:
     # The full extension list (replacing Jupyter Book's defaults) leaves out sphinx_thebe,
     # which references a remote script, and intersphinx: the book builds and runs offline.
@@ -98,7 +99,9 @@ sphinx:
       - sphinx_exercise
       - sphinx_proof
       - notebook_download
-    # MathJax 3 is vendored by book/build.py into book/_build/vendor/mathjax (no CDN).
+      - offline_mathjax
+    # MathJax 3 is vendored into book/_build/vendor/mathjax (no CDN) by book/build.py and,
+    # for a plain jupyter-book build, by the offline_mathjax extension.
     mathjax_path: mathjax/tex-chtml.js
     html_static_path:
       - book/_build/vendor
