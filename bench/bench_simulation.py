@@ -145,7 +145,7 @@ def main() -> int:
     scalar_thr = T / rows[0][2]
     print(f"{'runs':>6s} {'sim s each':>10s} {'wall s':>8s} {'cpu s':>8s} "
           f"{'sim s / wall s':>15s} {'x scalar':>9s} {'failed':>7s}")
-    for n, dur in ((100, 10.0), (1000, 2.0)):
+    for n, dur in ((100, 5.0), (1000, 2.0), (5000, 1.0)):
         batch = ParameterBatch.perturbed(p, n, seed=0)
         res, wall, cpu = timed(lambda: simulate_batch(batch, travel_preset(), duration=dur))
         thr = n * dur / wall

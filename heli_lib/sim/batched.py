@@ -154,14 +154,16 @@ class BatchPlant:
                                np.where(s3, zero, D13), np.where(s3, zero, D23),
                                np.where(s3, one, D33), r1, r2, r3))
 
-    def _hold(self, t, v, Fb, Ff, stuck, dirs):
-        """Holding torques of stuck joints (D a - rhs); 0 elsewhere."""
-        a = self._acc(t, v, Fb, Ff, stuck, dirs)
+    def _hold(self, t, v, Fb, Ff, stuck, dirs, a=None):
+        """Holding torques of stuck joints (D a - rhs); 0 elsewhere. ``a``: the
+        accelerations at (t, v) if known."""
+        a = self._acc(t, v, Fb, Ff, stuck, dirs) if a is None else a
         D, rhs = self._D(t), self._rhs(t, Fb, Ff)
         return np.where(stuck, np.einsum("ijn,jn->in", D, a) - rhs, 0.0)
 
-    def _bs3(self, q, v, t, h, Fb, Ff, stuck, dirs):
-        a1 = self._acc(t, v, Fb, Ff, stuck, dirs)
+    def _bs3(self, q, v, t, h, Fb, Ff, stuck, dirs, a1=None):
+        if a1 is None:
+            a1 = self._acc(t, v, Fb, Ff, stuck, dirs)
         x = v + 0.5 * h * a1
         a2 = self._acc(self.terms(q + 0.5 * h * v, x), x, Fb, Ff, stuck, dirs)
         y = v + 0.75 * h * a2
@@ -186,14 +188,24 @@ class BatchPlant:
         t0 = self._cache
         qs, vs, st_s, dr_s = self.q, self.v, self.stuck, self.dirs   # before settling
         q0, v0, stuck, dirs = qs, vs, st_s, dr_s
+        a0 = None
         if self.active:
-            stuck, dirs, vz = settle_modes_batch(self.viscous, self.coulomb, self.static,
-                                                 self._D(t0), self._rhs(t0, Fb, Ff), v0,
-                                                 stuck, dirs)
-            if (vz != v0).any():   # zeroed velocities change the Coriolis terms
-                v0 = vz
-                t0 = self.terms(q0, v0)
-        q1, v1, t1 = self._bs3(q0, v0, t0, h, Fb, Ff, stuck, dirs)
+            # settle the modes only if some run needs it (a stopped slipping joint, or a
+            # stuck one over its breakaway torque); else the first stage is ready
+            need = (~stuck & ((v0 * dirs <= 0.0) | (np.abs(v0) < 1e-9))).any()
+            a0 = self._acc(t0, v0, Fb, Ff, stuck, dirs)
+            if not need and stuck.any():
+                f0 = np.abs(self._hold(t0, v0, Fb, Ff, stuck, dirs, a0))
+                need = (stuck & (f0 > self.static)).any()
+            if need:
+                a0 = None
+                stuck, dirs, vz = settle_modes_batch(self.viscous, self.coulomb, self.static,
+                                                     self._D(t0), self._rhs(t0, Fb, Ff), v0,
+                                                     stuck, dirs)
+                if (vz != v0).any():   # zeroed velocities change the Coriolis terms
+                    v0 = vz
+                    t0 = self.terms(q0, v0)
+        q1, v1, t1 = self._bs3(q0, v0, t0, h, Fb, Ff, stuck, dirs, a0)
         if self.active:
             # a slipping joint whose velocity changed sign, or a stuck joint whose holding
             # torque passed the breakaway torque, within the step
