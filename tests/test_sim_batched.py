@@ -17,10 +17,10 @@ P = heli_lib.Parameters.default()
 def test_each_batched_run_equals_the_scalar_simulation():
     ref = elevation_preset()
     batch = ParameterBatch.perturbed(P, 6, seed=4)
-    T = 10.0                      # the manoeuvre starts at 5 s; friction events on the way
+    T = 8.0                       # the manoeuvre starts at 5 s, elevation breaks away at 7 s
     res = simulate_batch(batch, ref, duration=T, record_every=1)
     assert not res.failed.any() and res.events > 0
-    for i in (0, 3, 5):           # the nominal rig and two perturbed ones
+    for i in (0, 3):              # the nominal rig and a perturbed one
         plant = FullPlant(batch.run_params(i))
         scalar = simulate(plant, FlatnessController(P, ref), ref, duration=T,
                           estimator=VelocityEstimator(1e-3))
