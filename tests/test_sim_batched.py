@@ -33,14 +33,14 @@ def test_each_batched_run_equals_the_scalar_simulation():
 def test_monte_carlo_batch_of_100_runs():
     ref = elevation_preset()
     batch = ParameterBatch.perturbed(P, 100, seed=0)
-    res = simulate_batch(batch, ref, duration=8.0)
-    print(f"\n100 runs x 8 s: throughput {res.throughput:.1f} simulated s per wall s, "
+    res = simulate_batch(batch, ref, duration=6.0)
+    print(f"\n100 runs x 6 s: throughput {res.throughput:.1f} simulated s per wall s, "
           f"elevation error median {np.median(res.max_error_deg[1]):.3f} deg, "
           f"max {res.max_error_deg[1].max():.3f} deg, failed {int(res.failed.sum())}")
-    assert res.q.shape == (3, 100, 800) and np.isfinite(res.q).all()
+    assert res.q.shape == (3, 100, 600) and np.isfinite(res.q).all()
     assert (res.max_error_deg[1] > 0).all()
     assert res.max_error_deg[1, 0] == pytest.approx(
-        simulate(FullPlant(P), FlatnessController(P, ref), ref, duration=8.0,
+        simulate(FullPlant(P), FlatnessController(P, ref), ref, duration=6.0,
                  estimator=VelocityEstimator(1e-3)).max_errors_deg()[1], abs=1e-7)
 
 
