@@ -53,7 +53,6 @@ def _monomial(exps):
 
 def _dmonomial(exps, which):
     """d/dq of a monomial for q = q2 (which = 0) or q3 (which = 1): d sin = cos, d cos = -sin."""
-    s2, c2, s3, c3 = _TRIG
     a = list(exps)
     si, ci = (0, 1) if which == 0 else (2, 3)
     s, c = _TRIG[si], _TRIG[ci]
@@ -105,11 +104,6 @@ def _build():
     h = [(Ddot * v)[i] - quad[i] / 2 + gv[i] for i in range(3)]
     p = [P[n] for n in P]
     return p, consts, ksyms, Dv, h, Bv
-
-
-def _sin_cos_header(src: str) -> str:
-    # The generated function takes q and computes the four sines and cosines once.
-    return src
 
 
 def generate() -> dict[str, str]:
