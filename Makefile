@@ -4,7 +4,7 @@ VENV    := .venv
 PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 
-.PHONY: venv test test-fast book notebooks exercises generate bench browser clean
+.PHONY: venv test test-fast book notebooks exercises generate bench browser npm clean
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(PY) || $(PYTHON3) -m venv $(VENV)
@@ -19,13 +19,17 @@ venv: $(STAMP)
 browser:
 	@command -v chromium >/dev/null 2>&1 || { apt-get update -q && apt-get install -y -q chromium; }
 
-test: venv browser
+# npm fetches the pinned MathJax package once, so the HTML needs no CDN.
+npm:
+	@command -v npm >/dev/null 2>&1 || { apt-get update -q && apt-get install -y -q npm; }
+
+test: venv browser npm
 	$(PY) -m pytest -n 2 -q
 
 test-fast: venv
 	$(PY) -m pytest -n 2 -q -m "not book and not browser"
 
-book: venv
+book: venv npm
 	$(PY) book/build.py
 
 notebooks: venv
