@@ -80,10 +80,9 @@ def plot_run(src, out_png: str | Path | None = None, title: str | None = None,
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # a bare Figure, not pyplot: saving needs no backend switch, so a notebook's inline
+    # plots keep working after a call
+    from matplotlib.figure import Figure
 
     cols, meta = run_data(src)
     missing = [c for c in ("t", "q1", "q2", "q1_ref", "q2_ref") if c not in cols]
@@ -97,8 +96,8 @@ def plot_run(src, out_png: str | Path | None = None, title: str | None = None,
         traj = meta.get("trajectory") or {}
         name = meta.get("scenario") or (traj.get("name") if isinstance(traj, dict) else None)
         title = f"{name} manoeuvre" if name else "run"
-    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True,
-                             gridspec_kw={"height_ratios": [3, 3, 2, 2]})
+    fig = Figure(figsize=(8, 10))
+    axes = fig.subplots(4, 1, sharex=True, gridspec_kw={"height_ratios": [3, 3, 2, 2]})
     summ = tracking_summary(cols)
     for ax, i, name in ((axes[0], 1, "travel"), (axes[1], 2, "elevation")):
         ax.plot(t, deg(cols[f"q{i}_ref"]), "k--", lw=1.2, label="desired")
@@ -135,5 +134,4 @@ def plot_run(src, out_png: str | Path | None = None, title: str | None = None,
         out_png = Path(out_png)
         out_png.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(out_png, dpi=110)
-    plt.close(fig)
     return fig

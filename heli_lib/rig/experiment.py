@@ -134,12 +134,12 @@ class Replay:
 
     def plot(self, out_png: str | Path | None = None):
         """Model over measurement for travel, elevation, pitch, and the voltages replayed."""
-        import matplotlib
+        # a bare Figure, not pyplot: saving needs no backend switch, so a notebook's inline
+        # plots keep working after a call
+        from matplotlib.figure import Figure
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+        fig = Figure(figsize=(8, 9))
+        axes = fig.subplots(4, 1, sharex=True)
         names = ("travel $q_1$", "elevation $q_2$", "pitch $q_3$")
         for i, ax in enumerate(axes[:3]):
             ax.plot(self.t, np.degrees(self.measured[i]), "C0", lw=1.0, label="measured")
@@ -159,7 +159,6 @@ class Replay:
             out_png = Path(out_png)
             out_png.parent.mkdir(parents=True, exist_ok=True)
             fig.savefig(out_png, dpi=110)
-        plt.close(fig)
         return fig
 
 
