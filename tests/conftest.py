@@ -115,8 +115,18 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         items[:] = rest + needs_book
 
 
+def is_notebook_page(docname: str) -> bool:
+    """True for a page whose source is a MyST notebook (it has a kernelspec)."""
+    src = ROOT / f"{docname}.md"
+    return src.is_file() and "kernelspec" in src.read_text(encoding="utf-8").split("\n---", 1)[0]
+
+
 def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
-    """Parametrize ``book_page`` with every page of the table of contents."""
+    """Parametrize ``book_page`` with every page of the table of contents, and
+    ``notebook_page`` with those of them that are notebooks."""
     if "book_page" in metafunc.fixturenames:
         pages = toc_docnames()
         metafunc.parametrize("book_page", pages, ids=pages)
+    if "notebook_page" in metafunc.fixturenames:
+        pages = [p for p in toc_docnames() if is_notebook_page(p)]
+        metafunc.parametrize("notebook_page", pages, ids=pages)

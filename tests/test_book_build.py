@@ -46,10 +46,9 @@ def test_every_toc_page_rendered(built_book, book_page):
     assert "<h1" in text, f"{book_page}.html has no title"
 
 
-def test_notebook_pages_executed_and_downloadable(built_book, book_page):
+def test_notebook_pages_executed_and_downloadable(built_book, notebook_page):
     """Notebook pages show outputs and offer their .ipynb (without outputs) for download."""
-    if not _is_notebook(book_page):
-        pytest.skip(f"{book_page} is a plain page")
+    book_page = notebook_page
     html = (built_book.html / f"{book_page}.html").read_text(encoding="utf-8")
     assert "cell_output" in html, f"{book_page}: no executed output in the page"
     nb_path = built_book.html / "_sources" / f"{book_page}.ipynb"
