@@ -28,7 +28,6 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ..generated import controller_numpy as _ctl
 from ..generated import plant_numpy as _plant
 from ..params import PARAM_NAMES
 from .friction import settle_modes_batch, solve3
@@ -241,55 +240,6 @@ class BatchPlant:
         return pl
 
 
-class BatchController:
-    """:class:`heli_lib.control.controller.FlatnessController` for N runs at once: same law
-    (generated numpy code), same rectangle-rule integrators with anti-windup, same voltage
-    limits. A run that reaches a singular configuration is marked ``failed`` and gets 0 V
-    from then on instead of an exception."""
-
-    def __init__(self, controller, n: int):
-        self.c = controller.coefficients.as_tuple()
-        self.k = controller.gains.as_tuple()
-        self.K_f, self.v_max = controller.K_f, controller.v_max
-        self.anti_windup = controller.anti_windup
-        self.tol = controller.singular_tol
-        co = controller.coefficients
-        self.w_min = self.tol * abs(co.a_x * co.hover_thrust())
-        self.n = n
-        self.xi = np.zeros((2, n))
-        self.e_prev = np.zeros((2, n))
-        self.hold = np.zeros(n, bool)
-        self.failed = np.zeros(n, bool)
-        self.t_prev = None
-
-    def step(self, t, q, dq, r1, r2):
-        if self.t_prev is not None:
-            dt = t - self.t_prev
-            go = ~(self.anti_windup & self.hold)
-            self.xi = self.xi + np.where(go, dt * self.e_prev, 0.0)
-        bad = (np.abs(np.cos(q[1])) < self.tol) | (np.abs(np.cos(q[2])) < self.tol)
-        with np.errstate(all="ignore"):
-            out = _ctl.control_law(q, dq, self.xi, r1, r2, self.c, self.k)
-        u1, u2, w = out[0], out[1], np.broadcast_to(out[2], (self.n,))
-        with np.errstate(all="ignore"):
-            bad |= ~(np.abs(w) >= self.w_min)
-        u1 = np.broadcast_to(u1, (self.n,))
-        u2 = np.broadcast_to(u2, (self.n,))
-        bad |= ~np.isfinite(u2) | ~np.isfinite(u1)
-        self.failed |= bad
-        Vb = 0.5 * (u1 + u2) / self.K_f
-        Vf = 0.5 * (u1 - u2) / self.K_f
-        vm = self.v_max
-        sat = (np.abs(Vb) > vm) | (np.abs(Vf) > vm)
-        Vb, Vf = np.clip(Vb, -vm, vm), np.clip(Vf, -vm, vm)
-        Vb = np.where(self.failed, 0.0, Vb)
-        Vf = np.where(self.failed, 0.0, Vf)
-        self.t_prev = t
-        self.e_prev = np.array([q[0] - r1[0], q[1] - r2[0]])
-        self.hold = sat
-        return self.K_f * Vb, self.K_f * Vf, Vb, Vf
-
-
 @dataclass
 class BatchResult:
     """Monte-Carlo outcome: recorded samples (every ``record_every``), per-run maxima."""
@@ -319,7 +269,7 @@ def simulate_batch(batch: ParameterBatch, reference, duration: float | None = No
     The controller is designed on the nominal parameters (``batch.nominal``); the plants
     are the perturbed ones.
     """
-    from ..control.controller import FlatnessController
+    from ..control.batch import BatchFlatnessController
     from ..control.estimator import VelocityEstimator
 
     duration = float(reference.duration if duration is None else duration)
@@ -328,7 +278,9 @@ def simulate_batch(batch: ParameterBatch, reference, duration: float | None = No
     n_steps = int(round(duration / Ts))
     N = batch.n
     plant = BatchPlant(batch, friction)
-    ctl = BatchController(FlatnessController(batch.nominal, reference, gains), N)
+    # the controller is designed once on the nominal rig; a run that reaches a singular
+    # configuration gets 0 V from then on and is counted as failed
+    ctl = BatchFlatnessController(batch.nominal, reference, N, gains, on_singular="stop")
     est = VelocityEstimator(Ts, cutoff_hz=cutoff_hz)
     Ad, Bd, C2, D2 = est.Ad, est.Bd, est.Cd[1], est.Dd[1]
     xe = np.zeros((2, 3, N))        # filter state: steady at q = 0
@@ -352,7 +304,8 @@ def simulate_batch(batch: ParameterBatch, reference, duration: float | None = No
         dq = np.einsum("s,sjn->jn", C2, xe) + D2 * qm
         xe = np.einsum("rs,sjn->rjn", Ad, xe) + Bd[:, None, None] * qm
         r1, r2 = yd[0, :, k], yd[1, :, k]
-        _, _, Vb, Vf = ctl.step(t, qm, dq, r1, r2)
+        ctl.step(t, qm, dq, yd[:, :, k])
+        Vb, Vf = ctl.last_voltages
         err = np.abs(q[:2] - np.array([r1[0], r2[0]])[:, None])
         np.maximum(max_err, err, out=max_err)
         np.maximum(max_v, np.maximum(np.abs(Vb), np.abs(Vf)), out=max_v)
