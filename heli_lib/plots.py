@@ -129,6 +129,11 @@ def plot_run(src, out_png: str | Path | None = None, title: str | None = None,
     axes[3].set_xlabel("time t (s)")
     axes[3].grid(alpha=0.3)
     fig.suptitle(title)
+    return finish_figure(fig, out_png)
+
+
+def finish_figure(fig, out_png: str | Path | None = None):
+    """Lay out ``fig`` and, when ``out_png`` is given, save it there (folders created)."""
     fig.tight_layout()
     if out_png is not None:
         out_png = Path(out_png)

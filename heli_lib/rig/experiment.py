@@ -154,12 +154,9 @@ class Replay:
         axes[3].legend(loc="upper left", fontsize=8, ncol=2)
         axes[3].grid(alpha=0.3)
         fig.suptitle(f"replay of {self.meta.get('scenario', 'a run')} on the model")
-        fig.tight_layout()
-        if out_png is not None:
-            out_png = Path(out_png)
-            out_png.parent.mkdir(parents=True, exist_ok=True)
-            fig.savefig(out_png, dpi=110)
-        return fig
+        from ..plots import finish_figure
+
+        return finish_figure(fig, out_png)
 
 
 def replay(path: str | Path, params=None) -> Replay:
