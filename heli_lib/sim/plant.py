@@ -41,8 +41,10 @@ True
 """
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+
 import math
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -57,7 +59,7 @@ __all__ = ["Plant", "FullPlant", "SimplifiedPlant", "make_plant", "METHODS"]
 METHODS = ("bs3", "rk4")
 
 
-class Plant:
+class Plant(ABC):
     """Common part of the plants: state, voltages to thrusts, fixed-step RK4 with friction.
 
     Parameters
@@ -98,9 +100,10 @@ class Plant:
         self.reset()
 
     # -- the model, one evaluation -----------------------------------------------------------
-    def terms(self, q, v):
-        """``(D11, D12, D13, D22, D23, D33, h1, h2, h3, B11, B12, B21, B22, B31, B32)``."""
-        raise NotImplementedError
+    #: ``terms(q, v) -> (D11, D12, D13, D22, D23, D33, h1, h2, h3, B11, B12, B21, B22, B31, B32)``;
+    #: each plant binds it in ``__init__`` to its generated code and constants, so the
+    #: integrator's inner loop calls a plain function without attribute look-ups.
+    terms: Callable[[Sequence[float], Sequence[float]], tuple]
 
     def mass_matrix(self, q) -> np.ndarray:
         t = self.terms(q, (0.0, 0.0, 0.0))
@@ -169,8 +172,9 @@ class Plant:
         v = np.array(self.v)
         return float(0.5 * v @ D @ v + self.potential_energy(self.q))
 
+    @abstractmethod
     def potential_energy(self, q) -> float:
-        raise NotImplementedError
+        """U(q) of this plant's model, J."""
 
     # -- integration ------------------------------------------------------------------------
     def advance(self, V, T: float, n_sub: int = 1) -> None:
