@@ -101,19 +101,8 @@ class _Ops:
             return self.sp.Matrix(self.sp.BlockMatrix(rows).as_explicit())
         return np.block(rows)
 
-    def T(self, m):
-        return m.T
-
     def mm(self, a, b):
         return a * b if self.symbolic else a @ b
-
-    def col(self, m, j):
-        return m[:, j] if self.symbolic else m[:, j]
-
-    def stack_cols(self, cols, nrows):
-        if self.symbolic:
-            return self.sp.Matrix.hstack(*cols)
-        return np.column_stack(cols).reshape(nrows, len(cols))
 
 
 def _ops(*args) -> _Ops:
@@ -222,7 +211,7 @@ def inverse_transform(g: Any) -> Any:
     """
     o = _ops(g)
     R, p = rotation_of(g), translation_of(g)
-    Rt = o.T(R)
+    Rt = R.T
     return transform(Rt, -o.mm(Rt, p))
 
 
@@ -249,7 +238,7 @@ def adjoint_inv(g: Any) -> Any:
     """
     o = _ops(g)
     R, p = rotation_of(g), translation_of(g)
-    Rt = o.T(R)
+    Rt = R.T
     return o.block([[Rt, -o.mm(Rt, hat3(p))], [o.zeros(3, 3), Rt]])
 
 
@@ -301,7 +290,7 @@ def transform_wrench(g_ij: Any, F_i: Sequence) -> Any:
     [0.0, 0.0, 1.0, 0.0, 1.0, 0.0]
     """
     o = _ops(g_ij, F_i)
-    return o.mm(o.T(adjoint(g_ij)), o.vec(F_i))
+    return o.mm(adjoint(g_ij).T, o.vec(F_i))
 
 
 def product_of_exponentials(twists: Sequence, q: Sequence, g0: Any) -> Any:

@@ -25,7 +25,8 @@ def _sc(q: Sequence[sp.Symbol]):
 def to_polynomial(expr: sp.Expr, q: Sequence[sp.Symbol], s, c) -> sp.Expr:
     """Replace sin(q_i), cos(q_i) by the symbols s_i, c_i (expanding sums of angles first)."""
     expr = sp.sympify(expr)
-    if expr.has(*[sp.sin(x + y) for x in q for y in q]):  # pragma: no cover - rare
+    # sin(q1 + q2), cos(2 q3), ...: expand to functions of single angles first
+    if any(f.args[0] not in q for f in expr.atoms(sp.sin, sp.cos, sp.tan)):
         expr = sp.expand_trig(expr)
     rep = {}
     for qi, si, ci in zip(q, s, c):
