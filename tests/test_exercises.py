@@ -18,6 +18,9 @@ CHAPTERS = ("01_rig", "02_rigid_motions", "03_kinematics", "04_dynamics", "05_si
             "06_geometry", "07_non_flatness", "08_flat_modification", "09_trajectories",
             "10_controller", "11_lab_rig")
 ALL = ids()
+# the kind is declared with each exercise, so these lists need no reference to be built
+SYMBOLIC = [e for e in ALL if get(e).kind == "symbolic"]
+WITH_ENTRIES = [e for e in ALL if get(e).kind not in ("integer", "boolean")]
 HEADER = ("---\njupytext:\n  text_representation:\n    extension: .md\n    format_name: myst\n"
           "kernelspec:\n  display_name: Python 3\n  language: python\n  name: python3\n---")
 PAGES = {p.stem: p for p in nbs.exercise_pages()}
@@ -76,10 +79,13 @@ def _equivalent_form(value):
 
 
 @pytest.mark.parametrize("ex", ALL)
+def test_declared_kind_is_the_kind_of_the_reference(ex):
+    assert get(ex).spec().kind == get(ex).kind
+
+
+@pytest.mark.parametrize("ex", SYMBOLIC)
 def test_equivalent_form_passes(ex):
     spec = get(ex).spec()
-    if spec.kind != "symbolic":
-        pytest.skip("numbers have one form")
     fb = check(ex, _equivalent_form(spec.expected))
     assert fb.ok, fb.message
 
@@ -128,11 +134,9 @@ def test_typical_mistakes_fail_with_their_hint(ex):
                              re.I), fb.message
 
 
-@pytest.mark.parametrize("ex", ALL)
+@pytest.mark.parametrize("ex", WITH_ENTRIES)
 def test_one_wrong_entry_is_named_with_its_point(ex):
     spec = get(ex).spec()
-    if spec.kind in ("integer", "boolean"):
-        pytest.skip("a single value")
     E = to_matrix(spec.expected)
     r, c = E.shape
     wrong = E.copy()
@@ -153,11 +157,9 @@ def test_one_wrong_entry_is_named_with_its_point(ex):
         assert "constant" in msg   # the difference 7/3 depends on nothing
 
 
-@pytest.mark.parametrize("ex", ALL)
+@pytest.mark.parametrize("ex", SYMBOLIC)
 def test_feedback_never_prints_the_whole_solution(ex):
     spec = get(ex).spec()
-    if spec.kind != "symbolic":
-        pytest.skip("numbers: one value at one point is shown, by design")
     E = to_matrix(spec.expected)
     fb = check(ex, -E)
     for e in E:

@@ -30,7 +30,7 @@ def _gains():
     return Gains.from_poles(travel=TRAVEL_POLES, elevation=ELEVATION_POLES)
 
 
-@exercise("controller.elevation_gains", CH, "Gains of the elevation error system (28)")
+@exercise("controller.elevation_gains", CH, "Gains of the elevation error system (28)", kind="numeric")
 def _k2() -> Spec:
     import numpy as np
 
@@ -42,7 +42,7 @@ def _k2() -> Spec:
     ])
 
 
-@exercise("controller.travel_gains", CH, "Gains of the travel error system (31)")
+@exercise("controller.travel_gains", CH, "Gains of the travel error system (31)", kind="numeric")
 def _k1() -> Spec:
     import numpy as np
 

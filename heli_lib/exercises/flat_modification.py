@@ -50,7 +50,7 @@ def _reg() -> Spec:
     ])
 
 
-@exercise("flat_modification.rank_full_D", CH, "Modified forces with the full mass matrix")
+@exercise("flat_modification.rank_full_D", CH, "Modified forces with the full mass matrix", kind="integer")
 def _rank_full() -> Spec:
     r = analysis(modified=True, full=True).rank
     return Spec(r, kind="integer", mistakes=[

@@ -33,7 +33,7 @@ def log_rows() -> np.ndarray:
     return np.vstack([t, q, dq, ref, F, V]).T
 
 
-@exercise("lab_rig.counts_to_angles", CH, "From encoder counts to model angles")
+@exercise("lab_rig.counts_to_angles", CH, "From encoder counts to model angles", kind="numeric")
 def _counts() -> Spec:
     cfg = _config()
     q = cfg.counts_to_angles(COUNTS)
@@ -49,7 +49,7 @@ def _counts() -> Spec:
     ])
 
 
-@exercise("lab_rig.safe_voltages", CH, "What the safety layer lets through")
+@exercise("lab_rig.safe_voltages", CH, "What the safety layer lets through", kind="numeric")
 def _safe() -> Spec:
     from heli_lib.rig.safety import Safety
 
@@ -67,7 +67,7 @@ def _safe() -> Spec:
     ])
 
 
-@exercise("lab_rig.dac_command", CH, "The DAC outputs in channel order")
+@exercise("lab_rig.dac_command", CH, "The DAC outputs in channel order", kind="numeric")
 def _dac() -> Spec:
     cfg = _config()
     dac = cfg.motor_to_dac(MOTOR_VOLTS)          # in the model's (back, front) order
@@ -81,7 +81,7 @@ def _dac() -> Spec:
     ])
 
 
-@exercise("lab_rig.energy_column", CH, "A derived column of a run log: the energy")
+@exercise("lab_rig.energy_column", CH, "A derived column of a run log: the energy", kind="numeric")
 def _energy() -> Spec:
     from heli_lib import HelicopterModel, Parameters
 

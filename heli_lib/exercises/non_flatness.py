@@ -65,7 +65,7 @@ def _det() -> Spec:
     ])
 
 
-@exercise("non_flatness.rank_V", CH, "The generic rank of V for the original forces")
+@exercise("non_flatness.rank_V", CH, "The generic rank of V for the original forces", kind="integer")
 def _rank() -> Spec:
     r = analysis(modified=False).rank
     return Spec(r, kind="integer", mistakes=[

@@ -30,31 +30,41 @@ CHAPTER_MODULES = (
 
 @dataclass
 class Exercise:
-    """One exercise: its id, chapter stem, title, hints and the lazy reference builder."""
+    """One exercise: its id, chapter stem, title, hints, answer kind and the lazy builder.
+
+    ``kind`` is declared with the exercise (``"symbolic"``, ``"numeric"``, ``"integer"`` or
+    ``"boolean"``) so that it is known without building the reference; the built spec must
+    agree with it.
+    """
 
     id: str
     chapter: str
     title: str
     build: Callable[[], Spec]
     hints: tuple[str, ...] = ()
+    kind: str = "symbolic"
     _spec: Spec | None = field(default=None, repr=False)
 
     def spec(self) -> Spec:
         """The comparison spec, built once from heli_lib's functions."""
         if self._spec is None:
-            self._spec = self.build()
+            spec = self.build()
+            if spec.kind != self.kind:
+                raise ValueError(f"exercise {self.id!r} is declared kind={self.kind!r} but its "
+                                 f"reference is of kind {spec.kind!r}")
+            self._spec = spec
         return self._spec
 
 
 REGISTRY: dict[str, Exercise] = {}
 
 
-def exercise(id: str, chapter: str, title: str, hints: tuple[str, ...] = ()):
+def exercise(id: str, chapter: str, title: str, hints: tuple[str, ...] = (), kind: str = "symbolic"):
     """Decorator that registers a reference builder under ``id``."""
     def register(build: Callable[[], Spec]) -> Callable[[], Spec]:
         if id in REGISTRY:
             raise ValueError(f"exercise id {id!r} is registered twice")
-        REGISTRY[id] = Exercise(id, chapter, title, build, tuple(hints))
+        REGISTRY[id] = Exercise(id, chapter, title, build, tuple(hints), kind)
         return build
     return register
 

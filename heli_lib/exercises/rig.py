@@ -55,7 +55,7 @@ def _hover_thrust() -> Spec:
     ])
 
 
-@exercise("rig.hover_voltage", CH, "Motor voltage for hover with the default parameters")
+@exercise("rig.hover_voltage", CH, "Motor voltage for hover with the default parameters", kind="numeric")
 def _hover_voltage() -> Spec:
     from heli_lib import HelicopterModel, Parameters
 

@@ -32,7 +32,7 @@ def _parts():
         m.input_matrix(q)
 
 
-@exercise("simulation.acceleration", CH, "Joint accelerations at one state")
+@exercise("simulation.acceleration", CH, "Joint accelerations at one state", kind="numeric")
 def _acc() -> Spec:
     m, q, dq, F, D, C, g, B = _parts()
     ddq = m.forward_dynamics(q, dq, F)
@@ -47,7 +47,7 @@ def _acc() -> Spec:
     ])
 
 
-@exercise("simulation.slipping_friction", CH, "Accelerations with all three joints slipping")
+@exercise("simulation.slipping_friction", CH, "Accelerations with all three joints slipping", kind="numeric")
 def _fric() -> Spec:
     from heli_lib import Parameters
     from heli_lib.sim.friction import StickSlip
@@ -65,7 +65,7 @@ def _fric() -> Spec:
     ])
 
 
-@exercise("simulation.encoder_reading", CH, "What the encoders report")
+@exercise("simulation.encoder_reading", CH, "What the encoders report", kind="numeric")
 def _enc() -> Spec:
     from heli_lib.sim.sensors import COUNTS_PER_REV, Encoders
 
@@ -94,7 +94,7 @@ def coupling(D: np.ndarray) -> float:
     return float((C - np.diag(np.diag(C))).max())
 
 
-@exercise("simulation.coupling", CH, "How far is D(q) from diagonal?")
+@exercise("simulation.coupling", CH, "How far is D(q) from diagonal?", kind="numeric")
 def _coupling() -> Spec:
     m = _model()
     q2s, q3s = COUPLING_GRID

@@ -59,7 +59,7 @@ def _q3d() -> Spec:
     ])
 
 
-@exercise("trajectories.transition_acceleration", CH, "The acceleration of a Gevrey transition")
+@exercise("trajectories.transition_acceleration", CH, "The acceleration of a Gevrey transition", kind="numeric")
 def _acc() -> Spec:
     from heli_lib.control.gevrey import Transition, step_function
 
@@ -87,7 +87,7 @@ def _feasibility():
     return p, check_reference(p, ref, dt=dt)
 
 
-@exercise("trajectories.max_voltage", CH, "Is the travel manoeuvre within the voltage limit?")
+@exercise("trajectories.max_voltage", CH, "Is the travel manoeuvre within the voltage limit?", kind="numeric")
 def _vmax() -> Spec:
     p, rep = _feasibility()
     K_f = p.actuator.K_f
