@@ -109,6 +109,37 @@ class VelocityEstimator:
         self.x = self.Ad @ self.x + np.outer(self.Bd, y)
         return out[0], out[1]
 
+    def rate_updater(self):
+        """The per-sample update on plain floats: ``update(q_meas) -> [rate per joint]``.
+
+        Same discrete filter and the same starting state as :meth:`update` (it copies
+        :attr:`x` now and advances its own copy), without numpy: at 1 kHz numpy's per-call
+        overhead on (2, n) arrays costs more than the arithmetic. The simulator's and the
+        rig's loops step the estimator through this.
+
+        >>> a, b = VelocityEstimator(1e-3), VelocityEstimator(1e-3)
+        >>> fast = b.rate_updater()
+        >>> q = [0.1, -0.2, 0.3]
+        >>> bool(np.allclose(a.update(q)[1], fast(q), rtol=0, atol=1e-12))
+        True
+        """
+        (a11, a12), (a21, a22) = self.Ad.tolist()
+        b1, b2 = self.Bd.tolist()
+        c21, c22 = self.Cd[1].tolist()
+        d2 = float(self.Dd[1])
+        x1, x2 = self.x[0].tolist(), self.x[1].tolist()
+        joints = range(self.n)
+
+        def update(q_meas) -> list[float]:
+            out = []
+            for j in joints:
+                y, u, v = q_meas[j], x1[j], x2[j]
+                out.append(c21 * u + c22 * v + d2 * y)
+                x1[j] = a11 * u + a12 * v + b1 * y
+                x2[j] = a21 * u + a22 * v + b2 * y
+            return out
+        return update
+
     def filter_array(self, q_meas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Run over samples of shape (n, N) from the first sample at rest; returns two (n, N)."""
         q_meas = np.asarray(q_meas, dtype=float)

@@ -61,9 +61,9 @@ LOG_COLUMNS = ("F_b_cmd", "F_f_cmd", "phase", "compute_us", "deadline_misses")
 class ScalarRates:
     """The loop's fast path of :class:`heli_lib.control.estimator.VelocityEstimator`.
 
-    Same discrete filter (its matrices ``Ad, Bd, Cd, Dd``, its state), stepped on plain
-    floats: numpy's per-call overhead on 2x3 arrays costs more than the arithmetic. Returns
-    the rates only (the loop passes measured angles to the controller).
+    ``reset(q0)`` and ``update(q) -> rates`` on the estimator's float updater
+    (:meth:`~heli_lib.control.estimator.VelocityEstimator.rate_updater`); the loop passes
+    measured angles to the controller and needs the rates only.
 
     >>> from heli_lib.control.estimator import VelocityEstimator
     >>> ref, fast = VelocityEstimator(1e-3), ScalarRates(VelocityEstimator(1e-3))
@@ -77,28 +77,11 @@ class ScalarRates:
 
     def __init__(self, estimator):
         self.est = estimator
-        (self.a00, self.a01), (self.a10, self.a11) = np.asarray(estimator.Ad, float).tolist()
-        self.b0, self.b1 = np.asarray(estimator.Bd, float).tolist()
-        (self.c00, self.c01), (self.c10, self.c11) = np.asarray(estimator.Cd, float).tolist()
-        self.d0, self.d1 = np.asarray(estimator.Dd, float).tolist()
-        self.reset(np.zeros(3))
+        self.reset(np.zeros(estimator.n))
 
     def reset(self, q0) -> None:
         self.est.reset(q0)
-        x = np.asarray(self.est.x, float)
-        self.x0, self.x1 = x[0].tolist(), x[1].tolist()
-
-    def update(self, q) -> list[float]:
-        a00, a01, a10, a11 = self.a00, self.a01, self.a10, self.a11
-        b0, b1, c10, c11, d1 = self.b0, self.b1, self.c10, self.c11, self.d1
-        x0, x1 = self.x0, self.x1
-        out = [0.0, 0.0, 0.0]
-        for j in (0, 1, 2):
-            y, u, v = float(q[j]), x0[j], x1[j]
-            out[j] = c10 * u + c11 * v + d1 * y
-            x0[j] = a00 * u + a01 * v + b0 * y
-            x1[j] = a10 * u + a11 * v + b1 * y
-        return out
+        self.update = self.est.rate_updater()
 
 
 @dataclass

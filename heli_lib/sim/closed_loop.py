@@ -33,7 +33,7 @@ import numpy as np
 from .plant import Plant
 from .sensors import Encoders
 
-__all__ = ["SimResult", "simulate", "FiniteDifference", "EXTRA_COLUMNS", "scalar_filter"]
+__all__ = ["SimResult", "simulate", "FiniteDifference", "EXTRA_COLUMNS"]
 
 EXTRA_COLUMNS = ("q1_meas", "q2_meas", "q3_meas", "dq1_est", "dq2_est", "dq3_est")
 
@@ -113,30 +113,6 @@ class SimResult:
         return cols
 
 
-def scalar_filter(est):
-    """The per-sample update of a :class:`heli_lib.control.estimator.VelocityEstimator` on
-    plain floats: same discrete filter (its matrices ``Ad, Bd, Cd, Dd``), same state, no
-    numpy call per sample. Returns ``update(q_meas) -> (dq1, dq2, dq3)``; it advances the
-    estimator's own state ``est.x``, which it reads at the first call.
-    """
-    (a11, a12), (a21, a22) = (map(float, r) for r in est.Ad)
-    b1, b2 = map(float, est.Bd)
-    c21, c22 = map(float, est.Cd[1])
-    d2 = float(est.Dd[1])
-    x = [tuple(float(v) for v in est.x[0]), tuple(float(v) for v in est.x[1])]
-
-    def update(q):
-        (p1, p2, p3), (r1, r2, r3) = x
-        y1, y2, y3 = q
-        x[0] = (a11 * p1 + a12 * r1 + b1 * y1, a11 * p2 + a12 * r2 + b1 * y2,
-                a11 * p3 + a12 * r3 + b1 * y3)
-        x[1] = (a21 * p1 + a22 * r1 + b2 * y1, a21 * p2 + a22 * r2 + b2 * y2,
-                a21 * p3 + a22 * r3 + b2 * y3)
-        return (c21 * p1 + c22 * r1 + d2 * y1, c21 * p2 + c22 * r2 + d2 * y2,
-                c21 * p3 + c22 * r3 + d2 * y3)
-    return update
-
-
 def _estimator_fn(estimator, q0, Ts):
     """A callable ``q_meas -> dq_est`` from whatever estimator object was given."""
     if estimator is None:
@@ -146,9 +122,8 @@ def _estimator_fn(estimator, q0, Ts):
             estimator.reset(q0)
         except TypeError:
             estimator.reset()
-    if all(hasattr(estimator, a) for a in ("Ad", "Bd", "Cd", "Dd", "x")) and \
-            getattr(estimator, "n", 3) == 3:
-        return scalar_filter(estimator)
+    if callable(getattr(estimator, "rate_updater", None)):
+        return estimator.rate_updater()
     for name in ("update", "step", "estimate"):
         fn = getattr(estimator, name, None)
         if callable(fn):
