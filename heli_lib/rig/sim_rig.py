@@ -1,7 +1,7 @@
 """The ``sim`` rig: the full-plant simulator behind the rig interface.
 
 The plant is the simulator's full plant (:class:`heli_lib.sim.plant.FullPlant`: the full
-Lagrangian model with stick-slip joint friction, RK4 over each sample with the voltage held
+Lagrangian model with stick-slip joint friction, integrated over each sample with the voltage held
 as the rig's DAC holds it) plus the mechanical stops of the rig: the table under the body at
 rest (q2 = +27.5°), the elevation range of 63.5° and the pitch stops at ±32°. The angles
 pass through quantizing, slightly noisy encoders (:class:`heli_lib.sim.sensors.Encoders`),
@@ -27,6 +27,7 @@ import time
 
 import numpy as np
 
+from ..control.feasibility import PITCH_LIMIT_DEG
 from .base import Rig
 from .config import RigConfig
 
@@ -36,14 +37,14 @@ __all__ = ["Plant", "SimRig", "REST", "STOPS"]
 REST = (0.0, math.radians(27.5), 0.0)
 #: Mechanical stops (lower, upper) of elevation and pitch in rad; travel has none.
 STOPS = {1: (math.radians(27.5 - 63.5), math.radians(27.5)),
-         2: (math.radians(-32.0), math.radians(32.0))}
+         2: (math.radians(-PITCH_LIMIT_DEG), math.radians(PITCH_LIMIT_DEG))}
 
 
 class Plant:
     """The simulated helicopter on its stand: the full plant plus the mechanical stops.
 
-    Wraps :class:`heli_lib.sim.plant.FullPlant` (full model, stick-slip friction, RK4 over
-    each sample) and adds what a free model lacks: the table under the body and the stops
+    Wraps :class:`heli_lib.sim.plant.FullPlant` (full model, stick-slip friction, fixed-step
+    integration over each sample) and adds what a free model lacks: the table under the body and the stops
     of elevation and pitch (:data:`STOPS`), inelastic, acting between steps.
 
     Parameters
