@@ -10,7 +10,7 @@
 """
 from __future__ import annotations
 
-from dataclasses import astuple, dataclass
+from dataclasses import astuple, dataclass, fields
 
 import numpy as np
 
@@ -20,7 +20,6 @@ from .errors import ModelStructureError
 
 __all__ = ["Coefficients", "SimplifiedModel", "COEFFICIENT_NAMES"]
 
-COEFFICIENT_NAMES = ("a1", "a2", "a3", "d11", "d22", "d33", "a_x", "a_y")
 _STRUCTURE_TOL = 1e-9  # relative: below this an asymmetry is rounding, not a rig property
 
 
@@ -61,7 +60,7 @@ class Coefficients:
         return cls(*c)
 
     def as_tuple(self) -> tuple[float, ...]:
-        """In the order the generated code takes."""
+        """In the order the generated code takes (:data:`COEFFICIENT_NAMES`)."""
         return astuple(self)
 
     def hover_thrust(self, q2: float = 0.0, q3: float = 0.0) -> float:
@@ -69,6 +68,11 @@ class Coefficients:
         ddq = _g.simplified_rhs([0.0, q2, q3], [0.0, 0.0], self.as_tuple())
         # (27b) is affine in u1 with slope -a_x cos q3 / d22
         return float(ddq[1] * self.d22 / (self.a_x * np.cos(q3)))
+
+
+#: The coefficients' names in the order of the generated code: the fields of
+#: :class:`Coefficients`, which the symbolic derivation (:mod:`.simplified`) also uses.
+COEFFICIENT_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Coefficients))
 
 
 class SimplifiedModel:

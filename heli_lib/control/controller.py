@@ -21,7 +21,7 @@ saturates the integrators hold, so they do not accumulate error the motors canno
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -286,5 +286,5 @@ class FlatnessController:
         """Settings for a run log's sidecar."""
         return {"gains": self.gains.to_dict(), "anti_windup": self.anti_windup,
                 "singular_tol": self.singular_tol, "K_f": self.K_f, "v_max": self.v_max,
-                "coefficients": dict(zip(("a1", "a2", "a3", "d11", "d22", "d33", "a_x", "a_y"), self._c)),
+                "coefficients": asdict(self.coefficients),
                 "reference": self.reference.to_dict()}

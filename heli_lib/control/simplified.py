@@ -27,12 +27,11 @@ from functools import cache
 import sympy as sp
 
 from ..symbolic import model as M
+from .coefficients import COEFFICIENT_NAMES
 
 __all__ = ["COEFFICIENT_NAMES", "coefficient_symbols", "input_symbols", "coefficient_definitions",
            "simplified_dynamics", "simplified_dynamics_in_parameters", "structure_residual",
            "simplified_potential", "structure_coefficients"]
-
-COEFFICIENT_NAMES = ("a1", "a2", "a3", "d11", "d22", "d33", "a_x", "a_y")
 
 
 @cache
