@@ -30,6 +30,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from ..runlog import BASE_COLUMNS
 from .plant import Plant
 from .sensors import Encoders
 
@@ -98,19 +99,9 @@ class SimResult:
 
     def columns(self) -> dict[str, np.ndarray]:
         """The run-log columns (MODEL.md) plus the simulator's extra columns."""
-        cols = {"t": self.t}
-        for i in range(3):
-            cols[f"q{i + 1}"] = self.q[i]
-        for i in range(3):
-            cols[f"dq{i + 1}"] = self.dq[i]
-        cols["q1_ref"], cols["q2_ref"] = self.q_ref
-        cols["F_b"], cols["F_f"] = self.F
-        cols["V_b"], cols["V_f"] = self.V
-        for i in range(3):
-            cols[f"q{i + 1}_meas"] = self.q_meas[i]
-        for i in range(3):
-            cols[f"dq{i + 1}_est"] = self.dq_est[i]
-        return cols
+        rows = np.vstack([self.t[None], self.q, self.dq, self.q_ref, self.F, self.V,
+                          self.q_meas, self.dq_est])
+        return dict(zip(BASE_COLUMNS + EXTRA_COLUMNS, rows))
 
 
 def _estimator_fn(estimator, q0, Ts):
