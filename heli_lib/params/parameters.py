@@ -10,6 +10,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ..tomlfile import finite_number, load_toml
 from .names import GEOMETRY, PARAM_NAMES
 from .parts import Part, RigidBody, compose, cylinder_x_inertia, sphere_inertia
 
@@ -87,13 +88,7 @@ class Parameters:
     @classmethod
     def from_toml(cls, path: str | Path) -> "Parameters":
         """Read a rig's parameter file (same layout as the shipped ``default.toml``)."""
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise ParameterError(f"{path}: file not found") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"{path}: not valid TOML: {exc}") from None
+        data = load_toml(path, ParameterError)
         return cls.from_dict(data, source=str(path))
 
     @classmethod
@@ -144,11 +139,7 @@ class _Reader:
         raise ParameterError(f"{self.source}: {key}: {problem}")
 
     def number(self, key: str, value: Any) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.fail(key, f"expected a number, got {type(value).__name__} {value!r}")
-        if not np.isfinite(value):
-            self.fail(key, f"must be finite, got {value!r}")
-        return float(value)
+        return finite_number(value, key, self.fail)
 
     def vector(self, key: str, value: Any, n: int = 3) -> np.ndarray:
         if not isinstance(value, list) or len(value) != n:

@@ -28,6 +28,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ..tomlfile import finite_number, load_toml
+
 __all__ = [
     "RigConfigError", "BoardConfig", "EncoderConfig", "MotorConfig", "SafetyConfig",
     "RigConfig", "AXES", "BOARDS",
@@ -122,13 +124,7 @@ class RigConfig:
     @classmethod
     def from_toml(cls, path: str | Path) -> "RigConfig":
         """Read and validate a rig file; raises :class:`RigConfigError` naming file and key."""
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise RigConfigError(f"{path}: rig file not found") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise RigConfigError(f"{path}: not valid TOML: {exc}") from None
+        data = load_toml(path, RigConfigError, "rig file")
         return cls.from_dict(data, source=str(path))
 
     @classmethod
@@ -219,11 +215,7 @@ class _Reader:
         return table[key]
 
     def number(self, table, section, key, positive=False) -> float:
-        value = self.get(table, section, key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.fail(f"{section}.{key}", f"expected a number, got {value!r}")
-        if not math.isfinite(value):
-            self.fail(f"{section}.{key}", f"must be finite, got {value!r}")
+        value = finite_number(self.get(table, section, key), f"{section}.{key}", self.fail)
         if positive and value <= 0:
             self.fail(f"{section}.{key}", f"must be positive, got {value!r}")
         return float(value)
