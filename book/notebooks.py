@@ -28,6 +28,36 @@ from notebook_download import notebook_text  # noqa: E402  (same conversion as t
 OUT = ROOT / "book" / "_build" / "notebooks"
 
 
+def toc_docnames(toc: Path = ROOT / "book" / "_toc.yml") -> list[str]:
+    """Docnames (paths without suffix) of every page in the book's table of contents.
+
+    Parameters
+    ----------
+    toc : Path
+        A jb-book ``_toc.yml`` with ``root``, ``parts``/``chapters`` and ``sections``.
+
+    Returns
+    -------
+    list of str
+        The root first, then the pages in reading order.
+    """
+    import yaml
+
+    data = yaml.safe_load(toc.read_text(encoding="utf-8"))
+    names = [data["root"]]
+
+    def walk(entries):
+        for e in entries or []:
+            if "file" in e:
+                names.append(str(e["file"]).removesuffix(".md").removesuffix(".ipynb"))
+            walk(e.get("sections"))
+            walk(e.get("chapters"))
+
+    walk(data.get("parts"))
+    walk(data.get("chapters"))
+    return names
+
+
 def toc_sources(toc: Path = ROOT / "book" / "_toc.yml") -> list[Path]:
     """The source files of all pages in the table of contents, in reading order.
 
@@ -41,20 +71,7 @@ def toc_sources(toc: Path = ROOT / "book" / "_toc.yml") -> list[Path]:
     list of Path
         Existing ``.md`` / ``.ipynb`` files (paths relative to the repository root resolved).
     """
-    import yaml
-
-    data = yaml.safe_load(toc.read_text(encoding="utf-8"))
-    names = [data["root"]]
-
-    def walk(entries):
-        for e in entries or []:
-            if "file" in e:
-                names.append(str(e["file"]))
-            walk(e.get("sections"))
-            walk(e.get("chapters"))
-
-    walk(data.get("parts"))
-    walk(data.get("chapters"))
+    names = toc_docnames(toc)
     out = []
     for n in names:
         base = ROOT / n

@@ -73,34 +73,17 @@ def built_book() -> BuiltBook:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
 
-def toc_docnames(toc: Path = ROOT / "book" / "_toc.yml") -> list[str]:
-    """Docnames (paths without suffix) of every page in the book's table of contents.
+def _book_notebooks():
+    """book/notebooks.py, which reads the table of contents for `make notebooks` too."""
+    import importlib.util
 
-    Parameters
-    ----------
-    toc : Path
-        A jb-book ``_toc.yml`` with ``root``, ``parts``/``chapters`` and ``sections``.
+    spec = importlib.util.spec_from_file_location("book_notebooks", ROOT / "book" / "notebooks.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
-    Returns
-    -------
-    list of str
-        The root first, then the pages in reading order.
-    """
-    import yaml
 
-    data = yaml.safe_load(toc.read_text(encoding="utf-8"))
-    names = [data["root"]]
-
-    def walk(entries):
-        for e in entries or []:
-            if "file" in e:
-                names.append(str(e["file"]).removesuffix(".md").removesuffix(".ipynb"))
-            walk(e.get("sections"))
-            walk(e.get("chapters"))
-
-    walk(data.get("parts"))
-    walk(data.get("chapters"))
-    return names
+toc_docnames = _book_notebooks().toc_docnames
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

@@ -26,11 +26,6 @@ def _build_module():
     return mod
 
 
-def _is_notebook(docname: str) -> bool:
-    src = ROOT / f"{docname}.md"
-    return src.is_file() and "kernelspec" in src.read_text(encoding="utf-8").split("\n---", 1)[0]
-
-
 def test_build_succeeds(built_book):
     """book/build.py (jupyter-book -W with execution) exits 0."""
     assert built_book.returncode == 0, f"book build failed:\n{built_book.log}"
@@ -92,7 +87,7 @@ def test_remote_asset_scan_detects_cdn(tmp_path):
     assert any("jsdelivr" in f for f in found) and any("fonts.example" in f for f in found)
 
 
-def test_execution_cache_reused(built_book):
+def test_execution_cache_reused(built_book, notebook_page):
     """Every executed chapter, as it is now, has its outputs in the execution cache.
 
     jupyter-cache matches a notebook by the hash of its code cells, so a rebuild of
@@ -103,30 +98,8 @@ def test_execution_cache_reused(built_book):
     from jupyter_cache import get_cache
 
     cache = get_cache(ROOT / "book" / "_build" / ".jupyter_cache")
-    missing = []
-    for doc in _toc():
-        if not _is_notebook(doc):
-            continue
-        nb = jupytext.read(ROOT / f"{doc}.md", fmt="md:myst")
-        try:
-            cache.match_cache_notebook(nb)
-        except KeyError:
-            missing.append(doc)
-    assert not missing, f"chapters without cached outputs: {missing}"
-
-
-def _toc() -> list[str]:
-    import yaml
-
-    data = yaml.safe_load((ROOT / "book" / "_toc.yml").read_text(encoding="utf-8"))
-    names = [data["root"]]
-
-    def walk(entries):
-        for e in entries or []:
-            if "file" in e:
-                names.append(str(e["file"]))
-            walk(e.get("sections"))
-            walk(e.get("chapters"))
-
-    walk(data.get("parts"))
-    return names
+    nb = jupytext.read(ROOT / f"{notebook_page}.md", fmt="md:myst")
+    try:
+        cache.match_cache_notebook(nb)
+    except KeyError:
+        pytest.fail(f"{notebook_page}: no cached outputs")
