@@ -34,7 +34,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.signal import cont2discrete
 
 __all__ = ["VelocityEstimator"]
 
@@ -65,6 +64,9 @@ class VelocityEstimator:
         self.dt, self.cutoff_hz, self.damping, self.n = float(dt), float(cutoff_hz), float(damping), n
         w = 2 * math.pi * cutoff_hz
         self.omega = w
+        # scipy.signal takes most of a second to import: load it only when a filter is made
+        from scipy.signal import cont2discrete
+
         A = np.array([[0.0, 1.0], [-w * w, -2 * damping * w]])
         B = np.array([[0.0], [w * w]])
         Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), dt, method="bilinear")
