@@ -14,7 +14,8 @@ import numpy as np
 
 from .gevrey import Transition
 
-__all__ = ["Signal", "Reference", "travel_preset", "elevation_preset", "DEFAULT_ORDER"]
+__all__ = ["Signal", "Reference", "travel_preset", "elevation_preset", "preset", "PRESETS",
+           "DEFAULT_ORDER"]
 
 DEFAULT_ORDER = 5  # derivatives 0..5: the controller needs 4, one more for checks
 
@@ -172,3 +173,22 @@ def elevation_preset(amplitude: float = math.radians(-15.0), t0: float = 5.0,
                      Signal(0.0, (Transition(t0, duration, 0.0, amplitude, sigma),
                                   Transition(back, duration, amplitude, 0.0, sigma))),
                      total, "elevation")
+
+
+#: The paper's manoeuvres by name: the scenarios of ``heli sim`` and ``heli run``.
+PRESETS = {"travel": travel_preset, "elevation": elevation_preset}
+
+
+def preset(name: str) -> Reference:
+    """The preset reference ``name`` ("travel": Fig. 3, "elevation": Fig. 4).
+
+    >>> preset("travel").name
+    'travel'
+    >>> preset("hover")
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown scenario 'hover': expected one of travel, elevation
+    """
+    if name not in PRESETS:
+        raise ValueError(f"unknown scenario {name!r}: expected one of {', '.join(PRESETS)}")
+    return PRESETS[name]()

@@ -31,18 +31,14 @@ import numpy as np
 
 from .config import RigConfig
 
-__all__ = ["run_experiment", "replay", "Replay", "SCENARIOS", "preset"]
-
-SCENARIOS = ("travel", "elevation")
+__all__ = ["run_experiment", "replay", "Replay", "preset"]
 
 
 def preset(scenario: str):
-    """The paper's manoeuvre ``scenario`` ("travel": Fig. 3, "elevation": Fig. 4)."""
-    from ..control import reference
+    """The paper's manoeuvre ``scenario`` (:func:`heli_lib.control.reference.preset`)."""
+    from ..control.reference import preset as control_preset
 
-    if scenario not in SCENARIOS:
-        raise ValueError(f"unknown scenario {scenario!r}; use one of {', '.join(SCENARIOS)}")
-    return getattr(reference, f"{scenario}_preset")()
+    return control_preset(scenario)
 
 
 def run_experiment(rig: str = "sim", scenario: str = "travel",

@@ -25,19 +25,14 @@ from .closed_loop import EXTRA_COLUMNS, SimResult, simulate
 from .plant import Plant, make_plant
 from .sensors import Encoders
 
-__all__ = ["SCENARIOS", "Scenario", "make_scenario", "reference_for", "run_scenario"]
-
-SCENARIOS = ("travel", "elevation")
+__all__ = ["Scenario", "make_scenario", "reference_for", "run_scenario"]
 
 
 def reference_for(name: str):
-    """The preset reference of a scenario (``heli_lib.control.reference``)."""
-    from ..control.reference import elevation_preset, travel_preset
+    """The preset reference of a scenario (:func:`heli_lib.control.reference.preset`)."""
+    from ..control.reference import preset
 
-    presets = {"travel": travel_preset, "elevation": elevation_preset}
-    if name not in presets:
-        raise ValueError(f"unknown scenario {name!r}: expected one of {', '.join(SCENARIOS)}")
-    return presets[name]()
+    return preset(name)
 
 
 @dataclass
