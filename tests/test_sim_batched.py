@@ -10,20 +10,24 @@ from heli_lib.params.names import GEOMETRY, PARAM_NAMES
 from heli_lib.sim.batched import ParameterBatch, simulate_batch
 from heli_lib.sim.closed_loop import simulate
 from heli_lib.sim.plant import FullPlant
+from heli_lib.sim.scenarios import make_controller, make_estimator
 
 P = heli_lib.Parameters.default()
 
 
-def test_each_batched_run_equals_the_scalar_simulation():
+@pytest.mark.parametrize("controller, estimator", [("flatness", "differentiator"),
+                                                   ("flatness", "observer"), ("lqr", "observer")])
+def test_each_batched_run_equals_the_scalar_simulation(controller, estimator):
     ref = elevation_preset()
     batch = ParameterBatch.perturbed(P, 6, seed=4)
     T = 8.0                       # the manoeuvre starts at 5 s, elevation breaks away at 7 s
-    res = simulate_batch(batch, ref, duration=T, record_every=1)
+    res = simulate_batch(batch, ref, duration=T, record_every=1, controller=controller,
+                         estimator=estimator)
     assert not res.failed.any() and res.events > 0
     for i in (0, 3):              # the nominal rig and a perturbed one
         plant = FullPlant(batch.run_params(i))
-        scalar = simulate(plant, FlatnessController(P, ref), ref, duration=T,
-                          estimator=VelocityEstimator(1e-3))
+        scalar = simulate(plant, make_controller(controller, P, ref), ref, duration=T,
+                          estimator=make_estimator(estimator, P))
         np.testing.assert_allclose(res.q[:, i, :], scalar.q, rtol=0, atol=1e-9)
         np.testing.assert_allclose(res.max_error_deg[:, i], scalar.max_errors_deg(), atol=1e-7)
     # the perturbations made a difference
@@ -33,7 +37,7 @@ def test_each_batched_run_equals_the_scalar_simulation():
 def test_monte_carlo_batch_of_100_runs():
     ref = elevation_preset()
     batch = ParameterBatch.perturbed(P, 100, seed=0)
-    res = simulate_batch(batch, ref, duration=6.0)
+    res = simulate_batch(batch, ref, duration=6.0, estimator="differentiator")
     print(f"\n100 runs x 6 s: throughput {res.throughput:.1f} simulated s per wall s, "
           f"elevation error median {np.median(res.max_error_deg[1]):.3f} deg, "
           f"max {res.max_error_deg[1].max():.3f} deg, failed {int(res.failed.sum())}")

@@ -263,14 +263,21 @@ class BatchResult:
 def simulate_batch(batch: ParameterBatch, reference, duration: float | None = None,
                    Ts: float = 1e-3, friction: bool = True, noise_counts: float = 0.0,
                    seed: int = 0, cutoff_hz: float = 10.0, record_every: int = 10,
-                   gains=None, progress: bool = False) -> BatchResult:
+                   gains=None, progress: bool = False, controller: str = "flatness",
+                   estimator: str = "observer", lqr_weights=None) -> BatchResult:
     """Run the sampled closed loop for every run of ``batch`` at once, from steady hover.
 
-    The controller is designed on the nominal parameters (``batch.nominal``); the plants
-    are the perturbed ones.
+    The controller and the estimator are designed on the nominal parameters
+    (``batch.nominal``); the plants are the perturbed ones. ``controller`` is "flatness"
+    (with ``gains``) or "lqr" (with ``lqr_weights``), ``estimator`` "observer" (the
+    model-based :class:`~heli_lib.control.observer.ModelObserver`, designed for
+    ``noise_counts``) or "differentiator" (the filtered differentiator at ``cutoff_hz``), as
+    in :func:`heli_lib.sim.scenarios.make_scenario`.
     """
     from ..control.batch import BatchFlatnessController
     from ..control.estimator import VelocityEstimator
+    from ..control.observer import BatchModelObserver
+    from .scenarios import CONTROLLERS, ESTIMATORS, make_estimator
 
     duration = float(reference.duration if duration is None else duration)
     if not (duration > 0 and math.isfinite(duration)):
@@ -280,11 +287,24 @@ def simulate_batch(batch: ParameterBatch, reference, duration: float | None = No
     plant = BatchPlant(batch, friction)
     # the controller is designed once on the nominal rig; a run that reaches a singular
     # configuration gets 0 V from then on and is counted as failed
-    ctl = BatchFlatnessController(batch.nominal, reference, N, gains, on_singular="stop")
-    est = VelocityEstimator(Ts, cutoff_hz=cutoff_hz)
-    Ad, Bd, C2, D2 = est.Ad, est.Bd, est.Cd[1], est.Dd[1]
-    xe = np.zeros((2, 3, N))        # filter state: steady at q = 0
+    if controller not in CONTROLLERS or estimator not in ESTIMATORS:
+        raise ValueError(f"simulate_batch: controller {controller!r} / estimator {estimator!r}: "
+                         f"expected one of {CONTROLLERS} / {ESTIMATORS}")
+    if controller == "lqr":
+        from ..control.lqr import BatchLQRController
+
+        ctl = BatchLQRController(batch.nominal, reference, N, lqr_weights)
+    else:
+        ctl = BatchFlatnessController(batch.nominal, reference, N, gains, on_singular="stop")
     enc = Encoders(noise_counts=noise_counts, seed=seed)
+    est = make_estimator(estimator, batch.nominal, Ts, noise_counts, cutoff_hz,
+                         enc.counts_per_rev)
+    if isinstance(est, VelocityEstimator):
+        Ad, Bd, C2, D2 = est.Ad, est.Bd, est.Cd[1], est.Dd[1]
+        xe = np.zeros((2, 3, N))        # filter state: steady at q = 0
+    else:
+        obs = BatchModelObserver(est, N)
+    applied = None
     t_arr = np.arange(n_steps) * Ts
     yd = np.asarray(reference.evaluate_array(t_arr, 4))       # (2, 5, n)
     rec = list(range(0, n_steps, record_every))
@@ -301,18 +321,24 @@ def simulate_batch(batch: ParameterBatch, reference, duration: float | None = No
         t = k * Ts
         q = plant.q
         qm = enc.measure(q)
-        dq = np.einsum("s,sjn->jn", C2, xe) + D2 * qm
-        xe = np.einsum("rs,sjn->rjn", Ad, xe) + Bd[:, None, None] * qm
+        if estimator == "differentiator":
+            qc = qm
+            dq = np.einsum("s,sjn->jn", C2, xe) + D2 * qm
+            xe = np.einsum("rs,sjn->rjn", Ad, xe) + Bd[:, None, None] * qm
+        else:
+            qc, dq = obs.update(qm, applied)
         r1, r2 = yd[0, :, k], yd[1, :, k]
-        ctl.step(t, qm, dq, yd[:, :, k])
+        ctl.step(t, qc, dq, yd[:, :, k])
         Vb, Vf = ctl.last_voltages
+        # what the plant gets (saturated, failed runs at 0 V), fed back to the observer
+        applied = np.clip(np.nan_to_num(np.array([Vb, Vf]), nan=0.0), -batch.v_max, batch.v_max)
         err = np.abs(q[:2] - np.array([r1[0], r2[0]])[:, None])
         np.maximum(max_err, err, out=max_err)
         np.maximum(max_v, np.maximum(np.abs(Vb), np.abs(Vf)), out=max_v)
         if j < len(rec) and rec[j] == k:
             q_rec[:, :, j] = q
             j += 1
-        plant.advance(np.array([Vb, Vf]), Ts)
+        plant.advance(applied, Ts)
         if bar is not None and (k + 1) % 1000 == 0:
             bar.update(1000)
     wall = time.perf_counter() - t0

@@ -105,7 +105,25 @@ class SimResult:
 
 
 def _estimator_fn(estimator, q0, Ts):
-    """A callable ``q_meas -> dq_est`` from whatever estimator object was given."""
+    """A callable ``(q_meas, applied_V) -> (q, dq)`` from whatever estimator was given.
+
+    A model-based estimator (``uses_inputs``, e.g.
+    :class:`~heli_lib.control.observer.ModelObserver`) gets the voltages held since the
+    previous sample and returns its own angles; any other estimator gets the angles only,
+    and the controller gets the measured angles with its rates.
+    """
+    if getattr(estimator, "uses_inputs", False):
+        estimator.reset(q0)
+        return estimator.update
+    rates = _rate_fn(estimator, q0, Ts)
+
+    def update(q, V):
+        return q, rates(q)
+    return update
+
+
+def _rate_fn(estimator, q0, Ts):
+    """A callable ``q_meas -> dq_est`` from an angles-only estimator."""
     if estimator is None:
         estimator = FiniteDifference(Ts)
     if callable(getattr(estimator, "reset", None)):
@@ -166,7 +184,9 @@ def simulate(plant: Plant, controller, reference=None, duration: float | None = 
     encoders : Encoders, optional
         Default: noise-free quantizing encoders with the rig's resolutions.
     estimator : object, optional
-        ``update(q_meas) -> dq``; default :class:`FiniteDifference`.
+        ``update(q_meas) -> dq``, or a model-based one (``uses_inputs = True``) with
+        ``reset(q0)`` and ``update(q_meas, applied_V) -> (q, dq)`` that is given the
+        voltages applied since the previous sample; default :class:`FiniteDifference`.
     exact_state : bool
         Give the controller the true state instead of encoder angles and estimates (for
         checks of the controller itself).
@@ -229,6 +249,7 @@ def simulate(plant: Plant, controller, reference=None, duration: float | None = 
                    bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]")
     chunk = max(1, int(round(1.0 / Ts)))
     write = log.write if log is not None else None
+    applied = None   # before the first sample: the estimator's own assumption (at rest)
     for k in range(n):
         t = k * Ts
         q, v = plant.q, plant.v
@@ -236,8 +257,7 @@ def simulate(plant: Plant, controller, reference=None, duration: float | None = 
         if est is None:
             qc, dqc = q, v
         else:
-            dqc = est(qm)
-            qc = qm
+            qc, dqc = est(qm, applied)
         if takes_yd:
             yd = yd_all[:, :, k].tolist()
             F = step(t, qc, dqc, yd)
@@ -245,7 +265,7 @@ def simulate(plant: Plant, controller, reference=None, duration: float | None = 
         else:
             F = step(t, qc, dqc)
             r1, r2 = float(q_ref[0, k]), float(q_ref[1, k])
-        Vb, Vf = saturate(volts(F))
+        Vb, Vf = applied = saturate(volts(F))
         row = (t, q[0], q[1], q[2], v[0], v[1], v[2], r1, r2,
                F[0], F[1], Vb, Vf, qm[0], qm[1], qm[2], dqc[0], dqc[1], dqc[2])
         keep(row)

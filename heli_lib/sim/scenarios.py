@@ -25,7 +25,8 @@ from .closed_loop import EXTRA_COLUMNS, SimResult, simulate
 from .plant import Plant, make_plant
 from .sensors import Encoders
 
-__all__ = ["Scenario", "make_scenario", "reference_for", "run_scenario"]
+__all__ = ["Scenario", "make_scenario", "reference_for", "run_scenario", "make_controller",
+           "make_estimator", "CONTROLLERS", "ESTIMATORS"]
 
 
 def reference_for(name: str):
@@ -68,9 +69,10 @@ class Scenario:
             "friction": self.plant.friction.active,
             "encoders": {"counts_per_rev": self.encoders.counts_per_rev.tolist(),
                          "noise_counts": self.encoders.noise_counts},
-            "estimator": {"type": type(self.estimator).__name__,
-                          "cutoff_hz": getattr(self.estimator, "cutoff_hz", None),
-                          "damping": getattr(self.estimator, "damping", None)},
+            "estimator": (self.estimator.to_dict() if hasattr(self.estimator, "to_dict") else
+                          {"type": type(self.estimator).__name__,
+                           "cutoff_hz": getattr(self.estimator, "cutoff_hz", None),
+                           "damping": getattr(self.estimator, "damping", None)}),
         } | self.settings
 
     def run(self, duration: float | None = None, log_path: str | Path | None = None,
@@ -100,7 +102,8 @@ class Scenario:
 
 def make_scenario(name: str, plant: str = "full", params=None, friction: bool | None = None,
                   noise_counts: float = 0.0, seed: int = 0, method: str = "bs3", gains=None,
-                  cutoff_hz: float = 10.0, Ts: float = 1e-3) -> Scenario:
+                  cutoff_hz: float = 10.0, Ts: float = 1e-3, controller: str = "flatness",
+                  estimator: str = "observer", lqr_weights=None) -> Scenario:
     """Build a scenario.
 
     Parameters
@@ -117,19 +120,58 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
         The plant's integrator.
     gains : heli_lib.control.controller.Gains, optional
     cutoff_hz : float
-        Cut-off of the velocity estimator.
+        Cut-off of the velocity estimator (``estimator="differentiator"``).
+    controller : {"flatness", "lqr"}
+        :class:`~heli_lib.control.controller.FlatnessController` (with ``gains``) or
+        :class:`~heli_lib.control.lqr.LQRController` (with ``lqr_weights``).
+    estimator : {"observer", "differentiator"}
+        :class:`~heli_lib.control.observer.ModelObserver` (designed for the encoders'
+        quantization and ``noise_counts``) or the filtered differentiator
+        :class:`~heli_lib.control.estimator.VelocityEstimator`.
     """
     from .. import Parameters
-    from ..control.controller import FlatnessController
-    from ..control.estimator import VelocityEstimator
 
     params = Parameters.default() if params is None else params
     ref = reference_for(name)
     pl = make_plant(plant, params, friction, method=method)
-    ctl = FlatnessController(params, ref, gains)
+    ctl = make_controller(controller, params, ref, gains=gains, lqr_weights=lqr_weights)
     enc = Encoders(noise_counts=noise_counts, seed=seed)
-    est = VelocityEstimator(Ts, cutoff_hz=cutoff_hz)
+    est = make_estimator(estimator, params, Ts, noise_counts=noise_counts, cutoff_hz=cutoff_hz,
+                         counts_per_rev=enc.counts_per_rev)
     return Scenario(name, params, pl, ctl, ref, enc, est, Ts)
+
+
+#: Controllers and estimators by name (``--controller``, ``--estimator`` of the CLI).
+CONTROLLERS = ("flatness", "lqr")
+ESTIMATORS = ("observer", "differentiator")
+
+
+def make_controller(kind: str, params, reference, gains=None, lqr_weights=None):
+    """The controller ``kind`` ("flatness" or "lqr") for ``reference`` on ``params``."""
+    if kind == "flatness":
+        from ..control.controller import FlatnessController
+
+        return FlatnessController(params, reference, gains)
+    if kind == "lqr":
+        from ..control.lqr import LQRController
+
+        return LQRController(params, reference, lqr_weights)
+    raise ValueError(f"unknown controller {kind!r}: expected one of {', '.join(CONTROLLERS)}")
+
+
+def make_estimator(kind: str, params, Ts: float = 1e-3, noise_counts: float = 0.0,
+                   cutoff_hz: float = 10.0, counts_per_rev=None):
+    """The state estimator ``kind`` ("observer" or "differentiator") at sample time ``Ts``."""
+    if kind == "observer":
+        from ..control.observer import ENCODER_COUNTS, ModelObserver, ObserverTuning
+
+        counts = ENCODER_COUNTS if counts_per_rev is None else tuple(int(c) for c in counts_per_rev)
+        return ModelObserver(params, Ts, ObserverTuning().with_noise(noise_counts), counts)
+    if kind == "differentiator":
+        from ..control.estimator import VelocityEstimator
+
+        return VelocityEstimator(Ts, cutoff_hz=cutoff_hz)
+    raise ValueError(f"unknown estimator {kind!r}: expected one of {', '.join(ESTIMATORS)}")
 
 
 def run_scenario(name: str, out: str | Path | None = None, plant: str = "full",
