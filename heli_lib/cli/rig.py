@@ -2,6 +2,7 @@
 
     heli run --rig sim|quanser --scenario travel|elevation [--config rig.toml]
              [--duration S] [--out run.csv] [--speedup X] [--overrun log|stop] [--yes]
+             [--controller flatness|lqr] [--estimator observer|differentiator]
     heli plot run.csv [--out run.png]
     heli replay run.csv [--out run-replay.png]
 
@@ -38,6 +39,12 @@ def register(sub) -> None:
                    help="model parameter file (default: heli_lib's default parameters)")
     p.add_argument("--yes", action="store_true",
                    help="do not ask before the real motors spin")
+    p.add_argument("--controller", default="flatness", choices=("flatness", "lqr"),
+                   help="flatness: the paper's controller (default); lqr: LQR with integral "
+                        "action on the hover linearisation")
+    p.add_argument("--estimator", default="observer", choices=("observer", "differentiator"),
+                   help="observer: model-based Kalman observer on the applied voltages "
+                        "(default); differentiator: filtered differentiation of the angles")
     p.add_argument("--quiet", action="store_true", help="no live status line")
     p.set_defaults(func=_run)
 
@@ -144,7 +151,8 @@ def _run(args) -> int:
     try:
         result, path = run_experiment(args.rig, args.scenario, duration=args.duration, out=out,
                                       params=params, overrun=args.overrun, status=status,
-                                      rig_object=rig)
+                                      rig_object=rig, controller=args.controller,
+                                      estimator=args.estimator)
     except ValueError as exc:  # e.g. a --duration longer than the preset
         rig.close()
         _err(f"run: {exc}")

@@ -1,7 +1,8 @@
 """``heli sim``: simulate one of the paper's manoeuvres, write the run log and its figure.
 
     heli sim --scenario travel|elevation [--plant full|simplified] [--duration S]
-             [--noise COUNTS] [--seed N] [--params rig.toml] [--no-plot] --out run.csv
+             [--noise COUNTS] [--seed N] [--params rig.toml] [--no-plot]
+             [--controller flatness|lqr] [--estimator observer|differentiator] --out run.csv
 
 writes ``run.csv`` (MODEL.md columns plus ``q1_meas..q3_meas`` and the velocity estimates),
 ``run.json`` (parameters, gains, trajectory, software version) and ``run.png`` (desired and
@@ -32,6 +33,12 @@ def register(sub) -> None:
     p.add_argument("--params", default=None, metavar="rig.toml",
                    help="rig parameter file (default: heli_lib's default parameters)")
     p.add_argument("--no-plot", action="store_true", help="do not draw the PNG")
+    p.add_argument("--controller", default="flatness", choices=("flatness", "lqr"),
+                   help="flatness: the paper's controller (default); lqr: LQR with integral "
+                        "action on the hover linearisation")
+    p.add_argument("--estimator", default="observer", choices=("observer", "differentiator"),
+                   help="observer: model-based Kalman observer on the applied voltages "
+                        "(default); differentiator: filtered differentiation of the angles")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_run)
 
@@ -60,14 +67,24 @@ def _run(args) -> int:
         res, files = run_scenario(args.scenario, out=out, plant=args.plant,
                                   duration=args.duration, plot=not args.no_plot,
                                   progress=not args.quiet, params=params,
-                                  noise_counts=args.noise, seed=args.seed)
+                                  noise_counts=args.noise, seed=args.seed,
+                                  controller=args.controller, estimator=args.estimator)
     except (ValueError, ArithmeticError) as exc:
         # e.g. an infeasible reference or a singular configuration: say what and where
         print(f"heli sim: simulation failed: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
     e_travel, e_elev = res.max_errors_deg()
-    print(f"{args.scenario} on the {args.plant} plant, {res.t[-1] + res.meta['Ts']:.1f} s: "
+    print(f"{args.scenario} on the {args.plant} plant ({args.controller} controller, "
+          f"{args.estimator}), {res.t[-1] + res.meta['Ts']:.1f} s: "
           f"max tracking error travel {e_travel:.3f} deg, elevation {e_elev:.3f} deg")
+    try:
+        from ..sim.compare import hold_ripple
+
+        r = hold_ripple(res)
+        print(f"voltage ripple during holds (V minus its 51-sample mean): std {r['std']:.3f} V, "
+              f"peak to peak {r['p2p']:.2f} V")
+    except ValueError:      # no hold long enough (a short run inside a transition)
+        pass
     for kind, path in files.items():
         print(f"wrote {path}")
     return 0

@@ -45,7 +45,8 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
                    config: RigConfig | str | Path | None = None, duration: float | None = None,
                    out: str | Path = "run.csv", params=None, overrun: str = "log",
                    status: Callable[[dict], None] | None = None, takeoff_time: float = 6.0,
-                   landing_time: float = 6.0, rig_object=None, **rig_kw):
+                   landing_time: float = 6.0, rig_object=None, controller: str = "flatness",
+                   estimator: str = "observer", **rig_kw):
     """Fly ``scenario`` on ``rig`` ("sim" or "quanser"); returns ``(RunResult, csv path)``.
 
     Parameters
@@ -70,11 +71,17 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
         Lengths of the take-off and landing transitions, s.
     rig_object : Rig, optional
         An already connected rig.
+    controller : {"flatness", "lqr"}
+        :class:`~heli_lib.control.controller.FlatnessController` or
+        :class:`~heli_lib.control.lqr.LQRController` (:mod:`heli_lib.control.select`).
+    estimator : {"observer", "differentiator"}
+        The model-based :class:`~heli_lib.control.observer.ModelObserver` or the filtered
+        differentiator :class:`~heli_lib.control.estimator.VelocityEstimator`.
     **rig_kw
         Passed to :func:`heli_lib.rig.connect` (e.g. ``speedup`` of the sim rig).
     """
     from .. import __version__
-    from ..control.controller import FlatnessController
+    from ..control.select import make_controller, make_estimator
     from ..params import Parameters
     from ..runlog import RunLog, params_meta
     from . import connect
@@ -91,15 +98,23 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
     plan = FlightPlan(ref, float(cfg.rest_angles[1]), duration_preset=duration,
                       takeoff_time=takeoff_time, landing_time=landing_time,
                       sample_time=rig_object.sample_time)
-    controller = FlatnessController(params, plan)
+    ctl = make_controller(controller, params, plan)
+    est = make_estimator(estimator, params, rig_object.sample_time,
+                         counts_per_rev=[e.counts_per_rev for e in cfg.encoders])
+    if estimator == "differentiator":
+        from .loop import ScalarRates
+
+        est = ScalarRates(est)
     out = Path(out)
     meta = {"kind": f"rig-{rig_object.kind}", "scenario": scenario,
             "software": {"heli_lib": __version__}, "params": params_meta(params),
-            "gains": controller.gains.to_dict(), "trajectory": plan.to_dict(),
+            "gains": ctl.gains.to_dict(), "controller": ctl.to_dict(),
+            "estimator": est.to_dict() if hasattr(est, "to_dict") else type(est.est).__name__,
+            "trajectory": plan.to_dict(),
             "rig": rig_object.info(), "rig_config": _config_meta(cfg),
             "overrun_policy": overrun, "sample_time": rig_object.sample_time}
     log = RunLog(out, extra_columns=LOG_COLUMNS, meta=meta)
-    result = Loop(rig_object, controller, plan, log=log, K_f=params.actuator.K_f,
+    result = Loop(rig_object, ctl, plan, log=log, estimator=est, K_f=params.actuator.K_f,
                   overrun=overrun, status=status).run()
     return result, out
 

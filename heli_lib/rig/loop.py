@@ -4,7 +4,7 @@ One sample of :meth:`Loop.run`::
 
     t, q  = rig.read()                      # blocks on the sample clock
     safety.check_measurement(q)             # finite, no encoder jump, inside the envelope
-    _, dq = estimator.update(q)             # velocities from angles
+    q, dq = estimator.update(q[, V_prev])   # rates (and angles, if model-based)
     safety.check_rates(dq)
     F     = controller.step(t, q, dq)       # thrusts (F_b, F_f), N
     V     = safety.limit(scale(t) * F / K_f)  # finite, limited, slew-limited volts
@@ -128,7 +128,11 @@ class Loop:
         Receives one row per sample (columns: the standard ones plus :data:`LOG_COLUMNS`).
     estimator : object, optional
         ``reset(q0)`` and ``update(q) -> (q_filtered, dq)`` (the controller gets the
-        measured angles and the estimated rates); default
+        measured angles and the estimated rates); or a model-based one (``uses_inputs``,
+        e.g. :class:`heli_lib.control.observer.ModelObserver`) with
+        ``reset(q0, voltages=(0, 0))`` and ``update(q, applied_V) -> (q, dq)``, given the
+        voltages written at the previous sample (after the safety limits and the ramp),
+        whose angles and rates the controller gets. Default
         :class:`heli_lib.control.estimator.VelocityEstimator` at the rig's sample time
         (stepped by :class:`ScalarRates`).
     K_f : float
@@ -191,7 +195,10 @@ class Loop:
             startup = startup_check(rig, self.safety, self.startup_samples)
             if hasattr(self.controller, "reset"):
                 self.controller.reset()
-            if hasattr(self.estimator, "reset"):
+            if getattr(self.estimator, "uses_inputs", False):
+                # a model-based estimator starts at rest under the 0 V of the start-up check
+                self.estimator.reset(list(self.safety.last_q), voltages=(0.0, 0.0))
+            elif hasattr(self.estimator, "reset"):
                 self.estimator.reset(np.array(self.safety.last_q))
             self._fly()
         except SafetyFault as exc:
@@ -230,7 +237,11 @@ class Loop:
         rig, safety, est, ctrl, plan, log = (self.rig, self.safety, self.estimator,
                                              self.controller, self.plan, self.log)
         perf = self.clock
-        if isinstance(est, ScalarRates):
+        model_based = getattr(est, "uses_inputs", False)
+        applied = (0.0, 0.0)        # the voltages held since the previous sample
+        if model_based:
+            est_state = est.update      # (q_meas, applied) -> (q, dq)
+        elif isinstance(est, ScalarRates):
             est_update = est.update
         else:
             upd = est.update
@@ -257,12 +268,15 @@ class Loop:
             if phase == "done":
                 return
             safety.check_measurement(q)
-            dq = est_update(q)
+            if model_based:
+                qc, dq = est_state(q, applied)
+            else:
+                qc, dq = q, est_update(q)
             self._last_dq = dq
             safety.check_rates(dq)
-            F_b, F_f = ctrl.step(t, q, dq)
+            F_b, F_f = ctrl.step(t, qc, dq)
             s = plan.output_scale(t) * inv_kf
-            v_b, v_f = safety.limit(s * F_b, s * F_f)
+            v_b, v_f = applied = safety.limit(s * F_b, s * F_f)
             rig.write(v_b, v_f)
             c1 = perf()
             dt_c = c1 - c0

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..control.select import CONTROLLERS, ESTIMATORS, make_controller, make_estimator
 from .closed_loop import EXTRA_COLUMNS, SimResult, simulate
 from .plant import Plant, make_plant
 from .sensors import Encoders
@@ -139,39 +140,6 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
     est = make_estimator(estimator, params, Ts, noise_counts=noise_counts, cutoff_hz=cutoff_hz,
                          counts_per_rev=enc.counts_per_rev)
     return Scenario(name, params, pl, ctl, ref, enc, est, Ts)
-
-
-#: Controllers and estimators by name (``--controller``, ``--estimator`` of the CLI).
-CONTROLLERS = ("flatness", "lqr")
-ESTIMATORS = ("observer", "differentiator")
-
-
-def make_controller(kind: str, params, reference, gains=None, lqr_weights=None):
-    """The controller ``kind`` ("flatness" or "lqr") for ``reference`` on ``params``."""
-    if kind == "flatness":
-        from ..control.controller import FlatnessController
-
-        return FlatnessController(params, reference, gains)
-    if kind == "lqr":
-        from ..control.lqr import LQRController
-
-        return LQRController(params, reference, lqr_weights)
-    raise ValueError(f"unknown controller {kind!r}: expected one of {', '.join(CONTROLLERS)}")
-
-
-def make_estimator(kind: str, params, Ts: float = 1e-3, noise_counts: float = 0.0,
-                   cutoff_hz: float = 10.0, counts_per_rev=None):
-    """The state estimator ``kind`` ("observer" or "differentiator") at sample time ``Ts``."""
-    if kind == "observer":
-        from ..control.observer import ENCODER_COUNTS, ModelObserver, ObserverTuning
-
-        counts = ENCODER_COUNTS if counts_per_rev is None else tuple(int(c) for c in counts_per_rev)
-        return ModelObserver(params, Ts, ObserverTuning().with_noise(noise_counts), counts)
-    if kind == "differentiator":
-        from ..control.estimator import VelocityEstimator
-
-        return VelocityEstimator(Ts, cutoff_hz=cutoff_hz)
-    raise ValueError(f"unknown estimator {kind!r}: expected one of {', '.join(ESTIMATORS)}")
 
 
 def run_scenario(name: str, out: str | Path | None = None, plant: str = "full",
