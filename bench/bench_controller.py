@@ -16,7 +16,7 @@ import numpy as np
 import sympy as sp
 
 from heli_lib import Parameters
-from heli_lib.control.codegen import _args, function_exprs
+from heli_lib.symbolic.controller_codegen import _args, function_exprs
 from heli_lib.control.controller import FlatnessController
 from heli_lib.control.reference import travel_preset
 from heli_lib.generated import controller_math as gen

@@ -7,7 +7,7 @@ import pytest
 import sympy as sp
 
 import heli_lib
-from heli_lib.control import simplified as S
+from heli_lib.symbolic import simplified as S
 from heli_lib.control.coefficients import Coefficients, SimplifiedModel
 from heli_lib.control.errors import ModelStructureError
 from heli_lib.symbolic import model as M
@@ -78,7 +78,7 @@ def test_structure_violations_are_refused():
 
 
 def test_generated_controller_code_is_fresh():
-    from heli_lib.control.codegen import generate
+    from heli_lib.symbolic.controller_codegen import generate
     from heli_lib.symbolic.codegen import stale_files
     assert stale_files(generate()) == []
 

@@ -36,7 +36,7 @@ def test_fast_terms_equal_the_general_model_code():
 
 
 def test_generated_plant_code_is_current():
-    from heli_lib.sim import codegen
+    from heli_lib.symbolic import plant_codegen as codegen
     from heli_lib.symbolic.codegen import GENERATED_DIR
 
     for name, src in codegen.generate().items():

@@ -6,9 +6,10 @@ Runtime modules (no SymPy): :mod:`.gevrey` (Gevrey transitions), :mod:`.referenc
 :mod:`.controller` (:class:`FlatnessController`), :mod:`.batch` (N runs at once),
 :mod:`.estimator` (velocity estimation), :mod:`.errors`.
 
-Build-time modules (SymPy): :mod:`.simplified` (derivation of (27)), :mod:`.symbolic_flat`,
-:mod:`.symbolic_controller` ((28)-(32)), :mod:`.jets`, :mod:`.codegen` (writes
-``heli_lib/generated/controller_*.py``). Importing this package loads none of them.
+Everything here runs without SymPy. The laws are derived at build time in
+:mod:`heli_lib.symbolic` (:mod:`~heli_lib.symbolic.simplified` for (27),
+:mod:`~heli_lib.symbolic.flat`, :mod:`~heli_lib.symbolic.controller` for (28)-(32)) and
+reach this package as ``heli_lib/generated/controller_*.py``.
 
 >>> from heli_lib.control import FlatnessController, travel_preset
 >>> travel_preset().duration

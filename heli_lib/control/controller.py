@@ -1,6 +1,6 @@
 """The flatness-based tracking controller (28)-(32) on generated code (no SymPy at run time).
 
-The laws come from :mod:`heli_lib.control.symbolic_controller` through
+The laws come from :mod:`heli_lib.symbolic.controller` through
 ``heli_lib/generated/controller_math.py``: u1 from (29) makes the elevation error obey (28),
 u2 from (32) makes the travel error obey (31). Thrusts are ``F_b = (u1 + u2)/2``,
 ``F_f = (u1 - u2)/2``, voltages ``V = F / K_f`` limited to ``±v_max``.

@@ -1,7 +1,7 @@
 """The flat parametrization of (27): state and inputs from y = (q1, q2) and y', ..., y⁽⁴⁾.
 
 q1, q2 and their rates are the outputs; the pitch q3 is the root of the implicit equation
-R(q3; y1'', y2, y2'') = 0 (:func:`heli_lib.control.symbolic_flat.implicit_equation`), found
+R(q3; y1'', y2, y2'') = 0 (:func:`heli_lib.symbolic.flat.implicit_equation`), found
 by :func:`scipy.optimize.brentq` in (-90°, 90°). q3', q3'' follow by implicit
 differentiation; u1 from (27b), u2 from (27c). All on generated code, no SymPy.
 

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-from heli_lib.control import symbolic_controller as sc
-from heli_lib.control.jets import gain_symbols, integrator_symbols, reference_jets
-from heli_lib.control.simplified import coefficient_symbols, input_symbols
+from heli_lib.symbolic import controller as sc
+from heli_lib.symbolic.jets import gain_symbols, integrator_symbols, reference_jets
+from heli_lib.symbolic.simplified import coefficient_symbols, input_symbols
 
 from ._common import model_symbols, q
 from .compare import Mistake, Spec

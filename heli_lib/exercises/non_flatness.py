@@ -6,7 +6,7 @@ from functools import cache
 import sympy as sp
 
 from heli_lib import flatness
-from heli_lib.control.simplified import coefficient_symbols
+from heli_lib.symbolic.simplified import coefficient_symbols
 from heli_lib.symbolic import model
 
 from ._common import P, model_symbols, q

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import sympy as sp
 
-from heli_lib.control import symbolic_flat
-from heli_lib.control.jets import reference_jets
-from heli_lib.control.simplified import coefficient_symbols, input_symbols
+from heli_lib.symbolic import flat as symbolic_flat
+from heli_lib.symbolic.jets import reference_jets
+from heli_lib.symbolic.simplified import coefficient_symbols, input_symbols
 
 from ._common import model_symbols, q
 from .compare import Mistake, Spec

@@ -1,4 +1,4 @@
-"""The simulator's fast full model on scalars (math), from heli_lib.sim.codegen.
+"""The simulator's fast full model on scalars (math), from heli_lib.symbolic.plant_codegen.
 
 plant_constants(p) -> k once per parameter vector p (PARAM_NAMES order);
 plant_terms(q, dq, k) -> (D11, D12, D13, D22, D23, D33, h1, h2, h3,

@@ -8,7 +8,7 @@ closed loop, the paper's scenarios and a batched Monte-Carlo mode.
 - :mod:`.closed_loop`: controller sampled at 1 ms with zero-order hold.
 - :mod:`.scenarios`: the travel and elevation manoeuvres from steady hover.
 - :mod:`.batched`: many parameter-perturbed runs at once on numpy arrays.
-- :mod:`.codegen`: generator of the fast plant code (build time, needs SymPy).
 
-Nothing here imports SymPy at run time.
+Nothing here imports SymPy: the fast plant code is written at build time by
+:mod:`heli_lib.symbolic.plant_codegen`.
 """

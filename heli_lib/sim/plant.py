@@ -402,7 +402,7 @@ class FullPlant(Plant):
     """The full model: D(q), C(q, q'), g(q) and the original forces (20).
 
     The dynamics come from ``heli_lib/generated/plant_math.py`` (see
-    :mod:`heli_lib.sim.codegen`), which a test checks against the general model code.
+    :mod:`heli_lib.symbolic.plant_codegen`), which a test checks against the general model code.
     """
 
     name = "full"

@@ -24,8 +24,8 @@ GENERATED_DIR = Path(__file__).resolve().parent.parent / "generated"
 # Modules with ``generate() -> dict[filename, source]``, run in this order.
 GENERATORS: tuple[str, ...] = (
     "heli_lib.symbolic.model_codegen",
-    "heli_lib.control.codegen",
-    "heli_lib.sim.codegen",
+    "heli_lib.symbolic.controller_codegen",
+    "heli_lib.symbolic.plant_codegen",
 )
 
 _NAMESPACES = {

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..symbolic import model as M
-from ..symbolic.codegen import function_source, module_header
+from . import model as M
+from .codegen import function_source, module_header
 from . import simplified as S
-from . import symbolic_controller as SC
-from . import symbolic_flat as SF
+from . import controller as SC
+from . import flat as SF
 from .jets import gain_symbols, integrator_symbols, reference_jets
 
 __all__ = ["generate", "function_exprs", "hoist_constants", "CONTROL_OUTPUTS", "FLAT_OUTPUTS"]

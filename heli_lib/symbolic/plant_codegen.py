@@ -24,9 +24,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..symbolic import model as M
-from ..symbolic.codegen import function_source, module_header
-from ..symbolic.lumped import Lumper
+from . import model as M
+from .codegen import function_source, module_header
+from .lumped import Lumper
 
 
 def _build():
@@ -59,7 +59,7 @@ def generate() -> dict[str, str]:
     files = {}
     for module in ("math", "numpy"):
         kind = "scalars (math)" if module == "math" else "arrays (numpy, elementwise)"
-        doc = (f"The simulator's fast full model on {kind}, from heli_lib.sim.codegen.\n\n"
+        doc = (f"The simulator's fast full model on {kind}, from heli_lib.symbolic.plant_codegen.\n\n"
                "plant_constants(p) -> k once per parameter vector p (PARAM_NAMES order);\n"
                "plant_terms(q, dq, k) -> (D11, D12, D13, D22, D23, D33, h1, h2, h3,\n"
                "B11, B12, B21, B22, B31, B32) with h = C(q, dq) dq + g(q) and B the input\n"
@@ -74,10 +74,3 @@ def generate() -> dict[str, str]:
         files[f"plant_{module}.py"] = src[0] + "\n\n" + "\n\n".join(src[1:])
     return files
 
-
-if __name__ == "__main__":  # pragma: no cover - regenerate only the plant modules
-    from ..symbolic.codegen import GENERATED_DIR
-
-    for name, text in generate().items():
-        (GENERATED_DIR / name).write_text(text)
-        print(f"wrote heli_lib/generated/{name}")

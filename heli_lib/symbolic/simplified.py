@@ -26,8 +26,8 @@ from functools import cache
 
 import sympy as sp
 
-from ..symbolic import model as M
-from .coefficients import COEFFICIENT_NAMES
+from . import model as M
+from ..control.coefficients import COEFFICIENT_NAMES
 
 __all__ = ["COEFFICIENT_NAMES", "coefficient_symbols", "input_symbols", "coefficient_definitions",
            "simplified_dynamics", "simplified_dynamics_in_parameters", "structure_residual",

@@ -19,7 +19,7 @@ from functools import cache
 
 import sympy as sp
 
-from ..symbolic import model as M
+from . import model as M
 from .jets import reference_jets, reference_rates, total_derivative
 from .simplified import input_symbols, simplified_dynamics
 
