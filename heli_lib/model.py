@@ -77,6 +77,10 @@ class HelicopterModel:
     """
 
     def __init__(self, params: Parameters | None = None, modified_forces: bool = False):
+        if params is not None and not isinstance(params, Parameters):
+            raise TypeError(f"HelicopterModel: params must be a Parameters (e.g. "
+                            f"Parameters.default() or Parameters.from_toml(path)), got "
+                            f"{type(params).__name__} {params!r}")
         self.params = Parameters.default() if params is None else params
         self.p = tuple(float(v) for v in self.params.vector())
         # lumped coefficients: every parameter product the model needs, computed once
@@ -115,9 +119,14 @@ class HelicopterModel:
 
     def generalized_forces(self, q, F) -> np.ndarray:
         """Q = B(q) F for thrusts F = [F_b, F_f] in N."""
-        F = np.asarray(F, dtype=float)
+        try:
+            F = np.asarray(F, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"F must be 2 numbers [F_b, F_f] in N, got {F!r}") from None
         if F.shape != (2,):
             raise ValueError(f"F must have shape (2,) = [F_b, F_f], got shape {F.shape}")
+        if not np.isfinite(F).all():
+            raise ValueError(f"F must be finite, got {F.tolist()}")
         return self.input_matrix(q) @ F
 
     def forward_dynamics(self, q, dq, F, tau=None) -> np.ndarray:
@@ -148,5 +157,11 @@ class HelicopterModel:
 
     def __call__(self, t, x, u, params=None):
         """``nlsys``-style state derivative f(t, x, u, params) with x = [q, q'], u = [F_b, F_f]."""
-        x = np.asarray(x, dtype=float)
+        try:
+            x = np.asarray(x, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"x must be 6 numbers [q1, q2, q3, dq1, dq2, dq3], got {x!r}") from None
+        if x.shape != (6,):
+            raise ValueError(f"x must have shape (6,) = [q1, q2, q3, dq1, dq2, dq3], "
+                             f"got shape {x.shape}")
         return np.concatenate([x[3:], self.forward_dynamics(x[:3], x[3:], u)])

@@ -24,12 +24,13 @@ import io
 import json
 import math
 import os
+import warnings
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["BASE_COLUMNS", "RunLog", "RunLogError", "read_run", "sidecar_path", "params_meta",
+__all__ = ["BASE_COLUMNS", "RunLog", "RunLogError", "RunLogWarning", "read_run", "sidecar_path", "params_meta",
            "to_jsonable"]
 
 BASE_COLUMNS: tuple[str, ...] = ("t", "q1", "q2", "q3", "dq1", "dq2", "dq3", "q1_ref", "q2_ref",
@@ -38,6 +39,10 @@ BASE_COLUMNS: tuple[str, ...] = ("t", "q1", "q2", "q3", "dq1", "dq2", "dq3", "q1
 
 class RunLogError(ValueError):
     """A run log cannot be written or read; the message names the file and the problem."""
+
+
+class RunLogWarning(UserWarning):
+    """A run log was read with a part left out (a row still being written)."""
 
 
 def sidecar_path(csv_path: str | Path) -> Path:
@@ -109,7 +114,7 @@ class RunLog:
     Parameters
     ----------
     path : str or Path
-        The CSV file (created, parent folders too; an existing file is replaced).
+        The CSV file (created, parent folders too).
     extra_columns : sequence of str
         Columns after :data:`BASE_COLUMNS` (e.g. ``q1_meas`` or the rig's compute time).
     meta : mapping, optional
@@ -118,6 +123,10 @@ class RunLog:
         a crashed run still has it, and rewritten by :meth:`close`.
     flush_every : int
         Rows between flushes to the operating system: the most a crash can lose.
+    overwrite : bool
+        Replace an existing log and sidecar (default). With ``False`` an existing CSV or
+        sidecar raises :class:`heli_lib.outfiles.OutputExistsError` and is left untouched:
+        a rig log records an experiment that cannot be repeated.
 
     Notes
     -----
@@ -127,7 +136,8 @@ class RunLog:
     """
 
     def __init__(self, path: str | Path, extra_columns: Sequence[str] = (),
-                 meta: Mapping[str, Any] | None = None, flush_every: int = 50):
+                 meta: Mapping[str, Any] | None = None, flush_every: int = 50,
+                 overwrite: bool = True):
         from . import __version__
 
         self.path = Path(path)
@@ -148,11 +158,30 @@ class RunLog:
         self.rows = 0
         self._n = len(self.columns)
         self._fmt = ",".join(["%.10g"] * self._n) + "\n"
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file: io.TextIOBase | None = open(self.path, "w", newline="\n")
+        self.sidecar = sidecar_path(self.path)
+        self._file: io.TextIOBase | None = None
+        if not overwrite:
+            from .outfiles import OutputExistsError
+
+            there = [str(p) for p in (self.path, self.sidecar) if p.exists()]
+            if there:
+                raise OutputExistsError(f"{' and '.join(there)} already exist"
+                                        f"{'s' if len(there) == 1 else ''}; refusing to "
+                                        "overwrite a run log")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            # "x" (create, fail if present) closes the race between the check and the open
+            self._file = open(self.path, "w" if overwrite else "x", newline="\n")
+        except FileExistsError:
+            from .outfiles import OutputExistsError
+
+            raise OutputExistsError(f"{self.path} already exists; refusing to overwrite a "
+                                    "run log") from None
+        except OSError as exc:
+            raise RunLogError(f"{self.path}: cannot write the run log: "
+                              f"{exc.strerror or exc}") from None
         self._file.write(",".join(self.columns) + "\n")
         self._file.flush()
-        self.sidecar = sidecar_path(self.path)
         _write_json_atomic(self.sidecar, self.meta)
         self._since_flush = 0
 
@@ -259,14 +288,24 @@ def read_run(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
 
     Notes
     -----
-    A last line without its newline (a writer interrupted mid-row, or still writing) is
-    ignored, so a log can be read while it is being written.
+    A last line without its newline is a row still being written: it is left out while the
+    sidecar says the run is ``running`` (so a log can be read while it is written, or after
+    its writer was killed). A log whose sidecar says the run ended must be whole: a cut-off
+    last row, or fewer rows than the sidecar counts, raises :class:`RunLogError`.
     """
     path = Path(path)
+    if path.is_dir():
+        raise RunLogError(f"{path}: is a folder; expected a run log (.csv)")
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise RunLogError(f"{path}: file not found") from None
+    except UnicodeDecodeError as exc:
+        raise RunLogError(f"{path}: not a text run log (byte {exc.object[exc.start]:#04x} at "
+                          f"offset {exc.start} is not UTF-8); expected a CSV written by heli"
+                          ) from None
+    except OSError as exc:
+        raise RunLogError(f"{path}: cannot read: {exc.strerror or exc}") from None
     if not text.strip():
         raise RunLogError(f"{path}: empty file, expected a header row")
     header, _, body = text.partition("\n")
@@ -274,9 +313,23 @@ def read_run(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     missing = [c for c in BASE_COLUMNS if c not in names]
     if missing:
         raise RunLogError(f"{path}: header lacks columns {missing}")
+    meta = _read_sidecar(path)
+    ended = meta.get("status") not in (None, "running")
     if body and not body.endswith("\n"):
+        cut = body[body.rfind("\n") + 1:]
+        if ended:
+            raise RunLogError(f"{path}: line {text.count(chr(10)) + 1} is cut off mid-row "
+                              f"({cut.count(',') + 1} of {len(names)} values) though its "
+                              f"sidecar says the run ended ({meta['status']}): the file is "
+                              "truncated")
+        warnings.warn(RunLogWarning(
+            f"{path}: the run is still being written, or its writer stopped: the cut-off "
+            f"last line {text.count(chr(10)) + 1} is left out"), stacklevel=2)
         body = body[: body.rfind("\n") + 1]
     lines = [ln for ln in body.split("\n") if ln]
+    if ended and isinstance(meta.get("rows"), int) and meta["rows"] != len(lines):
+        raise RunLogError(f"{path}: {len(lines)} rows, but its sidecar counts {meta['rows']}: "
+                          "the file is truncated or was edited")
     if lines:
         widths = sorted({ln.count(",") + 1 for ln in lines})
         if widths != [len(names)]:
@@ -288,14 +341,22 @@ def read_run(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     else:
         data = np.zeros((0, len(names)))
     columns = {n: data[:, j].copy() for j, n in enumerate(names)}
-    side = sidecar_path(path)
-    meta: dict[str, Any] = {}
-    if side.exists():
-        try:
-            meta = json.loads(side.read_text())
-        except json.JSONDecodeError as exc:
-            raise RunLogError(f"{side}: not valid JSON: {exc}") from None
     return columns, meta
+
+
+def _read_sidecar(path: Path) -> dict[str, Any]:
+    side = sidecar_path(path)
+    if not side.exists():
+        return {}
+    try:
+        meta = json.loads(side.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise RunLogError(f"{side}: not valid JSON: {exc}") from None
+    except OSError as exc:
+        raise RunLogError(f"{side}: cannot read: {exc.strerror or exc}") from None
+    if not isinstance(meta, dict):
+        raise RunLogError(f"{side}: expected a JSON object, got {type(meta).__name__}")
+    return meta
 
 
 def stack(columns: Mapping[str, np.ndarray], names: Iterable[str]) -> np.ndarray:

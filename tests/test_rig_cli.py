@@ -46,7 +46,7 @@ def test_run_plot_replay_on_the_sim_rig(tmp_path, capsys):
 def test_run_refuses_bad_arguments_and_configuration(tmp_path, capsys):
     fake = use_fake_quanser()
     assert main(["run", "--scenario", "travel", "--out", str(tmp_path / "x.txt")]) == 2
-    assert "expected a .csv" in capsys.readouterr().err
+    assert "expected a file name ending in .csv" in capsys.readouterr().err
     bad = tmp_path / "rig.toml"
     bad.write_text(Path(EXAMPLE).read_text().replace('type = "q8_usb"', 'type = "q3_usb"'))
     assert main(["run", "--rig", "quanser", "--scenario", "travel", "--config", str(bad),

@@ -4,7 +4,8 @@ import json
 import numpy as np
 import pytest
 
-from heli_lib.runlog import BASE_COLUMNS, RunLog, RunLogError, read_run, sidecar_path
+from heli_lib.runlog import (BASE_COLUMNS, RunLog, RunLogError, RunLogWarning, read_run,
+                             sidecar_path)
 
 
 def _rows(n, width, seed=0):
@@ -67,15 +68,22 @@ def test_reader_sees_flushed_rows_while_writer_open(tmp_path):
     assert read_run(path)[1]["rows"] == 47
 
 
-def test_partial_last_line_is_ignored(tmp_path):
+def test_partial_last_line_is_ignored_while_running_and_refused_once_ended(tmp_path):
     path = tmp_path / "run.csv"
-    with RunLog(path) as log:
-        log.write(_rows(3, len(BASE_COLUMNS))[0])
-        log.write(_rows(3, len(BASE_COLUMNS))[1])
-    with open(path, "a") as f:  # a writer killed mid-row
+    log = RunLog(path)
+    log.write(_rows(3, len(BASE_COLUMNS))[0])
+    log.write(_rows(3, len(BASE_COLUMNS))[1])
+    log.flush()
+    with open(path, "a") as f:  # a writer killed mid-row: the sidecar still says running
         f.write("0.002,1.5,2.")
-    cols, _ = read_run(path)
-    assert len(cols["t"]) == 2
+    with pytest.warns(RunLogWarning, match="cut-off last line 4 is left out"):
+        cols, meta = read_run(path)
+    assert len(cols["t"]) == 2 and meta["status"] == "running"
+    log._file.close()         # (the killed writer's file, already flushed)
+    log._file = None
+    log.close()               # a sidecar that says the run ended: the cut row is an error
+    with pytest.raises(RunLogError, match=r"line 4 is cut off mid-row \(3 of 13 values\)"):
+        read_run(path)
 
 
 def test_exception_marks_sidecar_failed(tmp_path):

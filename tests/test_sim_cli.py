@@ -27,7 +27,7 @@ def test_heli_sim_simplified_without_plot(tmp_path):
 
 @pytest.mark.parametrize("args,msg", [
     (["--duration", "-2", "--out", "x.csv"], "--duration"),
-    (["--out", "x.txt"], "expected a .csv"),
+    (["--out", "x.txt"], "expected a file name ending in .csv"),
     (["--noise", "-1", "--out", "x.csv"], "--noise"),
     (["--params", "missing.toml", "--out", "x.csv"], "file not found"),
 ])

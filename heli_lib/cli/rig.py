@@ -1,7 +1,8 @@
 """``heli run``, ``heli plot``, ``heli replay``: experiments on the (simulated or lab) rig.
 
     heli run --rig sim|quanser --scenario travel|elevation [--config rig.toml]
-             [--duration S] [--out run.csv] [--speedup X] [--overrun log|stop] [--yes]
+             [--duration S] [--out run.csv] [--overwrite] [--speedup X]
+             [--overrun log|stop] [--yes]
     heli plot run.csv [--out run.png]
     heli replay run.csv [--out run-replay.png]
 
@@ -10,6 +11,10 @@ phase, tracking errors, voltages, deadline misses) on stderr. Before the motors 
 rig spin it asks for confirmation, unless ``--yes`` is given. Exit status: 0 when the run
 completed, 1 when it ended by a fault or an error (the reason is printed and in the log),
 2 for bad arguments or configuration, 130 when interrupted.
+
+A rig log records an experiment that cannot be repeated: ``heli run`` refuses to replace an
+existing log unless ``--overwrite`` is given (figures drawn of the old log are then removed
+too). Figures are written under a temporary name and renamed when complete.
 """
 from __future__ import annotations
 
@@ -29,7 +34,11 @@ def register(sub) -> None:
                    help="rig file (board, wiring, signs, limits); required for --rig quanser")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="fly only the first S seconds of the preset (default: all of it)")
-    p.add_argument("--out", default="run.csv", metavar="run.csv", help="run log (CSV)")
+    p.add_argument("--out", default="run.csv", metavar="run.csv",
+                   help="run log (CSV; default run.csv); an existing log is kept unless "
+                        "--overwrite")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing run log of the same name")
     p.add_argument("--speedup", type=float, default=1.0, metavar="X",
                    help="sim rig only: X times real time, 'inf' for no waiting (default 1)")
     p.add_argument("--overrun", default="log", choices=("log", "stop"),
@@ -112,13 +121,23 @@ def _confirm(rig, args) -> bool:
 
 
 def _run(args) -> int:
+    from ..outfiles import OutputError, check_output_path, derived_figures
     from ..params import ParameterError, Parameters
     from ..rig import RigConfigError, RigError, connect
     from ..rig.experiment import run_experiment
+    from ..runlog import sidecar_path
 
     out = Path(args.out)
-    if out.suffix.lower() != ".csv":
-        _err(f"run: --out {out}: expected a .csv file name")
+    try:
+        check_output_path(out, "--out", ".csv")
+    except OutputError as exc:
+        _err(f"run: {exc}")
+        return 2
+    there = [p for p in (out, sidecar_path(out)) if p.exists()]
+    if there and not args.overwrite:
+        _err(f"run: --out {out}: {' and '.join(map(str, there))} already exist"
+             f"{'s' if len(there) == 1 else ''} (a rig log cannot be repeated); choose another "
+             "--out or pass --overwrite to replace it")
         return 2
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         _err(f"run: --duration {args.duration}: must be a positive number of seconds")
@@ -141,10 +160,17 @@ def _run(args) -> int:
         _err("run: not confirmed; the motors stayed off")
         return 1
     status = None if args.quiet else StatusLine()
+    if args.overwrite:
+        for fig in derived_figures(out):  # drawn of the log being replaced
+            fig.unlink(missing_ok=True)
     try:
         result, path = run_experiment(args.rig, args.scenario, duration=args.duration, out=out,
                                       params=params, overrun=args.overrun, status=status,
-                                      rig_object=rig)
+                                      rig_object=rig, overwrite=args.overwrite)
+    except OutputError as exc:  # the log appeared meanwhile
+        rig.close()
+        _err(f"run: --out {out}: already exists; choose another --out or pass --overwrite")
+        return 2
     except ValueError as exc:  # e.g. a --duration longer than the preset
         rig.close()
         _err(f"run: {exc}")
@@ -163,33 +189,87 @@ def _run(args) -> int:
     return 0 if result.status == "complete" else 1
 
 
+def _write_figure(draw, out: Path) -> None:
+    """Draw into a temporary file beside ``out`` and rename it: no half-written figure."""
+    from ..outfiles import OutputSet
+
+    figs = OutputSet({"png": out})
+    try:
+        draw(figs.staged("png"))
+    except BaseException:
+        figs.discard()
+        raise
+    figs.commit()
+
+
+class _WarningsToStderr:
+    """Print each warning raised while reading a log as one ``heli CMD: warning:`` line."""
+
+    def __init__(self, cmd: str):
+        import warnings
+
+        self.cmd, self._ctx = cmd, warnings.catch_warnings(record=True)
+
+    def __enter__(self):
+        import warnings
+
+        self.caught = self._ctx.__enter__()
+        warnings.simplefilter("always")
+        return self
+
+    def __exit__(self, *exc):
+        self._ctx.__exit__(*exc)
+        for w in self.caught:
+            _err(f"{self.cmd}: warning: {w.message}")
+
+
+def _with_path(log: Path, exc: BaseException) -> str:
+    msg = str(exc)
+    return msg if msg.startswith(str(log)) else f"{log}: {msg}"
+
+
 def _plot(args) -> int:
+    from ..outfiles import OutputError, check_output_path
     from ..plots import plot_run
-    from ..runlog import RunLogError
+    from ..runlog import RunLogError, read_run
 
     log = Path(args.log)
-    out = Path(args.out) if args.out else log.with_suffix(".png")
     try:
-        plot_run(log, out)
-    except (RunLogError, ValueError) as exc:
+        out = check_output_path(Path(args.out) if args.out else log.with_suffix(".png"),
+                                "--out", ".png")
+        with _WarningsToStderr("plot"):
+            cols, meta = read_run(log)
+        if cols["t"].size == 0:
+            raise RunLogError(f"{log}: no samples (only the header); nothing to plot")
+        _write_figure(lambda png: plot_run((cols, meta), png), out)
+    except (OutputError, RunLogError) as exc:
         _err(f"plot: {exc}")
+        return 2
+    except (ValueError, OSError) as exc:
+        _err(f"plot: {_with_path(log, exc)}")
         return 2
     print(f"wrote {out}")
     return 0
 
 
 def _replay(args) -> int:
+    from ..outfiles import OutputError, check_output_path
     from ..rig.experiment import replay
     from ..runlog import RunLogError
 
     log = Path(args.log)
-    out = Path(args.out) if args.out else log.with_name(log.stem + "-replay.png")
     try:
-        rep = replay(log)
-    except (RunLogError, ValueError) as exc:
+        out = check_output_path(Path(args.out) if args.out else
+                                log.with_name(log.stem + "-replay.png"), "--out", ".png")
+        with _WarningsToStderr("replay"):
+            rep = replay(log)
+        _write_figure(rep.plot, out)
+    except (OutputError, RunLogError) as exc:
         _err(f"replay: {exc}")
         return 2
-    rep.plot(out)
+    except (ValueError, OSError) as exc:
+        _err(f"replay: {_with_path(log, exc)}")
+        return 2
     d = rep.max_difference_deg()
     print(f"replayed {len(rep.t)} samples on the model: largest |model - measured| travel "
           f"{d[0]:.3f} deg, elevation {d[1]:.3f} deg, pitch {d[2]:.3f} deg")

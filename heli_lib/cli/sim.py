@@ -1,11 +1,14 @@
 """``heli sim``: simulate one of the paper's manoeuvres, write the run log and its figure.
 
     heli sim --scenario travel|elevation [--plant full|simplified] [--duration S]
-             [--noise COUNTS] [--seed N] [--params rig.toml] [--no-plot] --out run.csv
+             [--noise COUNTS] [--seed N] [--params params.toml] [--no-plot] --out run.csv
 
-writes ``run.csv`` (MODEL.md columns plus ``q1_meas..q3_meas`` and the velocity estimates),
-``run.json`` (parameters, gains, trajectory, software version) and ``run.png`` (desired and
-simulated travel, elevation, pitch and voltages, like the paper's Figs. 3 and 4).
+writes ``run.csv`` (the run-log columns plus ``q1_meas..q3_meas`` and the velocity
+estimates), ``run.json`` (parameters, gains, trajectory, software version) and ``run.png``
+(desired and simulated travel, elevation, pitch and voltages, like the paper's Figs. 3 and 4).
+The three are replaced together when the run succeeded; a failed run leaves them as they
+were and keeps its own log as ``run-failed.csv`` (sidecar marked failed, with the reason).
+Exit status: 0 done, 1 the simulation failed, 2 bad arguments, 130 interrupted.
 """
 from __future__ import annotations
 
@@ -24,13 +27,14 @@ def register(sub) -> None:
     p.add_argument("--plant", default="full", choices=("full", "simplified"),
                    help="plant model (default: full)")
     p.add_argument("--duration", type=float, default=None, metavar="S",
-                   help="simulated seconds (default: the whole manoeuvre, 70 s)")
+                   help="simulated seconds, from 0.001 up to the manoeuvre's 70 s (default: "
+                        "all of it)")
     p.add_argument("--out", required=True, metavar="run.csv", help="run log to write (CSV)")
     p.add_argument("--noise", type=float, default=0.0, metavar="COUNTS",
                    help="encoder noise, standard deviation in counts (default 0)")
     p.add_argument("--seed", type=int, default=0, help="seed of the encoder noise")
-    p.add_argument("--params", default=None, metavar="rig.toml",
-                   help="rig parameter file (default: heli_lib's default parameters)")
+    p.add_argument("--params", default=None, metavar="params.toml",
+                   help="model parameter file (default: heli_lib's default parameters)")
     p.add_argument("--no-plot", action="store_true", help="do not draw the PNG")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_run)
@@ -38,36 +42,68 @@ def register(sub) -> None:
 
 def _run(args) -> int:
     from .. import ParameterError, Parameters
+    from ..outfiles import OutputError, failed_path, run_outputs
+    from ..runlog import RunLogError
     from ..sim.scenarios import run_scenario
 
     out = Path(args.out)
-    if out.suffix.lower() != ".csv":
-        print(f"heli sim: --out {out}: expected a .csv file name", file=sys.stderr)
-        return 2
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         print(f"heli sim: --duration {args.duration}: must be a positive number of seconds",
               file=sys.stderr)
         return 2
+    if args.duration is not None:
+        from ..control.reference import preset
+
+        longest, Ts = preset(args.scenario).duration, 1e-3
+        if not Ts <= args.duration <= longest:
+            print(f"heli sim: --duration {args.duration:g}: must lie between one sample "
+                  f"({Ts:g} s) and the {args.scenario} manoeuvre's {longest:g} s",
+                  file=sys.stderr)
+            return 2
     if args.noise < 0 or not math.isfinite(args.noise):
         print(f"heli sim: --noise {args.noise}: must be >= 0", file=sys.stderr)
+        return 2
+    try:
+        run_outputs(out, figure=not args.no_plot).discard()  # can every output be written?
+    except OutputError as exc:
+        print(f"heli sim: {exc}", file=sys.stderr)
         return 2
     try:
         params = Parameters.from_toml(args.params) if args.params else Parameters.default()
     except ParameterError as exc:
         print(f"heli sim: {exc}", file=sys.stderr)
         return 2
+    before = _stamp(failed_path(out))
     try:
         res, files = run_scenario(args.scenario, out=out, plant=args.plant,
                                   duration=args.duration, plot=not args.no_plot,
                                   progress=not args.quiet, params=params,
                                   noise_counts=args.noise, seed=args.seed)
-    except (ValueError, ArithmeticError) as exc:
-        # e.g. an infeasible reference or a singular configuration: say what and where
-        print(f"heli sim: simulation failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+    except (ValueError, ArithmeticError, RunLogError, OSError) as exc:
+        # e.g. an infeasible reference, a singular configuration, a full disk
+        _failed(out, exc, before)
         return 1
+    except KeyboardInterrupt:
+        print(f"heli sim: interrupted; {out} left as it was, the partial log is "
+              f"{failed_path(out)}", file=sys.stderr)
+        return 130
     e_travel, e_elev = res.max_errors_deg()
     print(f"{args.scenario} on the {args.plant} plant, {res.t[-1] + res.meta['Ts']:.1f} s: "
           f"max tracking error travel {e_travel:.3f} deg, elevation {e_elev:.3f} deg")
     for kind, path in files.items():
         print(f"wrote {path}")
     return 0
+
+
+def _stamp(path: Path):
+    return path.stat().st_mtime_ns if path.exists() else None
+
+
+def _failed(out: Path, exc: BaseException, before) -> None:
+    from ..outfiles import failed_path
+
+    kept = failed_path(out)
+    new = kept.exists() and _stamp(kept) != before
+    where = (f"; {out} left as it was, the failed run's log is {kept}" if new
+             else f"; nothing written to {out}")
+    print(f"heli sim: simulation failed: {type(exc).__name__}: {exc}{where}", file=sys.stderr)

@@ -39,6 +39,9 @@ def ids(chapter: str | None = None) -> list[str]:
 
 def get(exercise_id: str) -> Exercise:
     """The :class:`Exercise` registered under ``exercise_id`` (KeyError names the known ids)."""
+    if not isinstance(exercise_id, str):
+        raise TypeError(f"exercise id must be a string such as 'rig.hover_thrust' (see ids()), "
+                        f"got {type(exercise_id).__name__} {exercise_id!r}")
     reg = load_all()
     if exercise_id not in reg:
         close = [k for k in reg if k.split(".")[-1] == exercise_id.split(".")[-1]

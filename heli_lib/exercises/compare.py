@@ -18,7 +18,7 @@ import textwrap
 import zlib
 from dataclasses import dataclass, field
 from functools import cache
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 import sympy as sp
@@ -103,6 +103,9 @@ def to_matrix(x: Any, names: dict[str, sp.Symbol] | None = None) -> sp.Matrix:
     >>> to_matrix(sp.Symbol("a")).shape
     (1, 1)
     """
+    if isinstance(x, (Mapping, set, frozenset)):
+        raise TypeError(f"a {type(x).__name__} is not an answer here: give a number, a SymPy "
+                        "expression, or a list (of lists) of them")
     if isinstance(x, str):
         x = sp.sympify(x, locals=dict(names or {}))
     if isinstance(x, sp.MatrixBase):
@@ -337,9 +340,11 @@ def _compare_values(exercise: str, answer: Any, spec: Spec, hints: Sequence[str]
     universe = {s.name: s for s in (*spec.symbols, *E.free_symbols)}
     try:
         A = to_matrix(answer, universe)
-    except sp.SympifyError as exc:
-        return Feedback(exercise, False, f"{exercise}: could not read {exc.expr!r} in your "
-                        f"answer as a number or SymPy expression.")
+    except sp.SympifyError:
+        text = answer if isinstance(answer, str) else "a text entry"
+        return Feedback(exercise, False, f"{exercise}: could not read {text!r} as a number or "
+                        "SymPy expression; give e.g. 4.0, or an expression in the exercise's "
+                        "symbols.")
     except (TypeError, ValueError) as exc:
         return Feedback(exercise, False, f"{exercise}: could not read the answer as a "
                         f"{'matrix' if len(E) > 1 else 'number or expression'}: {exc}")

@@ -45,7 +45,8 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
                    config: RigConfig | str | Path | None = None, duration: float | None = None,
                    out: str | Path = "run.csv", params=None, overrun: str = "log",
                    status: Callable[[dict], None] | None = None, takeoff_time: float = 6.0,
-                   landing_time: float = 6.0, rig_object=None, **rig_kw):
+                   landing_time: float = 6.0, rig_object=None, overwrite: bool = False,
+                   **rig_kw):
     """Fly ``scenario`` on ``rig`` ("sim" or "quanser"); returns ``(RunResult, csv path)``.
 
     Parameters
@@ -70,6 +71,9 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
         Lengths of the take-off and landing transitions, s.
     rig_object : Rig, optional
         An already connected rig.
+    overwrite : bool
+        Replace an existing log of the same name; by default an existing log raises
+        :class:`heli_lib.outfiles.OutputExistsError` before the rig is touched.
     **rig_kw
         Passed to :func:`heli_lib.rig.connect` (e.g. ``speedup`` of the sim rig).
     """
@@ -83,6 +87,15 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
 
     params = Parameters.default() if params is None else params
     ref = preset(scenario)  # before the rig: a bad scenario must not touch the board
+    out = Path(out)
+    if not overwrite:
+        from ..outfiles import OutputExistsError
+        from ..runlog import sidecar_path
+
+        there = [str(p) for p in (out, sidecar_path(out)) if p.exists()]
+        if there:
+            raise OutputExistsError(f"{' and '.join(there)}: a run log exists; pass "
+                                    "overwrite=True to replace it")
     if rig_object is None:
         if rig == "sim":
             rig_kw.setdefault("params", params)
@@ -92,13 +105,12 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
                       takeoff_time=takeoff_time, landing_time=landing_time,
                       sample_time=rig_object.sample_time)
     controller = FlatnessController(params, plan)
-    out = Path(out)
     meta = {"kind": f"rig-{rig_object.kind}", "scenario": scenario,
             "software": {"heli_lib": __version__}, "params": params_meta(params),
             "gains": controller.gains.to_dict(), "trajectory": plan.to_dict(),
             "rig": rig_object.info(), "rig_config": _config_meta(cfg),
             "overrun_policy": overrun, "sample_time": rig_object.sample_time}
-    log = RunLog(out, extra_columns=LOG_COLUMNS, meta=meta)
+    log = RunLog(out, extra_columns=LOG_COLUMNS, meta=meta, overwrite=overwrite)
     result = Loop(rig_object, controller, plan, log=log, K_f=params.actuator.K_f,
                   overrun=overrun, status=status).run()
     return result, out

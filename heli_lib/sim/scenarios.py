@@ -138,21 +138,32 @@ def run_scenario(name: str, out: str | Path | None = None, plant: str = "full",
     """Make and run a scenario; with ``out`` (a CSV path) write the log, sidecar and PNG.
 
     Returns the result and the written files (``csv``, ``json``, ``png``).
+
+    The outputs are written under temporary names and moved into place together when the
+    run succeeded (:class:`heli_lib.outfiles.OutputSet`): a failed run leaves an earlier
+    log, sidecar and figure of the same name as they were and keeps its own log, marked
+    failed with the reason, as ``<name>-failed.csv`` and ``.json``. ``duration`` must lie
+    between one sample time and the manoeuvre's length.
     """
     scn = make_scenario(name, plant=plant, **kw)
-    if duration is not None and not (duration > 0 and math.isfinite(duration)):
-        raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
-    res = scn.run(duration=duration, log_path=out, progress=progress)
-    files: dict[str, Path] = {}
-    if out is not None:
-        from ..runlog import sidecar_path
+    if duration is not None:
+        longest = scn.reference.duration
+        if not (math.isfinite(duration) and scn.Ts <= duration <= longest):
+            raise ValueError(f"duration {duration!r} s: must lie between one sample "
+                             f"({scn.Ts:g} s) and the {name} manoeuvre's {longest:g} s")
+    if out is None:
+        return scn.run(duration=duration, progress=progress), {}
+    from ..outfiles import run_outputs
 
-        out = Path(out)
-        files = {"csv": out, "json": sidecar_path(out)}
+    outputs = run_outputs(out, figure=plot)
+    try:
+        res = scn.run(duration=duration, log_path=outputs.staged("csv"), progress=progress)
         if plot:
             from ..plots import plot_run
 
-            png = out.with_suffix(".png")
-            plot_run(out, png)
-            files["png"] = png
-    return res, files
+            plot_run(outputs.staged("csv"), outputs.staged("png"))
+    except BaseException:
+        outputs.keep_failed()
+        raise
+    outputs.commit()
+    return res, dict(outputs.targets)
