@@ -30,8 +30,8 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["BASE_COLUMNS", "RunLog", "RunLogError", "RunLogWarning", "read_run", "sidecar_path", "params_meta",
-           "to_jsonable"]
+__all__ = ["BASE_COLUMNS", "RunLog", "RunLogError", "RunLogWarning", "read_run", "sidecar_path",
+           "params_meta", "params_from_meta", "to_jsonable"]
 
 BASE_COLUMNS: tuple[str, ...] = ("t", "q1", "q2", "q3", "dq1", "dq2", "dq3", "q1_ref", "q2_ref",
                                  "F_b", "F_f", "V_b", "V_f")
@@ -99,6 +99,42 @@ def params_meta(p: Any) -> dict[str, Any]:
         "actuator": {"K_f": float(act.K_f), "v_max": float(act.v_max),
                      "amp_gain": float(act.amp_gain), "dac_limit": float(act.dac_limit)},
     }
+
+
+def params_from_meta(entry: Mapping[str, Any]) -> Any:
+    """The :class:`heli_lib.Parameters` a sidecar's ``parameters`` entry records, exactly.
+
+    The inverse of :func:`params_meta`: the values are rebuilt from the sidecar itself,
+    not from the file named in ``source`` (which may have changed or moved since).
+
+    >>> import heli_lib
+    >>> p = heli_lib.Parameters.default().replace(a_x3=0.7)
+    >>> q = params_from_meta(json.loads(json.dumps(params_meta(p))))
+    >>> bool((q.vector() == p.vector()).all()), q.actuator == p.actuator
+    (True, True)
+    """
+    from .params import Actuator, Friction, Parameters, RigidBody
+    from .params.names import GEOMETRY, INERTIA_KEYS
+
+    try:
+        v = {k: float(x) for k, x in entry["values"].items()}
+        bodies = []
+        for i in (1, 2, 3):
+            I = np.empty((3, 3))
+            for key, (r, c) in zip(INERTIA_KEYS, ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+                I[r, c] = I[c, r] = v[f"I{i}{key}"]
+            bodies.append(RigidBody(v[f"m{i}"], np.array([v[f"x{i}"], v[f"y{i}"], v[f"z{i}"]]), I))
+        fr, act = entry["friction"], entry["actuator"]
+        return Parameters(**{k: v[k] for k in GEOMETRY}, bodies=tuple(bodies),
+                          friction=Friction(np.asarray(fr["viscous"], float),
+                                            np.asarray(fr["coulomb"], float),
+                                            float(fr["static_ratio"])),
+                          actuator=Actuator(**{k: float(act[k]) for k in
+                                               ("K_f", "v_max", "amp_gain", "dac_limit")}),
+                          source=str(entry.get("source", "")))
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise RunLogError(f"the sidecar's parameters entry is incomplete or malformed "
+                          f"({type(exc).__name__}: {exc})") from None
 
 
 def _write_json_atomic(path: Path, data: Mapping[str, Any]) -> None:

@@ -23,6 +23,7 @@ True
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -106,7 +107,7 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
                       sample_time=rig_object.sample_time)
     controller = FlatnessController(params, plan)
     meta = {"kind": f"rig-{rig_object.kind}", "scenario": scenario,
-            "software": {"heli_lib": __version__}, "params": params_meta(params),
+            "software": {"heli_lib": __version__}, "parameters": params_meta(params),
             "gains": controller.gains.to_dict(), "trajectory": plan.to_dict(),
             "rig": rig_object.info(), "rig_config": _config_meta(cfg),
             "overrun_policy": overrun, "sample_time": rig_object.sample_time}
@@ -171,10 +172,13 @@ def replay(path: str | Path, params=None) -> Replay:
     """Run the simulated plant (:class:`~heli_lib.rig.sim_rig.Plant`) on a log's voltages.
 
     The plant starts at the first logged angles at rest; sample k's voltages are held from
-    ``t_k`` to ``t_{k+1}``, as the rig's DAC held them.
+    ``t_k`` to ``t_{k+1}``, as the rig's DAC held them. The parameters are the ones the
+    sidecar records (its ``parameters`` entry), unless ``params`` is given; a log without
+    them replays on the defaults with a :class:`~heli_lib.runlog.RunLogWarning`.
     """
     from ..params import Parameters
-    from ..runlog import read_run
+    from ..runlog import (RunLogError, RunLogWarning, params_from_meta, read_run,
+                          sidecar_path)
     from .sim_rig import Plant
 
     cols, meta = read_run(path)
@@ -182,9 +186,18 @@ def replay(path: str | Path, params=None) -> Replay:
     if t.size < 2:
         raise ValueError(f"{path}: a replay needs at least two samples, the log has {t.size}")
     if params is None:
-        values = (meta.get("params") or {}).get("source")
-        params = Parameters.default() if not values or "default" in values else \
-            Parameters.from_toml(values)
+        # "params" is the key rig logs used before they shared the simulator's "parameters"
+        entry = meta.get("parameters") or meta.get("params")
+        if entry:
+            try:
+                params = params_from_meta(entry)
+            except RunLogError as exc:
+                raise RunLogError(f"{sidecar_path(path)}: {exc}") from None
+        else:
+            warnings.warn(RunLogWarning(f"{sidecar_path(path)}: no parameters recorded; "
+                                        "replaying on heli_lib's default parameters"),
+                          stacklevel=2)
+            params = Parameters.default()
     q_meas = np.array([cols["q1"], cols["q2"], cols["q3"]])
     V = np.array([cols["V_b"], cols["V_f"]])
     q0 = q_meas[:, 0]
