@@ -3,7 +3,7 @@
     heli run --rig sim|quanser --scenario travel|elevation [--config rig.toml]
              [--duration S] [--out run.csv] [--overwrite] [--speedup X]
              [--overrun log|stop] [--yes]
-             [--controller flatness|lqr] [--estimator observer|differentiator]
+             [--controller flatness|lqr] [--estimator observer|differentiator] [--noise COUNTS]
     heli plot run.csv [--out run.png]
     heli replay run.csv [--out run-replay.png]
 
@@ -48,6 +48,8 @@ def register(sub) -> None:
                    help="model parameter file (default: heli_lib's default parameters)")
     p.add_argument("--yes", action="store_true",
                    help="do not ask before the real motors spin")
+    p.add_argument("--noise", type=float, default=None, metavar="COUNTS",
+                   help="sim rig only: encoder noise, standard deviation in counts (default 0.2)")
     p.add_argument("--controller", default="flatness", choices=("flatness", "lqr"),
                    help="flatness: the paper's controller (default); lqr: LQR with integral "
                         "action on the hover linearisation")
@@ -149,12 +151,17 @@ def _run(args) -> int:
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         _err(f"run: --duration {args.duration}: must be a positive number of seconds")
         return 2
+    if args.noise is not None and (args.rig != "sim" or not (args.noise >= 0 and math.isfinite(args.noise))):
+        _err(f"run: --noise {args.noise}: a number of counts >= 0, for the sim rig only")
+        return 2
     if not args.speedup > 0:
         _err(f"run: --speedup {args.speedup}: must be positive")
         return 2
     try:
         params = Parameters.from_toml(args.params) if args.params else Parameters.default()
         kw = {"speedup": args.speedup, "params": params} if args.rig == "sim" else {}
+        if args.noise is not None and args.rig == "sim":
+            kw["noise_counts"] = args.noise
         rig = connect(args.rig, args.config, **kw)
     except (ParameterError, RigConfigError) as exc:
         _err(f"run: {exc}")

@@ -112,7 +112,10 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
                       takeoff_time=takeoff_time, landing_time=landing_time,
                       sample_time=rig_object.sample_time)
     ctl = make_controller(controller, params, plan)
+    # the observer is designed for the encoders' quantization and, on the simulated rig,
+    # for the encoder noise it simulates
     est = make_estimator(estimator, params, rig_object.sample_time,
+                         noise_counts=float(getattr(rig_object, "noise_counts", 0.0) or 0.0),
                          counts_per_rev=[e.counts_per_rev for e in cfg.encoders])
     if estimator == "differentiator":
         from .loop import ScalarRates

@@ -20,7 +20,8 @@ import math
 
 import numpy as np
 
-__all__ = ["hold_ripple", "hold_mask", "with_step_torque", "tune_lqr_weights", "peak_voltage"]
+__all__ = ["hold_ripple", "hold_mask", "with_step_torque", "tune_lqr_weights", "peak_voltage",
+           "flight_of_log"]
 
 
 def hold_mask(q_ref: np.ndarray, window: int = 51, t=None, after: float = 0.0) -> np.ndarray:
@@ -140,3 +141,25 @@ def tune_lqr_weights(params=None, base=None, rel_tol: float = 0.02, iterations: 
         w = w.scaled(**{name: best[0]})
         report[name] = {"scale": best[0], "peak_lqr": best[1], "peak_flatness": target}
     return w, report
+
+
+def flight_of_log(path):
+    """The flight phase (after take-off, before landing) of a rig run log, as an object with
+    ``t``, ``q`` (3, N, measured), ``q_ref`` (2, N) and ``V`` (2, N) for :func:`hold_ripple`.
+    """
+    from types import SimpleNamespace
+
+    from ..rig.plan import PHASES
+    from ..runlog import read_run
+
+    cols, meta = read_run(path)
+    fl = np.asarray(cols["phase"]) == PHASES.index("flight")
+    if not fl.any():
+        raise ValueError(f"{path}: the log has no flight phase")
+
+    def rows(*names):
+        return np.array([np.asarray(cols[n], float)[fl] for n in names])
+
+    q, q_ref = rows("q1", "q2", "q3"), rows("q1_ref", "q2_ref")
+    return SimpleNamespace(t=np.asarray(cols["t"], float)[fl], q=q, q_ref=q_ref,
+                           V=rows("V_b", "V_f"), errors=q[:2] - q_ref, meta=meta)
