@@ -20,6 +20,10 @@ leaves out the time the process waits for a core on a shared, loaded machine.
 Then 3 s in real time (``speedup = 1``): the period between successive samples as the loop
 sees them (jitter against 1 ms) and each sample's lateness against the ideal schedule.
 
+Then the four combinations of estimator (today's filtered differentiator, the model
+observer) and controller (flatness, LQR) side by side, with the differentiator and the
+flatness controller as the baseline of the ratio.
+
 Run: ``python bench/bench_rig_loop.py``.
 """
 from __future__ import annotations
@@ -117,11 +121,19 @@ def baseline(clock=time.perf_counter) -> list[float]:
     return times
 
 
-def full(tmp: Path, clock=time.perf_counter):
+def full(tmp: Path, clock=time.perf_counter, controller: str = "flatness",
+         estimator: str = "differentiator"):
+    from heli_lib.control.select import make_controller, make_estimator
+    from heli_lib.rig.loop import ScalarRates
+
     p, rig, plan = make()
-    ctl = Timed(FlatnessController(p, plan), clock)
-    log = RunLog(tmp / "bench.csv", extra_columns=LOG_COLUMNS)
-    loop = Loop(rig, ctl, plan, log=log, startup_samples=500, clock=clock)
+    ctl = Timed(make_controller(controller, p, plan), clock)
+    est = make_estimator(estimator, p, rig.sample_time,
+                         noise_counts=getattr(rig, "noise_counts", 0.0))
+    if estimator == "differentiator":
+        est = ScalarRates(est)
+    log = RunLog(tmp / f"bench-{controller}-{estimator}.csv", extra_columns=LOG_COLUMNS)
+    loop = Loop(rig, ctl, plan, log=log, estimator=est, startup_samples=500, clock=clock)
     result = loop.run()
     assert result.status == "complete", result.reason
     # the start-up check's samples call no controller; align on the flight samples
@@ -169,6 +181,20 @@ def main() -> int:
         print(f"deadline misses (> 1 ms): {result.deadline_misses} of {result.samples}")
         print(f"goal: loop overhead p99 < {GOAL_P99_US:.0f} us: "
               f"{'met' if o['p99'] < GOAL_P99_US else 'NOT met'} ({o['p99']:.1f} us)")
+    print("\n-- side by side: estimator x controller, wall clock, same 23 500 samples each;")
+    print("   loop overhead includes the estimator (everything but the controller's step)")
+    rows = []
+    for est in ("differentiator", "observer"):
+        for ctl in ("flatness", "lqr"):
+            overhead, compute, ctl_t, result = full(tmp, time.perf_counter, ctl, est)
+            rows.append((est, ctl, pct(overhead), pct(ctl_t), pct(compute), result))
+    ref = rows[0][2]
+    print(f"{'estimator':>15} {'controller':>10}  overhead p50/p99 (us)  ratio p99  "
+          f"step p99 (us)  compute p99 (us)  misses  goal p99 < {GOAL_P99_US:.0f} us")
+    for est, ctl, o, c, comp, result in rows:
+        print(f"{est:>15} {ctl:>10}  {o['p50']:8.1f} {o['p99']:8.1f}      {o['p99'] / ref['p99']:5.2f}"
+              f"  {c['p99']:12.1f}  {comp['p99']:15.1f}  {result.deadline_misses:6d}  "
+              f"{'met' if o['p99'] < GOAL_P99_US else 'NOT met'}")
     print()
     period, late, loop = jitter(tmp)
     dp = (period - 1e-3)

@@ -213,6 +213,7 @@ class LQRController:
         # hover voltage at elevation r2 from (27b): V_h(r2) = V_h(0) * u1(r2)/u1(0), so the
         # feed-forward agrees with the full model's hover at r2 = 0
         self._u1_0 = self.coefficients.hover_thrust()
+        self._ff = (0.0, 0.0)
         self._Krows = [tuple(float(v) for v in row) for row in self.gains.K]
         self.reset()
 
@@ -230,7 +231,9 @@ class LQRController:
         V_h = self.gains.V_hover
         if not self.gravity_feedforward or r2 == 0.0:
             return V_h
-        return V_h * self.coefficients.hover_thrust(r2) / self._u1_0
+        if r2 != self._ff[0]:       # the references hold most of the time: keep the last
+            self._ff = (r2, V_h * self.coefficients.hover_thrust(r2) / self._u1_0)
+        return self._ff[1]
 
     def step(self, t: float, q, dq, yd=None) -> tuple[float, float]:
         """Thrusts (F_b, F_f) for the (estimated) q, dq at sample time ``t``."""
