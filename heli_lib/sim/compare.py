@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 __all__ = ["hold_ripple", "hold_mask", "with_step_torque", "tune_lqr_weights", "peak_voltage",
-           "flight_of_log"]
+           "flight_of_log", "travel_move", "elevation_step", "run_reference", "summary"]
 
 
 def hold_mask(q_ref: np.ndarray, window: int = 51, t=None, after: float = 0.0) -> np.ndarray:
@@ -163,3 +163,72 @@ def flight_of_log(path):
     q, q_ref = rows("q1", "q2", "q3"), rows("q1_ref", "q2_ref")
     return SimpleNamespace(t=np.asarray(cols["t"], float)[fl], q=q, q_ref=q_ref,
                            V=rows("V_b", "V_f"), errors=q[:2] - q_ref, meta=meta)
+
+
+def travel_move(angle: float, transition: float, t0: float = 1.0, hold: float = 3.0):
+    """A travel move by ``angle`` (rad) in ``transition`` seconds at constant elevation,
+    starting at ``t0`` and held ``hold`` seconds after."""
+    from ..control.gevrey import Transition
+    from ..control.reference import Reference, Signal
+
+    return Reference(Signal(0.0, (Transition(t0, transition, 0.0, angle),)), Signal(0.0),
+                     t0 + transition + hold, f"travel {math.degrees(angle):.0f} deg in {transition:g} s")
+
+
+def elevation_step(amplitude: float, transition: float, t0: float = 1.0, hold: float = 3.0):
+    """An elevation change by ``amplitude`` (rad; negative raises the body) in
+    ``transition`` seconds, travel held."""
+    from ..control.gevrey import Transition
+    from ..control.reference import Reference, Signal
+
+    return Reference(Signal(0.0), Signal(0.0, (Transition(t0, transition, 0.0, amplitude),)),
+                     t0 + transition + hold,
+                     f"elevation {math.degrees(amplitude):.0f} deg in {transition:g} s")
+
+
+def run_reference(reference, controller: str = "flatness", estimator: str = "observer",
+                  params=None, noise_counts: float = 0.0, seed: int = 0, plant: str = "full"):
+    """Fly ``reference`` on the simulated plant from steady hover; returns a
+    :class:`~heli_lib.sim.closed_loop.SimResult` (``meta["failure"]`` says why a run stopped
+    early: a singular configuration of the flatness controller, for instance; the result
+    then holds the samples up to there)."""
+    from .. import Parameters
+    from ..control.errors import ControlError
+    from ..control.select import make_controller, make_estimator
+    from .closed_loop import simulate
+    from .plant import make_plant
+    from .sensors import Encoders
+
+    params = Parameters.default() if params is None else params
+    pl = make_plant(plant, params)
+    ctl = make_controller(controller, params, reference)
+    enc = Encoders(noise_counts=noise_counts, seed=seed)
+    est = make_estimator(estimator, params, 1e-3, noise_counts, counts_per_rev=enc.counts_per_rev)
+    try:
+        res = simulate(pl, ctl, reference, encoders=enc, estimator=est)
+        res.meta["failure"] = ""
+    except ControlError as exc:
+        # run again up to the failure, so the figure shows where it went
+        t_fail = getattr(exc, "t", None)
+        if t_fail is None or not t_fail > 2e-3:
+            raise
+        res = simulate(make_plant(plant, params), make_controller(controller, params, reference),
+                       reference, duration=float(t_fail) - 1e-3,
+                       encoders=Encoders(noise_counts=noise_counts, seed=seed),
+                       estimator=make_estimator(estimator, params, 1e-3, noise_counts,
+                                                counts_per_rev=enc.counts_per_rev))
+        res.meta["failure"] = f"{type(exc).__name__}: {exc}"
+    return res
+
+
+def summary(res, v_max: float = 24.0) -> dict:
+    """Largest tracking errors (deg), peak voltage (V), the share of samples at the voltage
+    limit, and whether the run was *feasible*: it flew to the end, without touching the
+    voltage limit, and ended within 1° of the reference."""
+    e_t, e_e = res.max_errors_deg()
+    sat = float(np.mean(np.abs(res.V).max(axis=0) >= v_max - 1e-9))
+    failure = res.meta.get("failure", "")
+    end = float(np.degrees(np.abs(res.errors[:, -1]).max()))
+    return {"travel_error": e_t, "elevation_error": e_e, "peak_voltage": peak_voltage(res),
+            "saturated": sat, "final_error": end, "failure": failure,
+            "feasible": not failure and sat == 0.0 and end < 1.0}
