@@ -48,6 +48,12 @@ parts:
       - file: chapters/11_lab_rig
         sections:
           - file: chapters/exercises/ex11_lab_rig
+  - caption: Beyond the paper
+    numbered: true
+    chapters:
+      - file: chapters/12_lqr_observer
+        sections:
+          - file: chapters/exercises/ex12_lqr_observer
   - caption: Back matter
     chapters:
       - file: book/paper_map
