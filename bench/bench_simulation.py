@@ -136,10 +136,21 @@ def main() -> int:
     dw = np.abs(fast[0].q - base[0].q).max()
     print(f"agreement: bs3 vs rk4 over {T:.0f} s {d:.2e} rad; bs3 vs straightforward RK4 "
           f"(events at sample boundaries only) over {BASELINE_WINDOW:.0f} s {dw:.2e} rad")
+    from heli_lib.sim.compare import hold_ripple
+
+    print("\npresets side by side (full plant, 70 s each): controller x estimator")
+    print(f"{'preset':>9s} {'controller':>10s} {'estimator':>15s} {'wall s':>7s} {'cpu s':>6s} "
+          f"{'travel err':>10s} {'elev err':>8s} {'hold HF std V':>13s}")
     for name in ("travel", "elevation"):
-        res = make_scenario(name).run()
-        e1, e2 = res.max_errors_deg()
-        print(f"{name} preset: max tracking error travel {e1:.3f} deg, elevation {e2:.3f} deg")
+        base = None
+        for ctl in ("flatness", "lqr"):
+            for est in ("differentiator", "observer"):
+                res, wall, cpu = timed(lambda: make_scenario(name, controller=ctl,
+                                                             estimator=est).run())
+                e1, e2 = res.max_errors_deg()
+                base = cpu if base is None else base
+                print(f"{name:>9s} {ctl:>10s} {est:>15s} {wall:7.2f} {cpu:6.2f} {e1:10.3f} "
+                      f"{e2:8.3f} {hold_ripple(res)['std']:13.3f}   cpu x{cpu / base:.2f}")
 
     print("\nBatched Monte-Carlo mode (perturbed rigs, travel preset)")
     scalar_thr = T / rows[0][2]

@@ -103,8 +103,8 @@ class LQRWeights:
     :func:`heli_lib.sim.compare.tune_lqr_weights` until the LQR's peak voltage on the full
     plant equals the flatness controller's on each preset (both with the model observer):
     the travel states' excursions by 0.5623 on the travel preset, then the elevation
-    states' by 0.5623 on the elevation preset (5.03 V against 5.08 V and 5.26 V against
-    5.26 V).
+    states' by 0.5623 on the elevation preset (5.05 V against 5.08 V and 5.26 V against
+    5.26 V); the defaults are these, rounded to 0.5625 (2.25° = 0.5625 × 4°).
     """
 
     travel: float = math.radians(2.25)

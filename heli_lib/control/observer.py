@@ -83,7 +83,7 @@ class ObserverTuning:
     """
 
     accel_std: tuple[float, float, float] = (0.01, 0.002, 0.2)
-    disturbance_std: tuple[float, float, float] = (0.3, 0.03, 3.0)
+    disturbance_std: tuple[float, float, float] = (0.3, 0.03, 1.0)
     noise_counts: float = 0.0
 
     def with_noise(self, noise_counts: float) -> "ObserverTuning":
