@@ -4,7 +4,7 @@ VENV    := .venv
 PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 
-.PHONY: venv test test-fast book notebooks exercises generate bench browser npm clean
+.PHONY: venv test test-fast book notebooks exercises lab generate bench browser npm clean
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(PY) || $(PYTHON3) -m venv $(VENV)
@@ -37,6 +37,11 @@ notebooks: venv
 
 exercises: venv
 	$(PY) -m heli_lib.exercises.notebooks
+
+# JupyterLab for students: chapters open as notebooks (jupytext), MyST rendered
+# (jupyterlab-myst); the exercise set is added to exercises/ first (never overwritten).
+lab: venv exercises
+	$(PY) book/lab.py
 
 generate: venv
 	$(PY) -m heli_lib.symbolic.codegen

@@ -29,6 +29,11 @@ exclude_patterns:
   - "**/.pytest_cache"
   - .ci
   - README.md
+  # Opened in JupyterLab, a chapter is paired with a .ipynb beside it (chapters/jupytext.toml);
+  # the book builds from the .md sources only. exercises/ holds the students' own copies.
+  - "chapters/*.ipynb"
+  - "chapters/exercises/*.ipynb"
+  - exercises
 
 execute:
   # Re-execute a notebook only when its code changed; the cache lives beside the build.
