@@ -1,11 +1,15 @@
 """Write .ipynb copies of the book's chapters for students (what ``make notebooks`` runs).
 
-The chapters are MyST-markdown notebooks (jupytext). This script converts every notebook
-page listed in ``book/_toc.yml`` to a Jupyter notebook *without outputs* (students run
-the cells themselves) under ``book/_build/notebooks/``, keeping the folder layout
-(``chapters/01_rig.ipynb``, ``chapters/exercises/ex01_rig.ipynb``, ...). The rendered book
-offers the same files on every chapter page (download menu, ``.ipynb``); see
-``book/_ext/notebook_download.py``.
+The chapters are MyST-markdown notebooks (jupytext). This script converts every chapter
+listed in ``book/_toc.yml`` to a Jupyter notebook *without outputs* (students run the
+cells themselves) under ``book/_build/notebooks/``, keeping the folder layout
+(``chapters/01_rig.ipynb``, ...). The rendered book offers the same files on every chapter
+page (download menu, ``.ipynb``); see ``book/_ext/notebook_download.py``.
+
+The exercise pages (``chapters/exercises/``) are left out: their solutions would be in
+plain sight. The one exercise set for students, without solutions, is what
+``make exercises`` writes into ``exercises/``. (``make lab`` opens the chapters
+themselves as notebooks, which needs no copies at all.)
 
 Examples
 --------
@@ -26,6 +30,7 @@ sys.path.insert(0, str(ROOT / "book" / "_ext"))
 from notebook_download import notebook_text  # noqa: E402  (same conversion as the book)
 
 OUT = ROOT / "book" / "_build" / "notebooks"
+EXERCISE_PAGES = ROOT / "chapters" / "exercises"
 
 
 def toc_docnames(toc: Path = ROOT / "book" / "_toc.yml") -> list[str]:
@@ -85,7 +90,10 @@ def toc_sources(toc: Path = ROOT / "book" / "_toc.yml") -> list[Path]:
 
 
 def write_notebooks(out: Path = OUT) -> list[Path]:
-    """Convert every notebook page of the book to ``out/<path>.ipynb`` without outputs.
+    """Convert every chapter of the book to ``out/<path>.ipynb`` without outputs.
+
+    Exercise pages (in ``chapters/exercises/``) are skipped: ``make exercises`` writes the
+    students' copies, without the solutions.
 
     Parameters
     ----------
@@ -99,7 +107,7 @@ def write_notebooks(out: Path = OUT) -> list[Path]:
     """
     written = []
     for src in toc_sources():
-        if src.suffix != ".md":
+        if src.suffix != ".md" or src.parent == EXERCISE_PAGES:
             continue
         text = notebook_text(src)
         if text is None:  # a plain page (front matter, bibliography)
@@ -119,7 +127,8 @@ def main(argv: list[str] | None = None) -> int:
     written = write_notebooks(args.out)
     for w in written:
         print(w.relative_to(args.out.resolve()) if w.is_relative_to(args.out.resolve()) else w)
-    print(f"wrote {len(written)} notebooks to {args.out}")
+    print(f"wrote {len(written)} notebooks to {args.out}; "
+          "the exercises (without solutions) come from `make exercises`, in exercises/")
     return 0
 
 

@@ -122,16 +122,40 @@ def test_sign_error_fails_with_a_sign_hint(ex):
 
 
 @pytest.mark.parametrize("ex", ALL)
-def test_typical_mistakes_fail_with_their_hint(ex):
+def test_every_exercise_declares_two_typical_mistakes(ex):
+    assert len(get(ex).spec().mistakes) >= 2, f"{ex}: declare at least two typical mistakes"
+
+
+def _hints():
+    """One (exercise, mistake) per hint: the checker's points must reach every named case."""
+    return [pytest.param(ex, i, id=f"{ex}:{m.name}")
+            for ex in ALL for i, m in enumerate(get(ex).spec().mistakes)]
+
+
+@pytest.mark.parametrize(("ex", "index"), _hints())
+def test_typical_mistake_fails_with_its_hint(ex, index):
+    """Each hint's case is reached: the mistake it names is told apart from the reference."""
     spec = get(ex).spec()
-    assert len(spec.mistakes) >= 2, f"{ex}: declare at least two typical mistakes"
-    for m in spec.mistakes:
-        fb = check(ex, m.value)
-        assert not fb.ok, f"{ex}: the mistake {m.name!r} passes"
-        assert _flat(m.hint) in _flat(fb.message), f"{ex}: mistake {m.name!r} got\n{fb.message}"
-        if spec.kind not in ("integer", "boolean"):
-            assert re.search(r"(entry \(\d+, \d+\)|component \d+|the value)", _flat(fb.message),
-                             re.I), fb.message
+    m = spec.mistakes[index]
+    fb = check(ex, m.value)
+    assert not fb.ok, f"{ex}: the mistake {m.name!r} passes (its case is never reached)"
+    assert _flat(m.hint) in _flat(fb.message), f"{ex}: mistake {m.name!r} got\n{fb.message}"
+    if spec.kind not in ("integer", "boolean"):
+        assert re.search(r"(entry \(\d+, \d+\)|component \d+|the value)", _flat(fb.message),
+                         re.I), fb.message
+
+
+def test_dac_checker_reaches_the_dac_limit():
+    """The DAC exercise asks for more than the board's range, so a missing clip shows."""
+    from heli_lib.exercises import lab_rig
+    from heli_lib.rig import RigConfig
+
+    m = RigConfig.example().motors
+    assert max(abs(v) for v in lab_rig.MOTOR_VOLTS) / m.amplifier_gain > m.dac_limit
+    unclipped = np.zeros(2)
+    unclipped[[m.back_channel, m.front_channel]] = np.asarray(lab_rig.MOTOR_VOLTS) / m.amplifier_gain
+    fb = check("lab_rig.dac_command", unclipped)
+    assert not fb.ok and "dac_limit" in _flat(fb.message), fb.message
 
 
 @pytest.mark.parametrize("ex", WITH_ENTRIES)
@@ -289,6 +313,108 @@ def test_make_exercises_writes_student_notebooks(tmp_path):
         assert "{solution}" not in text and "answer = ..." in text
         assert "{exercise}" not in text and "#### Exercise: " in text
         assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code")
+
+
+def test_student_copies_promise_no_solutions_they_lack(tmp_path):
+    """The student copies have no solution blocks, so they must not point to dropdowns."""
+    import nbformat
+
+    nbs.write_notebooks(tmp_path)
+    for p in sorted(tmp_path.glob("*.ipynb")):
+        text = "\n".join(c.source for c in nbformat.read(str(p), as_version=4).cells
+                         if c.cell_type == "markdown")
+        assert not re.search(r"drop-?down", text, re.I), f"{p.name} promises dropdown solutions"
+
+
+def test_exercise_folder_is_outside_the_build_and_git_ignored():
+    """exercises/ survives `make clean` (which removes book/_build) and is no project file."""
+    import subprocess
+
+    assert nbs.OUTPUT == nbs.ROOT / "exercises"
+    assert not nbs.OUTPUT.is_relative_to(nbs.ROOT / "book" / "_build")
+    clean = re.search(r"^clean:.*\n((?:\t.*\n)+)", (nbs.ROOT / "Makefile").read_text(), re.M)
+    assert clean and "exercises" not in clean.group(1), "make clean must not delete exercises/"
+    res = subprocess.run(["git", "check-ignore", "-q", "exercises/ex01_rig.ipynb"],
+                         cwd=nbs.ROOT, capture_output=True)
+    if res.returncode == 128:
+        pytest.skip("not a git checkout")
+    assert res.returncode == 0, "exercises/ should be git-ignored (students' work)"
+
+
+def _run_make_exercises(out, *args):
+    """The command of `make exercises`, in a fresh interpreter, with another --out."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONPATH=str(nbs.ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    return subprocess.run([sys.executable, "-m", "heli_lib.exercises.notebooks", "--out", str(out),
+                           *args], cwd=nbs.ROOT, env=env, capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_an_edited_and_executed_exercise_survives_make_exercises(tmp_path):
+    """A student answers ex. 1.1, runs the notebook, saves; `make exercises` keeps it all."""
+    import nbformat
+    from nbclient import NotebookClient
+
+    first = _run_make_exercises(tmp_path)
+    assert first.returncode == 0, first.stderr
+    assert first.stdout.count("wrote ") == len(PAGES)
+    path = tmp_path / "ex01_rig.ipynb"
+    nb = nbformat.read(str(path), as_version=4)
+    (label, solution), *_ = nbs.solution_code(PAGES["ex01_rig"].read_text())
+    (ex,) = nbs.checked_ids(solution)
+    cell = next(c for c in nb.cells if c.cell_type == "code" and f'check("{ex}"' in c.source)
+    cell.source = "# my answer\n" + solution
+    NotebookClient(nb, timeout=120, kernel_name="python3",
+                   resources={"metadata": {"path": str(tmp_path)}}).execute()
+    out = "".join(o.get("text", "") for o in cell.outputs)
+    assert "correct" in out and NOT_ANSWERED not in out, out
+    nbformat.write(nb, str(path))
+    edited = path.read_text()
+
+    again = _run_make_exercises(tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert "wrote " not in again.stdout and f"kept {len(PAGES)} existing" in again.stdout
+    assert path.read_text() == edited, "make exercises overwrote the student's notebook"
+
+    (tmp_path / "ex02_rigid_motions.ipynb").unlink()          # a lost one comes back
+    third = _run_make_exercises(tmp_path)
+    assert third.stdout.count("wrote ") == 1 and "ex02_rigid_motions" in third.stdout
+    assert path.read_text() == edited
+
+    reset = _run_make_exercises(tmp_path, "--reset", "ex01_rig")
+    assert reset.returncode == 0, reset.stderr
+    fresh = nbformat.read(str(path), as_version=4)
+    assert "# my answer" not in "\n".join(c.source for c in fresh.cells)
+    assert (tmp_path / "ex01_rig.ipynb.bak").read_text() == edited, "reset lost the old file"
+
+
+def test_reset_of_an_unknown_notebook_is_an_error(tmp_path):
+    res = _run_make_exercises(tmp_path, "--reset", "ex99_nothing")
+    assert res.returncode == 1 and "ex99_nothing" in res.stderr and "ex01_rig" in res.stderr
+    assert not list(tmp_path.glob("*.ipynb")), "nothing is written when the request is wrong"
+
+
+def test_solutions_never_go_into_the_students_folder():
+    assert nbs.main(["--solutions"]) == 2
+
+
+def test_make_notebooks_writes_no_second_exercise_set(tmp_path):
+    """`make notebooks` copies the chapters only; the exercise set is `make exercises`'s."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("book_notebooks",
+                                                  nbs.ROOT / "book" / "notebooks.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    written = mod.write_notebooks(tmp_path)
+    chapters = [s for s in mod.toc_sources() if s.parent == nbs.ROOT / "chapters"]
+    assert len(written) == len(chapters) >= len(CHAPTERS)
+    for p in written:
+        assert "exercises" not in p.relative_to(tmp_path).parts, p
+        assert "heli_lib.exercises import check" not in p.read_text(), p
 
 
 @pytest.mark.parametrize("chapter", CHAPTERS)

@@ -13,7 +13,7 @@ COUNTS = (-2048, 512, 100)
 LAST_VOLTS = (23.95, 5.0)        # (V_b, V_f) applied in the previous sample
 COMMAND_VOLTS = (30.0, -5.0)     # (V_b, V_f) the controller asks for now
 SAMPLE_TIME = 1e-3
-MOTOR_VOLTS = (12.0, 9.0)        # (V_b, V_f) for the DAC exercise
+MOTOR_VOLTS = (33.0, -6.0)       # (V_b, V_f) for the DAC exercise: V_b is beyond the DAC range
 
 
 def _config():
@@ -73,11 +73,15 @@ def _dac() -> Spec:
     dac = cfg.motor_to_dac(MOTOR_VOLTS)          # in the model's (back, front) order
     out = np.zeros(2)
     out[cfg.analog_channels] = dac
+    unclipped = np.zeros(2)
+    unclipped[cfg.analog_channels] = np.asarray(MOTOR_VOLTS) / cfg.motors.amplifier_gain
     return Spec(out, kind="numeric", rtol=1e-12, what="DAC volts", mistakes=[
         Mistake("model order", dac, "the front motor is on analog channel 0, the back motor on "
                 "channel 1: order the outputs by channel, not as (V_b, V_f)."),
         Mistake("no amplifier", out * cfg.motors.amplifier_gain,
                 "the DAC drives an amplifier of gain 3: divide the motor voltage by it."),
+        Mistake("no DAC clip", unclipped, "the board's analog outputs cannot exceed "
+                "±cfg.motors.dac_limit: clip each DAC voltage to that range."),
     ])
 
 

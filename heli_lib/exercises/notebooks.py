@@ -4,9 +4,16 @@ The exercise pages live in ``chapters/exercises/ex*.md`` as MyST-markdown notebo
 exercise is an ``{exercise}`` directive, a code cell whose answer is a placeholder
 (``answer = ...``) followed by ``print(check("<id>", answer))``, and the reference solution
 in a ``{solution}`` dropdown for the rendered book. The student copies written here are
-``.ipynb`` files without outputs and *without* the solution blocks (``--solutions`` keeps
-them), in a git-ignored build folder; the exercise boxes become plain headings, which
-Jupyter renders.
+``.ipynb`` files without outputs and *without* the solution blocks, one set, in
+``exercises/`` at the repository root; the exercise boxes become plain headings, which
+any Jupyter renders.
+
+The folder is the students' work: writing the set again only adds the notebooks that are
+missing and never overwrites one that exists, edited or not; ``--reset ex03_kinematics``
+writes a fresh copy of that one (the old file is kept as ``ex03_kinematics.ipynb.bak``).
+It lies outside ``book/_build``, so ``make clean`` does not delete it, and it is git-ignored:
+the exercise sources are ``chapters/exercises/*.md``, and a student's answers are theirs,
+not part of the project (``git pull`` never collides with them).
 
 Examples
 --------
@@ -21,14 +28,16 @@ from __future__ import annotations
 import argparse
 import re
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Iterable
 
 __all__ = ["ROOT", "SOURCE", "OUTPUT", "exercise_pages", "read_page", "strip_solutions", "plain_markdown",
-           "solution_code", "checked_ids", "student_notebook", "write_notebooks", "main"]
+           "solution_code", "checked_ids", "student_notebook", "write_notebooks", "Written", "main"]
 
 ROOT = Path(__file__).resolve().parents[2]
 SOURCE = ROOT / "chapters" / "exercises"
-OUTPUT = ROOT / "book" / "_build" / "exercises"
+OUTPUT = ROOT / "exercises"
 
 # A solution directive fenced by four (or more) backticks or colons, up to its closing fence.
 _SOLUTION = re.compile(r"^(?P<fence>`{4,}|:{3,})\{solution\}[^\n]*\n.*?^(?P=fence)[ \t]*(?:\n|$)",
@@ -109,40 +118,111 @@ def student_notebook(path: Path, solutions: bool = False):
     return nb
 
 
-def write_notebooks(out: Path = OUTPUT, source: Path = SOURCE, solutions: bool = False) -> list[Path]:
-    """Write ``<stem>.ipynb`` for every exercise page into ``out``; return the paths."""
+@dataclass(frozen=True)
+class Written:
+    """What :func:`write_notebooks` did with one notebook of the set.
+
+    ``status`` is ``"new"`` (written, it was missing), ``"kept"`` (it exists and was left
+    as it is) or ``"reset"`` (rewritten on request; the previous file is ``backup``).
+    """
+
+    path: Path
+    status: str
+    backup: Path | None = None
+
+
+def write_notebooks(out: Path = OUTPUT, source: Path = SOURCE, solutions: bool = False,
+                    reset: Iterable[str] = ()) -> list[Written]:
+    """Write ``<stem>.ipynb`` for every exercise page into ``out`` unless it exists.
+
+    Parameters
+    ----------
+    out : Path
+        The students' folder (created).
+    source : Path
+        Folder of the ``ex*.md`` pages.
+    solutions : bool
+        Keep the solution blocks (for staff; never the default).
+    reset : iterable of str
+        Stems (``"ex03_kinematics"``) or file names of notebooks to write afresh; the file
+        they replace is renamed to ``<name>.ipynb.bak``.
+
+    Returns
+    -------
+    list of Written
+        One entry per exercise page, in chapter order.
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``source`` has no exercise pages.
+    ValueError
+        When ``reset`` names a notebook that is not part of the set.
+    """
     import nbformat
 
     pages = exercise_pages(source)
     if not pages:
         raise FileNotFoundError(f"no exercise pages ex*.md in {source}")
+    stems = {p.stem for p in pages}
+    wanted = {Path(r).name.removesuffix(".ipynb") for r in reset}
+    unknown = sorted(wanted - stems)
+    if unknown:
+        raise ValueError(f"--reset {', '.join(unknown)}: no such exercise notebook; "
+                         f"the set is {', '.join(sorted(stems))}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    written = []
+    done = []
     for page in pages:
-        nb = student_notebook(page, solutions)
         target = out / f"{page.stem}.ipynb"
-        nbformat.write(nb, str(target))
-        written.append(target)
-    return written
+        backup = None
+        if target.exists():
+            if page.stem not in wanted:
+                done.append(Written(target, "kept"))
+                continue
+            backup = target.with_name(target.name + ".bak")
+            target.replace(backup)
+        nb = student_notebook(page, solutions)
+        # Write to a temporary name first: an interrupted run leaves no half notebook.
+        tmp = target.with_name(target.name + ".part")
+        nbformat.write(nb, str(tmp))
+        tmp.replace(target)
+        done.append(Written(target, "reset" if backup else "new", backup))
+    return done
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Command line: write the student notebooks (``make exercises``)."""
-    ap = argparse.ArgumentParser(prog="python -m heli_lib.exercises.notebooks",
-                                 description="Write the exercise notebooks (.ipynb, no outputs).")
+    """Command line: write the missing student notebooks (``make exercises``)."""
+    ap = argparse.ArgumentParser(
+        prog="python -m heli_lib.exercises.notebooks",
+        description="Write the exercise notebooks (.ipynb, no outputs, no solutions). "
+                    "Existing notebooks are never overwritten; --reset NAME rewrites one.")
     ap.add_argument("--out", type=Path, default=OUTPUT, help="output folder (default: %(default)s)")
     ap.add_argument("--source", type=Path, default=SOURCE, help="folder of the ex*.md pages")
-    ap.add_argument("--solutions", action="store_true", help="keep the solution blocks")
+    ap.add_argument("--solutions", action="store_true",
+                    help="keep the solution blocks (staff copies; write them to another --out)")
+    ap.add_argument("--reset", action="append", default=[], metavar="NAME",
+                    help="write NAME (e.g. ex03_kinematics) afresh, keeping the old file as "
+                         "NAME.ipynb.bak; may be repeated")
     args = ap.parse_args(argv)
+    if args.solutions and Path(args.out).resolve() == OUTPUT.resolve():
+        print(f"error: --solutions would put the solutions into the students' folder {OUTPUT}; "
+              "give another --out", file=sys.stderr)
+        return 2
     try:
-        paths = write_notebooks(args.out, args.source, args.solutions)
-    except FileNotFoundError as exc:
+        done = write_notebooks(args.out, args.source, args.solutions, args.reset)
+    except (FileNotFoundError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    for p in paths:
-        print(f"wrote {p}")
-    print(f"{len(paths)} exercise notebooks in {args.out}")
+    for w in done:
+        if w.status == "new":
+            print(f"wrote {w.path}")
+        elif w.status == "reset":
+            print(f"reset {w.path} (your previous file is {w.backup.name})")
+    kept = [w for w in done if w.status == "kept"]
+    if kept:
+        print(f"kept {len(kept)} existing notebooks unchanged (--reset NAME writes one afresh)")
+    print(f"{len(done)} exercise notebooks in {args.out}")
     return 0
 
 
