@@ -24,17 +24,24 @@ from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ["plot_run", "run_data", "tracking_summary"]
+__all__ = ["plot_run", "run_data", "tracking_summary", "run_phases", "run_source", "shade_phases",
+           "figure_title", "plot_voltages", "finish_figure", "PHASE_STYLE"]
 
 _GROUPS = ("q1", "q2", "q3", "q1_ref", "q2_ref", "V_b", "V_f")
 
 
 def run_data(src) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """Columns and meta from any of the inputs :func:`plot_run` accepts."""
+    """Columns and meta from any of the inputs :func:`plot_run` accepts.
+
+    A CSV path also sets ``meta["file"]`` (the log's name) unless the sidecar has one.
+    """
     from .runlog import read_run
 
     if isinstance(src, (str, Path)):
-        return read_run(src)
+        cols, meta = read_run(src)
+        meta = dict(meta)
+        meta.setdefault("file", Path(src).name)
+        return cols, meta
     if isinstance(src, tuple) and len(src) == 2 and isinstance(src[0], Mapping):
         return dict(src[0]), dict(src[1])
     if hasattr(src, "columns") and callable(src.columns):
@@ -45,23 +52,141 @@ def run_data(src) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
                     f"SimResult, got {type(src).__name__}")
 
 
-def tracking_summary(cols: Mapping[str, np.ndarray]) -> dict[str, float]:
+#: Shading and label of the phases of a rig run (:data:`heli_lib.rig.plan.PHASES`) in plots;
+#: "flight" is the preset itself and stays unshaded.
+PHASE_STYLE = {"takeoff": ("#2ca02c", "take-off"), "flight": (None, "flight"),
+               "landing": ("#ff7f0e", "landing"), "rampdown": ("#7f7f7f", "ramp-down"),
+               "startup": ("#7f7f7f", "start-up")}
+
+
+def run_phases(cols: Mapping[str, np.ndarray], meta: Mapping[str, Any] | None = None):
+    """The phase of every sample (``"takeoff"``, ``"flight"``, ``"landing"``, ...) or None.
+
+    From the rig log's ``phase`` column (indices into :data:`heli_lib.rig.plan.PHASES`),
+    else from the flight plan in the sidecar (``trajectory.takeoff_time``,
+    ``preset_duration``, ``landing_time``). A simulated preset (``heli sim``) has no
+    take-off or landing: None, the whole run is flight.
+
+    >>> t = np.arange(0.0, 10.0, 1.0)
+    >>> plan = {"trajectory": {"takeoff_time": 2.0, "preset_duration": 5.0, "landing_time": 2.0}}
+    >>> list(run_phases({"t": t}, plan))[::3]
+    ['takeoff', 'flight', 'flight', 'rampdown']
+    """
+    t = np.asarray(cols["t"], float)
+    if "phase" in cols:
+        from .rig.plan import PHASES
+
+        idx = np.nan_to_num(np.asarray(cols["phase"], float), nan=len(PHASES) - 1)
+        idx = np.clip(idx.astype(int), 0, len(PHASES) - 1)
+        return np.asarray(PHASES, dtype=object)[idx]
+    traj = (meta or {}).get("trajectory") or {}
+    if isinstance(traj, Mapping) and {"takeoff_time", "preset_duration", "landing_time"} <= set(traj):
+        t_to = float(traj["takeoff_time"])
+        t_fl = t_to + float(traj["preset_duration"])
+        t_la = t_fl + float(traj["landing_time"])
+        return np.where(t < t_to, "takeoff", np.where(t < t_fl, "flight", np.where(
+            t < t_la, "landing", "rampdown"))).astype(object)
+    return None
+
+
+def tracking_summary(cols: Mapping[str, np.ndarray],
+                     meta: Mapping[str, Any] | None = None) -> dict[str, float]:
     """Largest travel and elevation tracking errors (deg) of ``q`` against ``q_ref``.
+
+    ``<axis>_max_deg`` is over the whole run. When the run has phases (a rig run with
+    take-off and landing, see :func:`run_phases`), ``<axis>_flight_max_deg`` is over the
+    flight (the preset) and ``<axis>_transition_max_deg`` over take-off and landing, so
+    that the tracking of the manoeuvre is not hidden behind the transitions; the ramp-down
+    on the table counts in neither.
 
     >>> tracking_summary({"q1": np.array([0.0, 0.01]), "q1_ref": np.zeros(2),
     ...                   "q2": np.zeros(2), "q2_ref": np.zeros(2)})["travel_max_deg"]
     0.573
+    >>> s = tracking_summary({"t": np.arange(3.0), "q1": np.array([0.02, 0.0, 0.01]),
+    ...                       "q1_ref": np.zeros(3), "q2": np.zeros(3), "q2_ref": np.zeros(3),
+    ...                       "phase": np.array([1, 2, 3])})
+    >>> s["travel_flight_max_deg"], s["travel_transition_max_deg"]
+    (0.0, 1.146)
     """
+    def biggest(e):
+        return round(float(np.abs(e).max()), 3) if e.size else float("nan")
+
+    phases = run_phases(cols, meta) if "t" in cols else None
     out = {}
     for name, i in (("travel", 1), ("elevation", 2)):
         e = np.degrees(np.asarray(cols[f"q{i}"]) - np.asarray(cols[f"q{i}_ref"]))
-        out[f"{name}_max_deg"] = round(float(np.abs(e).max()), 3) if e.size else float("nan")
+        out[f"{name}_max_deg"] = biggest(e)
+        if phases is not None:
+            out[f"{name}_flight_max_deg"] = biggest(e[phases == "flight"])
+            out[f"{name}_transition_max_deg"] = biggest(
+                e[(phases == "takeoff") | (phases == "landing")])
     return out
+
+
+def run_source(meta: Mapping[str, Any]) -> str:
+    """What flew the run, for titles: the plant of a simulation or the rig.
+
+    >>> run_source({"kind": "simulation", "plant": "simplified"})
+    'simulation, simplified plant'
+    >>> run_source({"kind": "rig-quanser", "rig": {"board": "q8_usb"}})
+    'Quanser rig (q8_usb)'
+    >>> run_source({"kind": "rig-sim"})
+    'simulated rig'
+    """
+    kind = str(meta.get("kind", ""))
+    rig = meta.get("rig") if isinstance(meta.get("rig"), Mapping) else {}
+    if kind == "simulation":
+        return f"simulation, {meta.get('plant', 'full')} plant"
+    if kind == "rig-sim":
+        return "simulated rig"
+    if kind == "rig-quanser":
+        board = rig.get("board")
+        return f"Quanser rig ({board})" if board else "Quanser rig"
+    if kind.startswith("rig"):
+        return "rig"
+    return kind or "run"
+
+
+def shade_phases(axes, t: np.ndarray, phases, label_ax=None) -> None:
+    """Shade take-off, landing and ramp-down on every axis; name each phase on ``label_ax``."""
+    if phases is None or not len(t):
+        return
+    change = np.flatnonzero(phases[1:] != phases[:-1]) + 1
+    starts = np.r_[0, change]
+    ends = np.r_[change, len(t) - 1]
+    for a, b in zip(starts, ends):
+        color, text = PHASE_STYLE.get(phases[a], (None, str(phases[a])))
+        t0, t1 = t[a], t[b]
+        for ax in axes:
+            if color is not None:
+                ax.axvspan(t0, t1, color=color, alpha=0.12, lw=0, zorder=0)
+            ax.axvline(t0, color="0.5", lw=0.5, ls=":", zorder=0)
+        if label_ax is not None and t1 > t0:
+            label_ax.text((t0 + t1) / 2, 1.02, text, transform=label_ax.get_xaxis_transform(),
+                          ha="center", va="bottom", fontsize=8, color=color or "k")
+
+
+def figure_title(title: str | None, meta: Mapping[str, Any], what: str = "manoeuvre") -> str:
+    """Title of a run's figure: the manoeuvre, then what flew it and the log file."""
+    if title is None:
+        traj = meta.get("trajectory") or {}
+        name = meta.get("scenario") or (traj.get("name") if isinstance(traj, Mapping) else None)
+        title = f"{name} {what}" if name else "run"
+    second = run_source(meta)
+    if meta.get("file"):
+        second += f" · {meta['file']}"
+    return f"{title}\n{second}"
 
 
 def plot_run(src, out_png: str | Path | None = None, title: str | None = None,
              label: str | None = None):
     """Draw a run like the paper's Figs. 3 and 4 and save it as PNG.
+
+    The elevation panel is drawn with its axis reversed, so that up on the page is up on
+    the rig (:math:`q_2 > 0` lowers the body). A rig run's take-off, flight and landing are
+    shaded and named, and its largest tracking error is given for the flight apart from
+    take-off and landing (:func:`tracking_summary`). :math:`V_b` is drawn solid and
+    :math:`V_f` dashed over it, so both stay visible when they are equal.
 
     Parameters
     ----------
@@ -71,7 +196,8 @@ def plot_run(src, out_png: str | Path | None = None, title: str | None = None,
     out_png : path, optional
         Where to save the figure (folders are created).
     title : str, optional
-        Figure title; by default the scenario or reference name from the sidecar.
+        First line of the title; by default the scenario or reference name from the
+        sidecar. The second line names the plant or rig and the log file.
     label : str, optional
         Legend label of the actual angles: default ``"simulated"`` for simulated runs
         (sidecar ``kind = "simulation"``), else ``"measured"``.
@@ -92,26 +218,35 @@ def plot_run(src, out_png: str | Path | None = None, title: str | None = None,
     deg = np.degrees
     kind = meta.get("kind", "simulation" if "q1_meas" in cols else "")
     label = label or ("simulated" if kind == "simulation" else "measured")
-    if title is None:
-        traj = meta.get("trajectory") or {}
-        name = meta.get("scenario") or (traj.get("name") if isinstance(traj, dict) else None)
-        title = f"{name} manoeuvre" if name else "run"
-    fig = Figure(figsize=(8, 10))
+    phases = run_phases(cols, meta)
+    fig = Figure(figsize=(8, 10.5))
     axes = fig.subplots(4, 1, sharex=True, gridspec_kw={"height_ratios": [3, 3, 2, 2]})
-    summ = tracking_summary(cols)
+    summ = tracking_summary(cols, meta)
     for ax, i, name in ((axes[0], 1, "travel"), (axes[1], 2, "elevation")):
         ax.plot(t, deg(cols[f"q{i}_ref"]), "k--", lw=1.2, label="desired")
         ax.plot(t, deg(cols[f"q{i}"]), "C0", lw=1.0, label=label)
         if f"q{i}_meas" in cols and kind == "simulation":
             ax.plot(t, deg(cols[f"q{i}_meas"]), "C1", lw=0.6, alpha=0.7, label="encoder")
-        ax.set_ylabel(f"{name} $q_{i}$ (deg)")
         err = ax.twinx()
         err.plot(t, deg(np.asarray(cols[f"q{i}"]) - np.asarray(cols[f"q{i}_ref"])), "C3",
                  lw=0.6, alpha=0.8)
-        err.set_ylabel("error (deg)", color="C3")
+        err.set_ylabel(f"error $q_{i} - q_{{{i},d}}$ (deg)", color="C3")
         err.tick_params(axis="y", colors="C3")
-        ax.legend(loc="upper left", fontsize=8, title=f"max |error| "
-                  f"{summ[f'{name}_max_deg']:.3f}°", title_fontsize=8)
+        if i == 2:
+            ax.set_ylabel("elevation $q_2$ (deg)\n$q_2 > 0$ is down: axis reversed, up is up")
+            ax.invert_yaxis()
+            err.invert_yaxis()
+        else:
+            ax.set_ylabel(f"{name} $q_{i}$ (deg)")
+        if f"{name}_flight_max_deg" in summ:
+            head = (f"max |error| flight {summ[f'{name}_flight_max_deg']:.3f}°, "
+                    f"take-off/landing {summ[f'{name}_transition_max_deg']:.3f}°")
+        else:
+            head = f"max |error| {summ[f'{name}_max_deg']:.3f}°"
+        # on the error axis, which is drawn over the angles, so that no trace hides it
+        handles, labels = ax.get_legend_handles_labels()
+        err.legend(handles, labels, loc="upper left", fontsize=8, title=head, title_fontsize=8,
+                   framealpha=0.9)
         ax.grid(alpha=0.3)
     if "q3" in cols:
         axes[2].plot(t, deg(cols["q3"]), "C2", lw=1.0, label=label)
@@ -120,16 +255,24 @@ def plot_run(src, out_png: str | Path | None = None, title: str | None = None,
         axes[2].legend(loc="upper left", fontsize=8)
     axes[2].set_ylabel("pitch $q_3$ (deg)")
     axes[2].grid(alpha=0.3)
-    for c, colr in (("V_b", "C4"), ("V_f", "C5")):
-        if c in cols:
-            axes[3].plot(t, cols[c], colr, lw=0.8, label=c.replace("_", "$_") + "$")
-    if "V_b" in cols or "V_f" in cols:
-        axes[3].legend(loc="upper left", fontsize=8, ncol=2)
-    axes[3].set_ylabel("motor voltage (V)")
+    plot_voltages(axes[3], t, cols)
     axes[3].set_xlabel("time t (s)")
-    axes[3].grid(alpha=0.3)
-    fig.suptitle(title)
+    shade_phases(axes, t, phases, label_ax=axes[0])
+    fig.suptitle(figure_title(title, meta))
     return finish_figure(fig, out_png)
+
+
+def plot_voltages(ax, t: np.ndarray, cols: Mapping[str, np.ndarray]) -> None:
+    """V_b solid and wide, V_f dashed on top: equal voltages still show both lines."""
+    styles = {"V_b": dict(color="C4", lw=2.0, ls="-", alpha=0.7),
+              "V_f": dict(color="C5", lw=1.0, ls="--")}
+    for c, style in styles.items():
+        if c in cols:
+            ax.plot(t, cols[c], label=c.replace("_", "$_") + "$", **style)
+    if "V_b" in cols or "V_f" in cols:
+        ax.legend(loc="upper left", fontsize=8, ncol=2)
+    ax.set_ylabel("motor voltage (V)")
+    ax.grid(alpha=0.3)
 
 
 def finish_figure(fig, out_png: str | Path | None = None):

@@ -24,6 +24,7 @@ def test_every_input_form_gives_the_same_figure_content(sim, tmp_path):
     for i, f in enumerate(forms):
         fig = plot_run(f, tmp_path / f"fig{i}.png")
         ax = fig.axes[0]
+        assert ax.get_legend() is None and fig.axes[4].get_legend() is not None  # on the error axis
         # desired and simulated travel drawn in degrees
         ydata = ax.lines[0].get_ydata()
         np.testing.assert_allclose(ydata, np.degrees(sim.q_ref[0]))
@@ -36,8 +37,9 @@ def test_rig_log_is_labelled_measured(tmp_path):
         for k in range(50):
             log.write([k * 1e-3] + [0.0] * (len(BASE_COLUMNS) - 1))
     fig = plot_run(path, tmp_path / "rig.png", title="lab run")
-    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
-    assert labels == ["desired", "measured"] and fig._suptitle.get_text() == "lab run"
+    labels = [t.get_text() for t in fig.axes[4].get_legend().get_texts()]  # travel error axis
+    assert labels == ["desired", "measured"]
+    assert fig._suptitle.get_text().splitlines() == ["lab run", "rig · rig.csv"]
 
 
 def test_missing_columns_and_bad_input():

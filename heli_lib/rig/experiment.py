@@ -115,27 +115,44 @@ def _config_meta(cfg: RigConfig) -> dict:
 
 @dataclass
 class Replay:
-    """Measured and replayed (model) angles of a run log, shape (3, N) each, rad."""
+    """Measured and replayed (model) angles of a run log, shape (3, N) each, rad.
+
+    ``phases`` holds the flight phase of every sample when the log has them
+    (:func:`heli_lib.plots.run_phases`), ``meta`` the sidecar (with ``file``, the log's name).
+    """
 
     t: np.ndarray
     measured: np.ndarray
     model: np.ndarray
     V: np.ndarray
     meta: dict
+    phases: np.ndarray | None = None
+
+    @property
+    def residual(self) -> np.ndarray:
+        """Model minus measurement, shape (3, N), rad: what the model misses."""
+        return self.model - self.measured
 
     def max_difference_deg(self) -> tuple[float, float, float]:
         """Largest |model - measured| per joint over the run, degrees."""
-        d = np.abs(self.model - self.measured)
+        d = np.abs(self.residual)
         return tuple(float(x) for x in np.degrees(np.nanmax(d, axis=1)))
 
     def plot(self, out_png: str | Path | None = None):
-        """Model over measurement for travel, elevation, pitch, and the voltages replayed."""
+        """Model over measurement for travel, elevation, pitch; their residual; the voltages.
+
+        The residual panel shows model minus measurement of each joint, the part of the
+        motion the model misses; as in :func:`heli_lib.plots.plot_run` the elevation axis is
+        reversed (up is up) and take-off, flight and landing are shaded.
+        """
         # a bare Figure, not pyplot: saving needs no backend switch, so a notebook's inline
         # plots keep working after a call
         from matplotlib.figure import Figure
 
-        fig = Figure(figsize=(8, 9))
-        axes = fig.subplots(4, 1, sharex=True)
+        from ..plots import figure_title, finish_figure, plot_voltages, shade_phases
+
+        fig = Figure(figsize=(8, 11))
+        axes = fig.subplots(5, 1, sharex=True, gridspec_kw={"height_ratios": [2, 2, 2, 2, 1.5]})
         names = ("travel $q_1$", "elevation $q_2$", "pitch $q_3$")
         for i, ax in enumerate(axes[:3]):
             ax.plot(self.t, np.degrees(self.measured[i]), "C0", lw=1.0, label="measured")
@@ -143,15 +160,21 @@ class Replay:
             ax.set_ylabel(f"{names[i]} (deg)")
             ax.grid(alpha=0.3)
             ax.legend(loc="upper left", fontsize=8)
-        axes[3].plot(self.t, self.V[0], "C4", lw=0.8, label="$V_b$")
-        axes[3].plot(self.t, self.V[1], "C5", lw=0.8, label="$V_f$")
-        axes[3].set_ylabel("voltage (V)")
-        axes[3].set_xlabel("time t (s)")
-        axes[3].legend(loc="upper left", fontsize=8, ncol=2)
+        axes[1].set_ylabel("elevation $q_2$ (deg)\n$q_2 > 0$ is down: reversed")
+        axes[1].invert_yaxis()
+        d = self.max_difference_deg()
+        for i, colr in enumerate(("C0", "C1", "C2")):
+            axes[3].plot(self.t, np.degrees(self.residual[i]), colr, lw=0.9,
+                         label=f"$q_{i + 1}$ (max {d[i]:.2f}°)")
+        axes[3].axhline(0.0, color="k", lw=0.5)
+        axes[3].set_ylabel("residual\nmodel − measured (deg)")
+        axes[3].legend(loc="upper left", fontsize=8, ncol=3)
         axes[3].grid(alpha=0.3)
-        fig.suptitle(f"replay of {self.meta.get('scenario', 'a run')} on the model")
-        from ..plots import finish_figure
-
+        plot_voltages(axes[4], self.t, {"V_b": self.V[0], "V_f": self.V[1]})
+        axes[4].set_xlabel("time t (s)")
+        shade_phases(axes, self.t, self.phases, label_ax=axes[0])
+        fig.suptitle(figure_title(f"replay of {self.meta.get('scenario', 'a run')} on the model",
+                                  self.meta))
         return finish_figure(fig, out_png)
 
 
@@ -185,4 +208,8 @@ def replay(path: str | Path, params=None) -> Replay:
             v_b, v_f = V[0, k], V[1, k]
             plant.step(0.0 if math.isnan(v_b) else v_b, 0.0 if math.isnan(v_f) else v_f, dt)
         model[:, k + 1] = plant.q
-    return Replay(t, q_meas, model, V, meta)
+    from ..plots import run_phases
+
+    meta = dict(meta)
+    meta.setdefault("file", Path(path).name)
+    return Replay(t, q_meas, model, V, meta, run_phases(cols, meta))
