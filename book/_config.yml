@@ -87,6 +87,7 @@ sphinx:
   local_extensions:
     notebook_download: _ext
     offline_mathjax: _ext
+    api_links: _ext
   config:
     # The full extension list (replacing Jupyter Book's defaults) leaves out sphinx_thebe,
     # which references a remote script, and intersphinx: the book builds and runs offline.
@@ -105,11 +106,19 @@ sphinx:
       - sphinx_proof
       - notebook_download
       - offline_mathjax
+      # The API reference (book/api/): autodoc imports heli_lib, numpydoc renders its
+      # docstrings, api_links makes heli_lib names in the text links to it.
+      - sphinx.ext.autodoc
+      - numpydoc
+      - api_links
     # MathJax 3 is vendored into book/_build/vendor/mathjax (no CDN) by book/build.py and,
     # for a plain jupyter-book build, by the offline_mathjax extension.
     mathjax_path: mathjax/tex-chtml.js
     html_static_path:
       - book/_build/vendor
+    autodoc_member_order: bysource
+    numpydoc_show_class_members: false
+    numpydoc_class_members_toctree: false
     bibtex_reference_style: author_year
     bibtex_default_style: plain
     numfig: true

@@ -48,6 +48,20 @@ parts:
       - file: chapters/11_lab_rig
         sections:
           - file: chapters/exercises/ex11_lab_rig
+  - caption: API reference
+    chapters:
+      - file: book/api/index
+        sections:
+          - file: book/api/heli_lib
+          - file: book/api/params
+          - file: book/api/symbolic
+          - file: book/api/generated
+          - file: book/api/flatness
+          - file: book/api/control
+          - file: book/api/sim
+          - file: book/api/rig
+          - file: book/api/exercises
+          - file: book/api/cli
   - caption: Back matter
     chapters:
       - file: book/paper_map

@@ -334,11 +334,13 @@ def test_exercise_folder_is_outside_the_build_and_git_ignored():
     assert not nbs.OUTPUT.is_relative_to(nbs.ROOT / "book" / "_build")
     clean = re.search(r"^clean:.*\n((?:\t.*\n)+)", (nbs.ROOT / "Makefile").read_text(), re.M)
     assert clean and "exercises" not in clean.group(1), "make clean must not delete exercises/"
-    res = subprocess.run(["git", "check-ignore", "-q", "exercises/ex01_rig.ipynb"],
-                         cwd=nbs.ROOT, capture_output=True)
-    if res.returncode == 128:
+    if subprocess.run(["git", "rev-parse", "--git-dir"], cwd=nbs.ROOT,
+                      capture_output=True).returncode != 0:
         pytest.skip("not a git checkout")
-    assert res.returncode == 0, "exercises/ should be git-ignored (students' work)"
+    # the whole folder, not only its .ipynb files: a student's notes and data stay theirs too
+    for path in ("exercises/ex01_rig.ipynb", "exercises/notes.md"):
+        res = subprocess.run(["git", "check-ignore", "-q", path], cwd=nbs.ROOT)
+        assert res.returncode == 0, f"{path} should be git-ignored (students' work)"
 
 
 def _run_make_exercises(out, *args):

@@ -1,5 +1,7 @@
 """``heli run``, ``heli plot``, ``heli replay``: experiments on the (simulated or lab) rig.
 
+Usage::
+
     heli run --rig sim|quanser --scenario travel|elevation [--config rig.toml]
              [--duration S] [--out run.csv] [--overwrite] [--speedup X]
              [--overrun log|stop] [--yes]

@@ -40,12 +40,12 @@ class FeasibilityReport:
 
     @property
     def max_abs_voltage(self) -> float:
-        """Largest |V| of both motors along the reference."""
+        """Largest ``|V|`` of both motors along the reference."""
         return float(np.abs(self.voltages).max())
 
     @property
     def max_abs_pitch_deg(self) -> float:
-        """Largest |q3| along the reference, in degrees."""
+        """Largest ``|q3|`` along the reference, in degrees."""
         return float(np.degrees(np.abs(self.flat.q[2]).max()))
 
 
@@ -63,13 +63,13 @@ def check_reference(params: Parameters, reference, dt: float = 0.01,
     dt : float
         Grid step, s. The Gevrey transitions of the presets vary on the scale of seconds.
     pitch_limit_deg : float
-        Largest allowed |q3|.
+        Largest allowed ``|q3|``.
     min_cos_elevation : float
-        Smallest allowed |cos q2| (the travel torque vanishes at q2 = ±90°).
+        Smallest allowed ``|cos q2|`` (the travel torque vanishes at q2 = ±90°).
     min_cos_pitch : float
-        Smallest allowed |cos q3| (matters only with a pitch limit near 90°).
+        Smallest allowed ``|cos q3|`` (matters only with a pitch limit near 90°).
     min_w_ratio : float
-        Smallest allowed |w| relative to its hover value a_x u1(hover).
+        Smallest allowed ``|w|`` relative to its hover value a_x u1(hover).
     v_max : float, optional
         Voltage limit; default ``params.actuator.v_max``.
 

@@ -84,7 +84,7 @@ COUPLING_GRID = (np.linspace(-0.5, 0.5, 11), np.linspace(-0.5, 0.5, 11))
 
 
 def coupling(D: np.ndarray) -> float:
-    """Largest normalized off-diagonal entry |D_ij| / sqrt(D_ii D_jj) of a mass matrix.
+    """Largest normalized off-diagonal entry ``|D_ij| / sqrt(D_ii D_jj)`` of a mass matrix.
 
     >>> coupling(np.diag([1.0, 2.0, 3.0]))
     0.0

@@ -147,7 +147,7 @@ class Replay:
         return self.model - self.measured
 
     def max_difference_deg(self) -> tuple[float, float, float]:
-        """Largest |model - measured| per joint over the run, degrees."""
+        """Largest ``|model - measured|`` per joint over the run, degrees."""
         d = np.abs(self.residual)
         return tuple(float(x) for x in np.degrees(np.nanmax(d, axis=1)))
 
