@@ -99,9 +99,14 @@ def test_api_page_documents_its_modules(built_book, api_pages, page):
 @pytest.mark.book
 def test_numpydoc_renders_parameters_and_examples(built_book):
     html = _html(built_book, "book/api/heli_lib.html")
-    m = re.search(r'<dt class="sig sig-object py" id="heli_lib\.se3\.adjoint">(.*?)</dd>', html, re.S)
-    assert m, "se3.adjoint is not documented"
-    assert "Parameters" in m.group(1) and "Returns" in m.group(1)
+    start = html.find('id="heli_lib.plots.plot_run"')
+    assert start > 0, "plots.plot_run is not documented"
+    end = html.find('<dt class="sig sig-object py"', start + 1)
+    body = html[start:end]
+    assert 'class="field-list' in body and "Parameters" in body and "Returns" in body
+    assert "out_png" in body and "matplotlib.figure.Figure" in body
+    se3 = re.search(r'id="heli_lib\.se3\.adjoint">(.*?)</dd>', html, re.S)
+    assert se3 and "doctest" in se3.group(1), "the worked example of se3.adjoint is not shown"
 
 
 @pytest.mark.book
