@@ -68,12 +68,26 @@ def _u1() -> Spec:
 
 @exercise("controller.u2_coefficient", CH, "Where u2 enters the fourth travel derivative")
 def _alpha() -> Spec:
-    u2 = input_symbols()[1]
-    alpha = sp.factor(sc.travel_derivatives()[2].diff(u2))
+    """The coefficient of u2 in the fourth travel derivative along the closed loop (ch. 10).
+
+    u1 is the law (29), so its second derivative contains q3'' and with it u2; v2 is
+    eliminated through (29) in favour of u1.
+    """
+    from heli_lib.symbolic import model as M
+
+    u1, u2 = input_symbols()
+    _, alpha = sc.travel_law()
+    v2s = sc.elevation_symbols()[0]
+    _, U1 = sc.elevation_law()
+    v2_of_u1 = sp.solve(sp.Eq(U1, u1), v2s)[0]
+    alpha = sp.factor(M.reduce(sp.expand(alpha.subs(v2s, v2_of_u1))))
+    free_u1 = sp.factor(sc.travel_derivatives()[2].diff(u2))      # u1'' taken as a free signal
     c = coefficient_symbols()
     return Spec(alpha, symbols=symbols(), what="coefficient", mistakes=[
+        Mistake("u1 free", free_u1,
+                "u1 is not a free signal: it is the law (29), which depends on q3, so u1'' "
+                "contains q3'' and with it u2. Substitute u1'' by the second total derivative "
+                "of (29) before you take the coefficient."),
         Mistake("no d33", alpha * c["d33"],
                 "u2 enters through q3'' = (... + a_y u2)/d33: keep the 1/d33."),
-        Mistake("sin", alpha * sp.tan(q()[2]),
-                "d²/dt² sin q3 = cos q3 q3'' - sin q3 q3'²: q3'' comes with cos q3."),
     ])
