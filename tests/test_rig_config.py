@@ -73,10 +73,20 @@ def test_counts_and_angles_round_trip():
      "does not exist"),
     (lambda d: d["board"].update(watchdog_timeout=0.0005), "board.watchdog_timeout", "shorter"),
     (lambda d: d["motors"].update(gain=3), "motors.gain", "unknown key"),
-    (lambda d: d["board"].update(watchdog_digital_channels=[0, 0]),
-     "board.watchdog_digital_channels", "repeated"),
-    (lambda d: d["board"].update(watchdog_digital_channels="all"),
-     "board.watchdog_digital_channels", "expected a list"),
+    (lambda d: d["board"].update(enable_lines=[0, 0]), "board.enable_lines", "repeated"),
+    (lambda d: d["board"].update(enable_lines="all"), "board.enable_lines", "expected a list"),
+    (lambda d: d["board"].update(enable_lines=[3, 8]), "board.enable_lines",
+     "digital output 8 does not exist on this board (outputs 0..7)"),
+    (lambda d: d["board"].pop("enable_lines"), "board.enable_lines", "or [] for an amplifier"),
+    (lambda d: d["board"].update(digital_outputs=0), "board.digital_outputs", "at least 1"),
+    # a board with fewer channels than the wiring needs
+    (lambda d: d["board"].update(type="q2_usb"), "encoders.elevation.channel",
+     "channel 2 does not exist on this board (encoder channels 0..1)"),
+    (lambda d: d["board"].update(analog_outputs=1), "motors.back_channel",
+     "analog output 1 does not exist"),
+    # "q8_series" is no board type of Quanser's: refused with the list of theirs
+    (lambda d: d["board"].update(type="q8_series"), "board.type",
+     "unknown board 'q8_series'; Quanser's board types: q2_usb, q4, q8, q8_usb, qpid, qpid_e"),
 ])
 def test_bad_config_is_refused_before_the_board_is_touched(tmp_path, change, key, words):
     fake = use_fake_quanser()
@@ -104,3 +114,16 @@ def test_quanser_rig_needs_a_config():
     use_fake_quanser()
     with pytest.raises(RigConfigError, match="needs a rig file"):
         connect("quanser")
+
+
+def test_board_channel_counts_from_the_table_or_the_rig_file():
+    from heli_lib.rig.config import BOARDS
+
+    b = RigConfig.example().board
+    assert (b.encoder_inputs, b.analog_outputs, b.digital_outputs) == (8, 8, 8)
+    assert b.enable_lines == (0, 1, 2, 3) and b.spec is BOARDS["q8_usb"]
+    data = example_dict()
+    data["board"].update(type="qpid_e", digital_outputs=40, enable_lines=[])
+    b = RigConfig.from_dict(data, source="rig.toml").board
+    assert (b.encoder_inputs, b.analog_outputs, b.digital_outputs) == (8, 8, 40)
+    assert b.enable_lines == ()          # an amplifier without an enable input

@@ -195,5 +195,7 @@ def test_start_up_refuses_a_body_that_is_not_at_rest(fake, tmp_path):
     assert result.status == "fault" and result.fault_kind == "startup"
     assert "elevation moved" in result.reason and "lie still" in result.reason
     assert result.samples == 0 and meta["rows"] == len(cols["t"]) == 0
-    assert all(v == (0.0, 0.0) for _, _, v in card.analog_writes)   # motors never ran
+    assert all(set(v) == {0.0} for _, _, v in card.analog_writes)   # motors never ran
+    # the check failed, so the amplifier was never enabled
+    assert all(set(v) == {0} for _, _, v in card.digital_writes) and card.digital_writes
     assert not card.watchdog_running and not card.is_valid()

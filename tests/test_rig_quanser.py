@@ -22,33 +22,52 @@ def fake():
     return use_fake_quanser()
 
 
-def test_start_up_follows_quanser_sequence(fake):
+def test_start_up_follows_quanser_and_quarc(fake):
     import quanser.hardware as hw
 
     rig = connect("quanser", RigConfig.example())
     rig.start()
     card = fake.last_card
     names = [e for _, e in card.events]
-    order = ["open", "set_encoder_quadrature_mode", "set_encoder_counts",
+    order = ["open", "watchdog_clear", "set_analog_output_ranges", "set_digital_directions",
+             "set_encoder_quadrature_mode", "set_encoder_counts",
              "watchdog_set_analog_expiration_state", "watchdog_set_digital_expiration_state",
-             "task_create_encoder_reader",
-             "watchdog_start", "task_start"]
+             "task_create_encoder_reader", "watchdog_start", "task_start"]
     assert [n for n in names if n in order] == order
-    # 0 V on both motor outputs before anything else is configured
-    assert card.analog_writes[0] == (0.0, (1, 0), (0.0, 0.0))
+    # 0 V on every analog output before the encoders and the watchdog are configured,
+    # within the +-10 V range QUARC sets
+    assert card.analog_writes[0] == (0.0, tuple(range(8)), (0.0,) * 8)
+    assert card.ao_range.tolist() == [[-10.0, 10.0]] * 8
+    # the enable lines are outputs driven low: the amplifier is off until enable_motors()
+    assert card.digital_writes[0] == (0.0, (0, 1, 2, 3), (0, 0, 0, 0))
+    assert [card.digital_level(c) for c in range(8)] == [0, 0, 0, 0] + [None] * 4
+    assert not card.amplifier_enabled and not rig.amplifier_enabled
     assert card.quadrature[:3].tolist() == [hw.EncoderQuadratureMode.X4] * 3
-    assert card.watchdog_expiration == {0: 0.0, 1: 0.0}
+    # the Q8 rule: every analog output 0 V and every digital output tristate on expiry
+    assert card.watchdog_expiration == {c: 0.0 for c in range(8)}
     assert card.watchdog_digital_expiration == {c: hw.DigitalState.TRISTATE for c in range(8)}
     task = card.tasks[0]
     assert task.frequency == 1000.0 and task.clock == hw.Clock.HARDWARE_CLOCK_0
-    assert task.num_samples == hw.HIL.INFINITE and sorted(task.channels.tolist()) == [0, 1, 2]
+    assert task.num_samples == 0x7FFFFFFF and sorted(task.channels.tolist()) == [0, 1, 2]
     # every sample reloads the watchdog
     for k in range(5):
         t, q = rig.read()
         assert card.watchdog_last_reload == pytest.approx(card.t) and t == pytest.approx(k * DT)
+    rig.enable_motors()
+    assert card.amplifier_enabled and card.digital_writes[-1][2] == (1, 1, 1, 1)
+    rig.write(6.0, 3.0)
+    n_events = len(card.events)
     rig.close()
+    # shutdown order: 0 V, enable lines low, task stop and delete, watchdog stop, close;
+    # no watchdog_clear on the way down
+    last_zero = max(i for i, w in enumerate(card.analog_writes) if w[2] == (0.0, 0.0))
+    assert last_zero == len(card.analog_writes) - 1
+    assert card.digital_writes[-1][2] == (0, 0, 0, 0) and not card.amplifier_enabled
+    down = [e for _, e in card.events[n_events:]]
+    assert down == ["task_stop", "task_delete", "watchdog_stop", "close"]
     assert not card.is_valid() and not card.watchdog_running and card.tasks == []
-    assert card.analog_writes[-1][2] == (0.0, 0.0)
+    assert card.motor_voltages == (0.0, 0.0)
+    rig.close()                        # twice: nothing happens
 
 
 def test_signs_offsets_and_volts_follow_the_model_description(fake):
@@ -72,35 +91,76 @@ def test_signs_offsets_and_volts_follow_the_model_description(fake):
     assert rig.config.counts_to_angles(raw[[0, 2, 1]]) == pytest.approx(target, abs=1.6e-3)
     t, q = rig.read()           # the same through the hardware-timed task
     assert q == pytest.approx(target, abs=1.6e-3)
-    # voltages: motor volts / amplifier gain on outputs 1 (back) and 0 (front)
+    # voltages: motor volts / amplifier gain on outputs 1 (back) and 0 (front), reaching
+    # the motors only once the amplifier is enabled
     rig.write(6.0, -3.0)
     assert card.analog[:2].tolist() == [-1.0, 2.0]
+    assert card.motor_voltages == (0.0, 0.0)
+    rig.enable_motors()
     assert card.motor_voltages == (6.0, -3.0)
     rig.close()
 
 
-def test_watchdog_expiry_ends_the_run_at_zero_volts(fake, tmp_path):
-    from heli_lib.control.reference import elevation_preset
+def _stall_at(t_fault, seconds):
+    """A controller wrapper whose loop "hangs" at ``t_fault`` for ``seconds``: the board keeps
+    sampling (and its watchdog counting), nobody reads or reloads."""
     from rig_support import Faulty
 
-    def stall(ctl):
-        # At t = 5.5 s the loop "hangs" for 0.2 s: the board keeps sampling, nobody reloads.
-        def fault(t, F):
-            card = fake.last_card
-            if card.watchdog_running and not card.watchdog_expired:
-                buf = np.zeros(3 * 200, dtype=np.int32)
-                card.task_read_encoder(card.tasks[0], 200, buf)
-            return F
-        return Faulty(ctl, 5.5, fault)
+    import quanser.hardware as hw
 
+    def wrap(ctl):
+        def fault(t, F):
+            card = hw.FAKE.last_card
+            if not getattr(card, "_stalled", False):
+                card._stalled = True
+                card.stall(seconds)
+            return F
+        return Faulty(ctl, t_fault, fault)
+    return wrap
+
+
+def test_watchdog_expiry_ends_the_run_at_zero_volts_and_cuts_the_amplifier(fake, tmp_path):
+    from heli_lib.control.reference import elevation_preset
+
+    # 70 ms: longer than the 50 ms watchdog timeout, shorter than the 100 ms task buffer
     result, cols, meta, rig = flatness_run(tmp_path, elevation_preset(), duration=2.0,
-                                           takeoff_time=5.0, wrap=stall)
+                                           takeoff_time=5.0, wrap=_stall_at(5.5, 0.07))
     card = fake.last_card
-    assert result.status == "error" and "watchdog" in result.reason.lower()
-    assert ("watchdog_expired" in [e for _, e in card.events])
-    assert card.analog[:2].tolist() == [0.0, 0.0]            # expiration state
-    assert not card.watchdog_running and not card.is_valid()
+    assert result.status == "error" and "watchdog expired" in result.reason
+    assert "watchdog_expired" in [e for _, e in card.events]
+    assert card.analog.tolist() == [0.0] * 8                 # expiration state
+    # the enable lines went tristate with the expiry: the amplifier is off by hardware
+    assert [card.digital_level(c) for c in range(4)] == [None] * 4
+    assert not card.amplifier_enabled and card.motor_voltages == (0.0, 0.0)
+    # the board refused the shutdown's writes (it is expired) and was not cleared
+    assert {w for _, w in card.refused_writes} == {"write_analog", "write_digital"}
+    assert "watchdog_clear" not in [e for _, e in card.events[1:]] or \
+        [e for _, e in card.events].index("watchdog_clear") < [
+            e for _, e in card.events].index("task_start")
+    assert not card.watchdog_running and not card.is_valid() and card.watchdog_expired
     assert meta["status"] == "error" and meta["rows"] == len(cols["t"])
+    assert fake.board_state("q8_usb", "0").expired      # left expired for the next run
+
+    # The next run on the same board clears the expiry at start-up and flies.
+    result2, cols2, meta2, rig2 = flatness_run(tmp_path, elevation_preset(), duration=0.5,
+                                               takeoff_time=5.0)
+    assert result2.status == "complete", result2.reason
+    assert rig2.board_was_expired is True and meta2["rig"]["board_was_expired"] is True
+    card2 = fake.last_card
+    assert card2 is not card and not card2.watchdog_expired
+    assert max(abs(v) for v in cols2["V_b"]) > 1.0          # the motors ran
+
+
+def test_a_board_left_expired_starts_normally(fake, tmp_path):
+    from heli_lib.control.reference import travel_preset
+
+    fake.board_state("q8_usb", "0").expired = True     # a crashed run left it so
+    result, cols, meta, rig = flatness_run(tmp_path, travel_preset(), duration=0.5,
+                                           takeoff_time=5.0)
+    assert result.status == "complete", result.reason
+    card = fake.last_card
+    assert rig.board_was_expired and card.refused_writes == []
+    assert card.events[1][1] == "watchdog_clear"          # right after open
 
 
 def test_missing_sdk_says_how_to_install():

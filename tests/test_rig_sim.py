@@ -86,10 +86,12 @@ def test_fake_board_is_as_strict_as_the_sdk_buffers():
         card.write_analog(np.array([0, 1], dtype=np.uint32), 2, np.zeros(2, dtype=np.float32))
     with pytest.raises(hw.HILError) as err:
         card.write_analog(np.array([9], dtype=np.uint32), 1, np.zeros(1))
-    assert "out of range" in err.value.get_error_message()
-    with pytest.raises(hw.HILError):
+    assert err.value.error_code == -133 and "not valid" in err.value.get_error_message()
+    with pytest.raises(hw.HILError) as err:
         hw.HIL("q9_usb", "0")
+    assert err.value.error_code == -179         # UNRECOGNIZED_BOARD_TYPE
     card.close()
-    with pytest.raises(hw.HILError):
+    with pytest.raises(hw.HILError) as err:
         card.write_analog(np.array([0], dtype=np.uint32), 1, np.zeros(1))
+    assert err.value.error_code == -88          # INVALID_CARD_HANDLE
     assert len(fake.cards) == 1

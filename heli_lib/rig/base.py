@@ -3,6 +3,7 @@
 A rig is used in three phases::
 
     rig.start()                  # configure the board, zero the encoders, start clock and watchdog
+    rig.enable_motors()          # amplifier on (after the start-up check at 0 V)
     t, q = rig.read()            # blocks until the next sample; q in model angles (rad)
     rig.write(V_b, V_f)          # motor voltages (V), back and front motor
     rig.stop()                   # 0 V at once, stop clock and watchdog (idempotent)
@@ -74,6 +75,9 @@ class Rig(abc.ABC):
     def _write(self, v_b: float, v_f: float) -> None:
         """Apply motor voltages (already limited by the caller)."""
 
+    def _enable_motors(self) -> None:
+        """Switch the amplifier on (rigs without an enable input: nothing to do)."""
+
     def _stop(self) -> None:
         """Stop clock and watchdog (after 0 V has been written)."""
 
@@ -89,6 +93,15 @@ class Rig(abc.ABC):
             self._start()
             self.started = True
         return self
+
+    def enable_motors(self) -> None:
+        """Let voltages reach the motors (the lab rig: drive the amplifier's enable lines).
+
+        Call it after :meth:`start` and the start-up check; :meth:`stop` disables again.
+        """
+        if not self.started:
+            raise RigError(f"{self.kind} rig: enable_motors() before start()")
+        self._enable_motors()
 
     def read(self) -> tuple[float, np.ndarray]:
         """Wait for the next sample; return ``(t, q)`` with q = [q1, q2, q3] in rad."""

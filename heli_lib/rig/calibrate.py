@@ -53,20 +53,32 @@ class CalibrationError(ValueError):
     """The axis did not move, or moved the wrong way: the rig file needs fixing."""
 
 
-def record(rig, samples: int, hand: Callable[[int], None] | None = None) -> np.ndarray:
+def record(rig, samples: int, hand: Callable[[int], None] | None = None,
+           on_sample: Callable[[int, np.ndarray], None] | None = None) -> np.ndarray:
     """Read ``samples`` samples with 0 V on the motors; returns angles, shape (samples, 3).
 
     ``hand(k)`` moves a simulated plant before sample k (for rehearsals and tests); on the
-    lab rig a person moves the axis instead.
+    lab rig a person moves the axis instead. ``on_sample(k, q)`` sees every sample (e.g. to
+    show the live angles). A rig that is not started yet is started here and closed at the
+    end; a started one (``heli rig check``) is left running. The amplifier is never enabled.
     """
     out = np.empty((samples, 3))
-    with rig:
+
+    def run():
         for k in range(samples):
             if hand is not None:
                 hand(k)
             _, q = rig.read()
             rig.write(0.0, 0.0)
             out[k] = q
+            if on_sample is not None:
+                on_sample(k, out[k])
+
+    if rig.started:
+        run()
+    else:
+        with rig:
+            run()
     return out
 
 

@@ -15,7 +15,7 @@ Examples
 >>> RigConfig.from_dict({"board": {"type": "q9_usb"}}, source="rig.toml")
 Traceback (most recent call last):
 ...
-heli_lib.rig.config.RigConfigError: rig.toml: board.type: unknown board 'q9_usb'; known boards: q4, q8, q8_series, q8_usb, qpid, qpid_e
+heli_lib.rig.config.RigConfigError: rig.toml: board.type: unknown board 'q9_usb'; Quanser's board types: q2_usb, q4, q8, q8_usb, qpid, qpid_e
 """
 from __future__ import annotations
 
@@ -31,22 +31,37 @@ import numpy as np
 from ..tomlfile import finite_number, load_toml
 
 __all__ = [
-    "RigConfigError", "BoardConfig", "EncoderConfig", "MotorConfig", "SafetyConfig",
+    "RigConfigError", "BoardType", "BoardConfig", "EncoderConfig", "MotorConfig", "SafetyConfig",
     "RigConfig", "AXES", "BOARDS",
 ]
 
 #: Model axes in the order of q = [q1, q2, q3].
 AXES = ("travel", "elevation", "pitch")
 
-#: HIL boards with at least three encoder inputs and two analog outputs, and how many of each
-#: they have (Quanser's card-type strings).
+@dataclass(frozen=True)
+class BoardType:
+    """Channels of one Quanser board type (its data sheet), and whether its analog output
+    ranges are programmable (``set_analog_output_ranges``)."""
+
+    encoder_inputs: int
+    analog_outputs: int
+    digital_outputs: int
+    analog_output_ranges: bool = True
+    #: the Q8 series (Q8, Q8-USB) wants the watchdog expiration state of every output
+    q8_series: bool = False
+
+
+#: Quanser's card-type strings of the HIL boards heli_lib knows, with their channels. The
+#: watchdog set-up needs every analog and digital output of the board, so a board whose
+#: counts differ (another firmware, a new model) is described in the rig file with
+#: ``board.encoder_inputs``, ``board.analog_outputs`` and ``board.digital_outputs``.
 BOARDS = {
-    "q4": (4, 4),
-    "q8": (8, 8),
-    "q8_series": (8, 8),
-    "q8_usb": (8, 8),
-    "qpid": (8, 8),
-    "qpid_e": (8, 8),
+    "q2_usb": BoardType(2, 2, 8, analog_output_ranges=False),
+    "q4": BoardType(4, 4, 16),
+    "q8": BoardType(8, 8, 32, q8_series=True),
+    "q8_usb": BoardType(8, 8, 8, q8_series=True),
+    "qpid": BoardType(8, 8, 56),
+    "qpid_e": BoardType(8, 8, 56),
 }
 
 
@@ -56,15 +71,24 @@ class RigConfigError(ValueError):
 
 @dataclass(frozen=True)
 class BoardConfig:
-    """The HIL board: Quanser card type and identifier, sample rate, watchdog timeout."""
+    """The HIL board: Quanser card type and identifier, sample rate, watchdog timeout,
+    the digital outputs that enable the amplifier, and the board's channel counts."""
 
     type: str
     identifier: str
     sample_rate: float
     watchdog_timeout: float
-    #: digital lines set tristate when the watchdog expires (the Q8 series resets its analog
-    #: outputs to the expiration state only if its digital outputs are configured too)
-    watchdog_digital_channels: tuple[int, ...] = ()
+    #: digital outputs wired to the amplifier's enable input: driven high only while the
+    #: rig flies; tristate (amplifier off) when the watchdog expires
+    enable_lines: tuple[int, ...]
+    encoder_inputs: int
+    analog_outputs: int
+    digital_outputs: int
+
+    @property
+    def spec(self) -> BoardType:
+        """The board type's entry of :data:`BOARDS`."""
+        return BOARDS[self.type]
 
 
 @dataclass(frozen=True)
@@ -181,8 +205,8 @@ class RigConfig:
 
 # -- validation ------------------------------------------------------------------------------
 _SECTIONS = {
-    "board": {"type", "identifier", "sample_rate", "watchdog_timeout",
-              "watchdog_digital_channels"},
+    "board": {"type", "identifier", "sample_rate", "watchdog_timeout", "enable_lines",
+              "encoder_inputs", "analog_outputs", "digital_outputs"},
     "encoders": set(AXES),
     "motors": {"front_channel", "back_channel", "amplifier_gain", "dac_limit", "voltage_limit"},
     "safety": {"elevation_min_deg", "elevation_max_deg", "pitch_limit_deg", "max_rate_deg_s",
@@ -241,7 +265,7 @@ class _Reader:
         if unknown:
             self.fail(unknown[0], f"unknown section; allowed: {', '.join(sorted(_SECTIONS))}")
         board = self.read_board(self.table(data, "board", _SECTIONS["board"]))
-        n_enc, n_ao = BOARDS[board.type]
+        n_enc, n_ao = board.encoder_inputs, board.analog_outputs
         enc_table = self.table(data, "encoders", _SECTIONS["encoders"])
         encoders = tuple(self.read_encoder(enc_table, axis, n_enc) for axis in AXES)
         seen: dict[int, str] = {}
@@ -258,8 +282,8 @@ class _Reader:
     def read_board(self, t) -> BoardConfig:
         kind = self.get(t, "board", "type")
         if kind not in BOARDS:
-            self.fail("board.type",
-                      f"unknown board {kind!r}; known boards: {', '.join(sorted(BOARDS))}")
+            self.fail("board.type", f"unknown board {kind!r}; Quanser's board types: "
+                      f"{', '.join(sorted(BOARDS))}")
         ident = self.get(t, "board", "identifier")
         if not isinstance(ident, (str, int)) or isinstance(ident, bool):
             self.fail("board.identifier", f"expected a string like \"0\", got {ident!r}")
@@ -271,14 +295,28 @@ class _Reader:
         if timeout > 1.0:
             self.fail("board.watchdog_timeout",
                       f"{timeout} s is too long to protect the rig (max 1 s)")
-        digital = t.get("watchdog_digital_channels", [])
-        if not isinstance(digital, list) or not all(
-                isinstance(c, int) and not isinstance(c, bool) and 0 <= c < 64 for c in digital):
-            self.fail("board.watchdog_digital_channels",
-                      f"expected a list of digital line numbers 0..63, got {digital!r}")
-        if len(set(digital)) != len(digital):
-            self.fail("board.watchdog_digital_channels", f"repeated line in {digital!r}")
-        return BoardConfig(kind, str(ident), rate, timeout, tuple(digital))
+        spec = BOARDS[kind]
+        counts = {}
+        for key in ("encoder_inputs", "analog_outputs", "digital_outputs"):
+            counts[key] = (self.integer(t, "board", key, minimum=1) if key in t
+                           else getattr(spec, key))
+        if "enable_lines" not in t:
+            self.fail("board.enable_lines", "missing: list the digital outputs wired to the "
+                      "amplifier's enable input ([0, 1, 2, 3] for Quanser's amplifier on a "
+                      "Q8-USB), or [] for an amplifier without one")
+        lines = t["enable_lines"]
+        n_do = counts["digital_outputs"]
+        if not isinstance(lines, list) or not all(
+                isinstance(c, int) and not isinstance(c, bool) for c in lines):
+            self.fail("board.enable_lines",
+                      f"expected a list of digital output numbers, got {lines!r}")
+        bad = [c for c in lines if not 0 <= c < n_do]
+        if bad:
+            self.fail("board.enable_lines", f"digital output {bad[0]} does not exist on this "
+                      f"board (outputs 0..{n_do - 1})")
+        if len(set(lines)) != len(lines):
+            self.fail("board.enable_lines", f"repeated line in {lines!r}")
+        return BoardConfig(kind, str(ident), rate, timeout, tuple(lines), **counts)
 
     def read_encoder(self, enc_table, axis: str, n_channels: int) -> EncoderConfig:
         section = f"encoders.{axis}"

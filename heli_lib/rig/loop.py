@@ -189,6 +189,7 @@ class Loop:
             rig.start()
             self.safety.reset()
             startup = startup_check(rig, self.safety, self.startup_samples)
+            rig.enable_motors()          # the amplifier only after the check at 0 V
             if hasattr(self.controller, "reset"):
                 self.controller.reset()
             if hasattr(self.estimator, "reset"):
@@ -208,6 +209,14 @@ class Loop:
         finally:
             rig.zero_outputs()
             rig.close()
+        # A failed shutdown step fails the run, without hiding what stopped it.
+        problems = list(getattr(rig, "shutdown_errors", ()))
+        if problems:
+            note = "; ".join(problems)
+            if status == "complete":
+                status, kind, reason = "error", "shutdown", f"shutdown failed: {note}"
+            else:
+                reason = f"{reason} (then during shutdown: {note})"
         result = RunResult(status, reason, self._samples, self._t, kind, self._misses,
                            _stats(self.compute), _stats(self.cycle), startup, self._traceback)
         if log is not None:

@@ -1,4 +1,4 @@
-"""The enumerations of Quanser's HIL API that the heli_lib backend uses (same values)."""
+"""The enumerations of Quanser's HIL API that the heli_lib backend uses (same names and values)."""
 
 
 class Clock:
@@ -29,3 +29,15 @@ class DigitalState:
     HIGH = 1
     TRISTATE = 2
     NO_CHANGE = 3
+
+
+class IntegerProperty:
+    """Integer properties of a board (the channel counts the fake reports)."""
+    __slots__ = ()
+    NUMBER_OF_ANALOG_INPUTS = 16
+    NUMBER_OF_ENCODER_INPUTS = 17
+    NUMBER_OF_DIGITAL_INPUTS = 18
+    NUMBER_OF_OTHER_INPUTS = 19
+    NUMBER_OF_ANALOG_OUTPUTS = 20
+    NUMBER_OF_PWM_OUTPUTS = 21
+    NUMBER_OF_DIGITAL_OUTPUTS = 22
