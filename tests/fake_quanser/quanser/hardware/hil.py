@@ -44,6 +44,7 @@ from . import world as W
 from .enumerations import Clock, DigitalState, EncoderQuadratureMode, IntegerProperty
 from .exceptions import HILError
 
+_INFINITE = 0x7fffffff   # what the C library treats as "until stopped"
 _TYPECODES = {np.uint32: "IL", np.int32: "il", np.float64: "d", np.int8: "bB"}
 
 
@@ -416,7 +417,7 @@ class HIL:
         if len(task.buffer) > task.samples_in_buffer:
             task.overflowed = True
             task.buffer.popleft()
-        if task.num_samples != self.INFINITE and task.produced >= task.num_samples:
+        if task.num_samples != _INFINITE and task.produced >= task.num_samples:
             task.running = False
 
     def _tick(self) -> None:
