@@ -199,3 +199,97 @@ def test_start_up_refuses_a_body_that_is_not_at_rest(fake, tmp_path):
     # the check failed, so the amplifier was never enabled
     assert all(set(v) == {0} for _, _, v in card.digital_writes) and card.digital_writes
     assert not card.watchdog_running and not card.is_valid()
+
+
+# -- board faults on the Quanser backend (issue: the lab rig for real) -----------------------
+def check_board_safe(fake, result, cols, meta, status="error"):
+    """After a board fault: motors at 0 V, amplifier off, watchdog stopped, log complete."""
+    card = fake.last_card
+    assert result.status == status, result.reason
+    assert card.motor_voltages == (0.0, 0.0) and not card.amplifier_enabled
+    # the enable lines are low (written at shutdown) or tristate (watchdog expiry)
+    assert all(card.digital_level(c) in (0, None) for c in range(4))
+    assert not card.watchdog_running and card.tasks == [] and not card.is_valid()
+    assert meta["status"] == status and meta["result"]["reason"] == result.reason
+    assert meta["rows"] == len(cols["t"]) == result.samples + 1
+    assert cols["V_b"][-1] == 0.0 and cols["V_f"][-1] == 0.0
+    assert cols["t"][-1] == pytest.approx(result.t_end)
+    return card
+
+
+def _stall(seconds):
+    def wrap(ctl):
+        def fault(t, F):
+            card = __import__("quanser.hardware", fromlist=["FAKE"]).FAKE.last_card
+            if not getattr(card, "_stalled", False):
+                card._stalled = True
+                card.stall(seconds)
+            return F
+        return Faulty(ctl, T_FAULT, fault)
+    return wrap
+
+
+@pytest.mark.parametrize("buffer, stall, expired", [(20, 0.03, False), (None, 0.15, True)])
+def test_a_stall_longer_than_the_buffer(fake, tmp_path, buffer, stall, expired):
+    kw = {} if buffer is None else {"samples_in_buffer": buffer}
+    result, cols, meta, rig = fly(tmp_path, _stall(stall), **kw)
+    card = check_board_safe(fake, result, cols, meta)
+    ms = 1000 * (buffer or 100) * DT
+    assert f"the loop stalled for more than {ms:.0f} ms" in result.reason
+    assert "Quanser error 111" in result.reason
+    assert result.t_end == pytest.approx(T_FAULT)    # the sample before the failed read
+    # a stall shorter than the watchdog timeout: the loop's own 0 V reached the board;
+    # a longer one: the watchdog had already set the outputs to 0 V and tristate
+    assert card.watchdog_expired == expired
+    if not expired:
+        assert card.analog_writes[-1][2] == (0.0, 0.0)
+        assert card.analog_writes[-1][0] == pytest.approx(card.t)
+        assert card.digital_writes[-1][2] == (0, 0, 0, 0)
+
+
+def test_a_read_returning_zero_samples(fake, tmp_path):
+    # the board's task stops by itself at board time 6.0 s (loop time 5.5 s)
+    fake.task_stops_at = 6.0
+    result, cols, meta, rig = fly(tmp_path)
+    card = check_board_safe(fake, result, cols, meta)
+    assert "task_read_encoder read 0 samples" in result.reason
+    assert result.t_end == pytest.approx(T_FAULT - DT)     # the last sample that was read
+    assert card.analog_writes[-1][2] == (0.0, 0.0) and card.digital_writes[-1][2] == (0,) * 4
+
+
+def test_a_board_left_expired_by_a_stalled_run_flies_the_next_run(fake, tmp_path):
+    # run 1 stalls past the watchdog: the board is left expired
+    result, cols, meta, rig = fly(tmp_path, _stall(0.07))
+    check_board_safe(fake, result, cols, meta)
+    assert "watchdog expired" in result.reason and fake.board_state("q8_usb").expired
+    # run 2: cleared at start-up, flies to the end
+    result, cols, meta, rig = fly(tmp_path / "..")
+    assert result.status == "complete", result.reason
+    assert rig.board_was_expired and not fake.board_state("q8_usb").expired
+
+
+def test_an_error_during_cleanup_fails_the_run(fake, tmp_path):
+    fake.failures["task_stop"] = 105
+    result, cols, meta, rig = fly(tmp_path)
+    card = fake.last_card
+    assert result.status == "error" and result.fault_kind == "shutdown"
+    assert result.reason.startswith("shutdown failed: task_stop: ")
+    assert "(Quanser error 105)" in result.reason
+    # the other steps were still taken
+    assert [e for _, e in card.events][-4:] == ["task_stop failed", "task_delete",
+                                                  "watchdog_stop", "close"]
+    assert card.motor_voltages == (0.0, 0.0) and card.digital_writes[-1][2] == (0,) * 4
+    assert meta["status"] == "error" and meta["result"]["reason"] == result.reason
+    assert meta["rig"]["shutdown_errors"] == [result.reason[len("shutdown failed: "):]]
+    assert meta["rows"] == len(cols["t"]) == result.samples + 1
+
+
+def test_an_error_during_cleanup_never_hides_the_fault(fake, tmp_path):
+    fake.failures["watchdog_stop"] = 596
+    result, cols, meta, rig = fly(tmp_path, lambda c: Faulty(c, T_FAULT, _nan))
+    assert result.status == "fault" and result.fault_kind == "nonfinite"
+    assert result.reason.startswith("non-finite motor command")
+    assert "(then during shutdown: watchdog_stop: " in result.reason
+    card = fake.last_card
+    assert card.motor_voltages == (0.0, 0.0) and not card.is_valid()
+    assert meta["result"]["reason"] == result.reason
