@@ -1,15 +1,21 @@
-"""``heli run``, ``heli plot``, ``heli replay``: experiments on the (simulated or lab) rig.
+"""``heli run``, ``heli plot``, ``heli replay``, ``heli rig check``: experiments on the rig.
 
     heli run --rig sim|quanser --scenario travel|elevation [--config rig.toml]
              [--duration S] [--out run.csv] [--speedup X] [--overrun log|stop] [--yes]
     heli plot run.csv [--out run.png]
     heli replay run.csv [--out run-replay.png]
+    heli rig check --config rig.toml [--seconds S] [--expect AXIS:MOTION ...]
 
 ``heli run`` takes off from rest, flies the preset and lands, with a live status line (time,
 phase, tracking errors, voltages, deadline misses) on stderr. Before the motors of the real
 rig spin it asks for confirmation, unless ``--yes`` is given. Exit status: 0 when the run
 completed, 1 when it ended by a fault or an error (the reason is printed and in the log),
 2 for bad arguments or configuration, 130 when interrupted.
+
+``heli rig check`` is the pre-flight check of the lab rig with the amplifier disabled
+(:mod:`heli_lib.rig.preflight`): it prints PASS, FAIL or SKIP per item, shows the live
+angles for the sign check by hand, and exits 0 when the rig may fly, 1 when an item
+failed, 2 for bad arguments or configuration.
 """
 from __future__ import annotations
 
@@ -45,6 +51,26 @@ def register(sub) -> None:
     p.add_argument("log", metavar="run.csv")
     p.add_argument("--out", default=None, metavar="run.png", help="default: beside the log")
     p.set_defaults(func=_plot)
+
+    p = sub.add_parser("rig", help="lab-rig tools: the pre-flight check",
+                       description="Tools for the helicopter on its Quanser HIL board.")
+    rig_sub = p.add_subparsers(dest="rig_command", metavar="COMMAND")
+    p.set_defaults(func=lambda args, p=p: (p.print_help(), 2)[1])
+    c = rig_sub.add_parser(
+        "check", help="pre-flight check with the amplifier disabled",
+        description="Open the board, confirm its channel counts, show the live angles for "
+                    "the sign check by hand, prove the watchdog (armed, left to expire, "
+                    "reported expired, cleared). The amplifier stays disabled. Exit status "
+                    "0 when the rig may fly, 1 when an item failed.")
+    c.add_argument("--config", required=True, metavar="rig.toml", help="rig file")
+    c.add_argument("--seconds", type=float, default=10.0, metavar="S",
+                   help="show the live angles for S seconds while you move each axis by "
+                        "hand (default 10; 0 skips)")
+    c.add_argument("--expect", action="append", default=[], metavar="AXIS:MOTION",
+                   help="check a hand motion made during the live angles, e.g. "
+                        "'pitch:front up' (repeatable; motions: "
+                        + ", ".join(f"{a}:{m}" for a, m in _motions()) + ")")
+    c.set_defaults(func=_rig_check)
 
     p = sub.add_parser("replay", help="run the simulator on a log's voltages and overlay it")
     p.add_argument("log", metavar="run.csv")
@@ -161,6 +187,80 @@ def _run(args) -> int:
     if result.status == "interrupted":
         return 130
     return 0 if result.status == "complete" else 1
+
+
+def _motions():
+    from ..rig.calibrate import EXPECTED
+
+    return list(EXPECTED)
+
+
+class _LiveAngles:
+    """The live angles of ``heli rig check``, about ten times a second."""
+
+    def __init__(self, stream=None):
+        self.stream = stream or sys.stderr
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.next_t = 0.0
+        self.shown = False
+
+    def __call__(self, t: float, q) -> None:
+        if t + 1e-9 < self.next_t:
+            return
+        self.next_t = t + (0.1 if self.tty else 1.0)
+        line = (f"t {t:6.1f} s  travel {math.degrees(q[0]):+8.2f}°  elevation "
+                f"{math.degrees(q[1]):+7.2f}°  pitch {math.degrees(q[2]):+7.2f}°")
+        self.stream.write(("\r" + line) if self.tty else line + "\n")
+        self.stream.flush()
+        self.shown = True
+
+    def end(self) -> None:
+        if self.tty and self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _rig_check(args) -> int:
+    from ..rig import RigConfig, RigConfigError
+    from ..rig.preflight import all_passed, preflight
+
+    if not (args.seconds >= 0 and math.isfinite(args.seconds)):
+        _err(f"rig check: --seconds {args.seconds}: must be a number of seconds >= 0")
+        return 2
+    known = set(_motions())
+    expect = []
+    for text in args.expect:
+        axis, _, motion = text.partition(":")
+        if (axis.strip(), motion.strip()) not in known:
+            _err(f"rig check: --expect {text!r}: expected AXIS:MOTION, one of "
+                 + ", ".join(f"{a}:{m}" for a, m in sorted(known)))
+            return 2
+        expect.append((axis.strip(), motion.strip()))
+    if expect and args.seconds == 0:
+        _err("rig check: --expect needs the live angles (--seconds > 0)")
+        return 2
+    try:
+        cfg = RigConfig.from_toml(args.config)
+    except RigConfigError as exc:
+        _err(f"rig check: {exc}")
+        return 2
+    print(f"pre-flight check of {cfg.board.type} {cfg.board.identifier!r} ({cfg.source}); "
+          "the amplifier stays disabled")
+    if args.seconds > 0:
+        print(f"for {args.seconds:g} s the live angles follow on stderr: move each axis by "
+              "hand and watch its sign")
+    live = _LiveAngles()
+
+    def report(item):
+        live.end()
+        live.shown = False
+        print(item.line(), flush=True)
+
+    items = preflight(cfg, seconds=args.seconds, expect=expect, report=report, show=live)
+    ok = all_passed(items)
+    failed = sum(it.passed is False for it in items)
+    print("the rig may fly" if ok else f"the rig may NOT fly: {failed} item(s) failed")
+    return 0 if ok else 1
 
 
 def _plot(args) -> int:

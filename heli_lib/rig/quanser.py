@@ -363,7 +363,7 @@ class QuanserRig(Rig):
                         f"timeout {timeout * 1e3:.0f} ms" if armed else "already expired"))
             if not armed:
                 return out
-            limit = int(np.ceil(wait_factor * timeout / self.sample_time))
+            limit = int(np.ceil(wait_factor * timeout / self.sample_time - 1e-9))
             waited, expired = 0, False
             while waited < limit and not expired:
                 if card.task_read_encoder(self.task, 1, self._counts) != 1:
