@@ -24,13 +24,14 @@ import io
 import json
 import math
 import os
+import warnings
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["BASE_COLUMNS", "RunLog", "RunLogError", "read_run", "sidecar_path", "params_meta",
-           "to_jsonable"]
+__all__ = ["BASE_COLUMNS", "RunLog", "RunLogError", "RunLogWarning", "read_run", "sidecar_path",
+           "params_meta", "params_from_meta", "to_jsonable"]
 
 BASE_COLUMNS: tuple[str, ...] = ("t", "q1", "q2", "q3", "dq1", "dq2", "dq3", "q1_ref", "q2_ref",
                                  "F_b", "F_f", "V_b", "V_f")
@@ -38,6 +39,10 @@ BASE_COLUMNS: tuple[str, ...] = ("t", "q1", "q2", "q3", "dq1", "dq2", "dq3", "q1
 
 class RunLogError(ValueError):
     """A run log cannot be written or read; the message names the file and the problem."""
+
+
+class RunLogWarning(UserWarning):
+    """A run log was read with a part left out (a row still being written)."""
 
 
 def sidecar_path(csv_path: str | Path) -> Path:
@@ -96,6 +101,42 @@ def params_meta(p: Any) -> dict[str, Any]:
     }
 
 
+def params_from_meta(entry: Mapping[str, Any]) -> Any:
+    """The :class:`heli_lib.Parameters` a sidecar's ``parameters`` entry records, exactly.
+
+    The inverse of :func:`params_meta`: the values are rebuilt from the sidecar itself,
+    not from the file named in ``source`` (which may have changed or moved since).
+
+    >>> import heli_lib
+    >>> p = heli_lib.Parameters.default().replace(a_x3=0.7)
+    >>> q = params_from_meta(json.loads(json.dumps(params_meta(p))))
+    >>> bool((q.vector() == p.vector()).all()), q.actuator == p.actuator
+    (True, True)
+    """
+    from .params import Actuator, Friction, Parameters, RigidBody
+    from .params.names import GEOMETRY, INERTIA_KEYS
+
+    try:
+        v = {k: float(x) for k, x in entry["values"].items()}
+        bodies = []
+        for i in (1, 2, 3):
+            I = np.empty((3, 3))
+            for key, (r, c) in zip(INERTIA_KEYS, ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+                I[r, c] = I[c, r] = v[f"I{i}{key}"]
+            bodies.append(RigidBody(v[f"m{i}"], np.array([v[f"x{i}"], v[f"y{i}"], v[f"z{i}"]]), I))
+        fr, act = entry["friction"], entry["actuator"]
+        return Parameters(**{k: v[k] for k in GEOMETRY}, bodies=tuple(bodies),
+                          friction=Friction(np.asarray(fr["viscous"], float),
+                                            np.asarray(fr["coulomb"], float),
+                                            float(fr["static_ratio"])),
+                          actuator=Actuator(**{k: float(act[k]) for k in
+                                               ("K_f", "v_max", "amp_gain", "dac_limit")}),
+                          source=str(entry.get("source", "")))
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise RunLogError(f"the sidecar's parameters entry is incomplete or malformed "
+                          f"({type(exc).__name__}: {exc})") from None
+
+
 def _write_json_atomic(path: Path, data: Mapping[str, Any]) -> None:
     # Write to a temporary file and rename: a reader never sees a half-written sidecar.
     tmp = path.with_name(path.name + ".tmp")
@@ -109,7 +150,7 @@ class RunLog:
     Parameters
     ----------
     path : str or Path
-        The CSV file (created, parent folders too; an existing file is replaced).
+        The CSV file (created, parent folders too).
     extra_columns : sequence of str
         Columns after :data:`BASE_COLUMNS` (e.g. ``q1_meas`` or the rig's compute time).
     meta : mapping, optional
@@ -118,6 +159,10 @@ class RunLog:
         a crashed run still has it, and rewritten by :meth:`close`.
     flush_every : int
         Rows between flushes to the operating system: the most a crash can lose.
+    overwrite : bool
+        Replace an existing log and sidecar (default). With ``False`` an existing CSV or
+        sidecar raises :class:`heli_lib.outfiles.OutputExistsError` and is left untouched:
+        a rig log records an experiment that cannot be repeated.
 
     Notes
     -----
@@ -127,7 +172,8 @@ class RunLog:
     """
 
     def __init__(self, path: str | Path, extra_columns: Sequence[str] = (),
-                 meta: Mapping[str, Any] | None = None, flush_every: int = 50):
+                 meta: Mapping[str, Any] | None = None, flush_every: int = 50,
+                 overwrite: bool = True):
         from . import __version__
 
         self.path = Path(path)
@@ -148,11 +194,30 @@ class RunLog:
         self.rows = 0
         self._n = len(self.columns)
         self._fmt = ",".join(["%.10g"] * self._n) + "\n"
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file: io.TextIOBase | None = open(self.path, "w", newline="\n")
+        self.sidecar = sidecar_path(self.path)
+        self._file: io.TextIOBase | None = None
+        if not overwrite:
+            from .outfiles import OutputExistsError
+
+            there = [str(p) for p in (self.path, self.sidecar) if p.exists()]
+            if there:
+                raise OutputExistsError(f"{' and '.join(there)} already exist"
+                                        f"{'s' if len(there) == 1 else ''}; refusing to "
+                                        "overwrite a run log")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            # "x" (create, fail if present) closes the race between the check and the open
+            self._file = open(self.path, "w" if overwrite else "x", newline="\n")
+        except FileExistsError:
+            from .outfiles import OutputExistsError
+
+            raise OutputExistsError(f"{self.path} already exists; refusing to overwrite a "
+                                    "run log") from None
+        except OSError as exc:
+            raise RunLogError(f"{self.path}: cannot write the run log: "
+                              f"{exc.strerror or exc}") from None
         self._file.write(",".join(self.columns) + "\n")
         self._file.flush()
-        self.sidecar = sidecar_path(self.path)
         _write_json_atomic(self.sidecar, self.meta)
         self._since_flush = 0
 
@@ -259,14 +324,24 @@ def read_run(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
 
     Notes
     -----
-    A last line without its newline (a writer interrupted mid-row, or still writing) is
-    ignored, so a log can be read while it is being written.
+    A last line without its newline is a row still being written: it is left out while the
+    sidecar says the run is ``running`` (so a log can be read while it is written, or after
+    its writer was killed). A log whose sidecar says the run ended must be whole: a cut-off
+    last row, or fewer rows than the sidecar counts, raises :class:`RunLogError`.
     """
     path = Path(path)
+    if path.is_dir():
+        raise RunLogError(f"{path}: is a folder; expected a run log (.csv)")
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise RunLogError(f"{path}: file not found") from None
+    except UnicodeDecodeError as exc:
+        raise RunLogError(f"{path}: not a text run log (byte {exc.object[exc.start]:#04x} at "
+                          f"offset {exc.start} is not UTF-8); expected a CSV written by heli"
+                          ) from None
+    except OSError as exc:
+        raise RunLogError(f"{path}: cannot read: {exc.strerror or exc}") from None
     if not text.strip():
         raise RunLogError(f"{path}: empty file, expected a header row")
     header, _, body = text.partition("\n")
@@ -274,9 +349,23 @@ def read_run(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     missing = [c for c in BASE_COLUMNS if c not in names]
     if missing:
         raise RunLogError(f"{path}: header lacks columns {missing}")
+    meta = _read_sidecar(path)
+    ended = meta.get("status") not in (None, "running")
     if body and not body.endswith("\n"):
+        cut = body[body.rfind("\n") + 1:]
+        if ended:
+            raise RunLogError(f"{path}: line {text.count(chr(10)) + 1} is cut off mid-row "
+                              f"({cut.count(',') + 1} of {len(names)} values) though its "
+                              f"sidecar says the run ended ({meta['status']}): the file is "
+                              "truncated")
+        warnings.warn(RunLogWarning(
+            f"{path}: the run is still being written, or its writer stopped: the cut-off "
+            f"last line {text.count(chr(10)) + 1} is left out"), stacklevel=2)
         body = body[: body.rfind("\n") + 1]
     lines = [ln for ln in body.split("\n") if ln]
+    if ended and isinstance(meta.get("rows"), int) and meta["rows"] != len(lines):
+        raise RunLogError(f"{path}: {len(lines)} rows, but its sidecar counts {meta['rows']}: "
+                          "the file is truncated or was edited")
     if lines:
         widths = sorted({ln.count(",") + 1 for ln in lines})
         if widths != [len(names)]:
@@ -288,14 +377,22 @@ def read_run(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     else:
         data = np.zeros((0, len(names)))
     columns = {n: data[:, j].copy() for j, n in enumerate(names)}
-    side = sidecar_path(path)
-    meta: dict[str, Any] = {}
-    if side.exists():
-        try:
-            meta = json.loads(side.read_text())
-        except json.JSONDecodeError as exc:
-            raise RunLogError(f"{side}: not valid JSON: {exc}") from None
     return columns, meta
+
+
+def _read_sidecar(path: Path) -> dict[str, Any]:
+    side = sidecar_path(path)
+    if not side.exists():
+        return {}
+    try:
+        meta = json.loads(side.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise RunLogError(f"{side}: not valid JSON: {exc}") from None
+    except OSError as exc:
+        raise RunLogError(f"{side}: cannot read: {exc.strerror or exc}") from None
+    if not isinstance(meta, dict):
+        raise RunLogError(f"{side}: expected a JSON object, got {type(meta).__name__}")
+    return meta
 
 
 def stack(columns: Mapping[str, np.ndarray], names: Iterable[str]) -> np.ndarray:
