@@ -225,3 +225,10 @@ def test_whole_preset_through_the_quanser_backend_tracks_like_the_simulator(fake
     assert cols["q2"][-1] == pytest.approx(math.radians(27.5), abs=math.radians(1.0))
     assert card.analog_writes[-1][2] == (0.0, 0.0) and not card.watchdog_running
     assert not card.watchdog_expired and not card.is_valid()
+    # the amplifier was enabled once, right after the start-up check at 0 V, and disabled
+    # at the end
+    on = [w for w in card.digital_writes if w[2] == (1, 1, 1, 1)]
+    assert len(on) == 1 and on[0][1] == (0, 1, 2, 3)
+    assert on[0][0] == pytest.approx((result.startup["samples"] - 1) * DT)
+    assert all(set(w[2]) == {0.0} for w in card.analog_writes if w[0] < on[0][0] - 1e-9)
+    assert card.digital_writes[-1][2] == (0, 0, 0, 0) and card.motor_voltages == (0.0, 0.0)

@@ -47,8 +47,6 @@ class BoardType:
     analog_outputs: int
     digital_outputs: int
     analog_output_ranges: bool = True
-    #: the Q8 series (Q8, Q8-USB) wants the watchdog expiration state of every output
-    q8_series: bool = False
 
 
 #: Quanser's card-type strings of the HIL boards heli_lib knows, with their channels. The
@@ -58,8 +56,8 @@ class BoardType:
 BOARDS = {
     "q2_usb": BoardType(2, 2, 8, analog_output_ranges=False),
     "q4": BoardType(4, 4, 16),
-    "q8": BoardType(8, 8, 32, q8_series=True),
-    "q8_usb": BoardType(8, 8, 8, q8_series=True),
+    "q8": BoardType(8, 8, 32),
+    "q8_usb": BoardType(8, 8, 8),
     "qpid": BoardType(8, 8, 56),
     "qpid_e": BoardType(8, 8, 56),
 }
