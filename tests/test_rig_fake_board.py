@@ -339,6 +339,18 @@ def test_backend_read_of_zero_samples_is_a_fault_not_the_last_counts(fake):
     rig.close()
 
 
+def test_backend_read_of_zero_samples_names_an_expired_watchdog(fake):
+    rig = connect("quanser", RigConfig.example())
+    rig.start()
+    card = fake.last_card
+    card.stall(0.06)                               # expired; then the task stops as well
+    card.task_read_encoder(card.tasks[0], 61, np.zeros(183, dtype=np.int32))  # all buffered
+    card.tasks[0].running = False
+    with pytest.raises(RigError, match="read 0 samples .* after the HIL watchdog expired"):
+        rig.read()
+    rig.close()
+
+
 def test_backend_buffer_overflow_says_how_long_the_loop_stalled(fake):
     rig = connect("quanser", RigConfig.example(), samples_in_buffer=20)
     rig.start()

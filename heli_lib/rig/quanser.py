@@ -256,9 +256,14 @@ class QuanserRig(Rig):
                                f"(task_read_encoder: {self._describe(exc)})") from None
             raise self._hil_error("task_read_encoder", exc) from None
         if n != 1:
+            try:
+                expired = bool(card.watchdog_is_expired())
+            except hw.HILError:
+                expired = False
+            why = (" after the HIL watchdog expired (every analog output 0 V, every digital "
+                   "output tristate)" if expired else " (board disconnected or stopped?)")
             raise RigError(f"task_read_encoder read {n} samples instead of 1: the board's "
-                           "encoder task has stopped (board disconnected or stopped?); the "
-                           "last counts are not reused")
+                           f"encoder task has stopped{why}; the last counts are not reused")
         try:
             alive = card.watchdog_reload()
         except hw.HILError as exc:
