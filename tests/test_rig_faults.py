@@ -293,3 +293,16 @@ def test_an_error_during_cleanup_never_hides_the_fault(fake, tmp_path):
     card = fake.last_card
     assert card.motor_voltages == (0.0, 0.0) and not card.is_valid()
     assert meta["result"]["reason"] == result.reason
+
+
+def test_without_watchdog_clear_a_board_left_expired_aborts_the_start_up(fake, tmp_path):
+    # Why the start-up clears: a board that cannot clear (599, ignored as QUARC does) and
+    # was left expired refuses every output, and the first reload reports the expiry.
+    fake.board_state("q8_usb", "0").expired = True
+    fake.failures["watchdog_clear"] = 599
+    result, cols, meta, rig = fly(tmp_path)
+    card = fake.last_card
+    assert result.status == "error" and "watchdog expired" in result.reason
+    assert result.samples == 0 and meta["rows"] == len(cols["t"]) == 0
+    assert card.analog_writes == [] and card.digital_writes == [] and card.refused_writes
+    assert card.motor_voltages == (0.0, 0.0) and not card.is_valid()
