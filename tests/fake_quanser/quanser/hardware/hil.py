@@ -215,7 +215,8 @@ class HIL:
 
     def get_integer_property(self, properties, num_properties, buffer):
         self._need_card("get_integer_property")
-        props = _buffer(properties, np.int32, num_properties, "properties", E.PROPERTY_NOT_RECOGNIZED)
+        props = _buffer(properties, np.int32, num_properties, "properties",
+                        E.PROPERTY_NOT_RECOGNIZED)
         out = _buffer(buffer, np.int32, num_properties, "buffer", E.PROPERTY_NOT_RECOGNIZED)
         known = {IntegerProperty.NUMBER_OF_ENCODER_INPUTS: self.spec.encoders,
                  IntegerProperty.NUMBER_OF_ANALOG_OUTPUTS: self.spec.analog_outputs,
