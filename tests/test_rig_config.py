@@ -73,6 +73,8 @@ def test_counts_and_angles_round_trip():
      "does not exist"),
     (lambda d: d["board"].update(watchdog_timeout=0.0005), "board.watchdog_timeout", "shorter"),
     (lambda d: d["motors"].update(gain=3), "motors.gain", "unknown key"),
+    (lambda d: d["board"].update(watchdog_digital_channels=[0, 1]),
+     "board.watchdog_digital_channels", "no longer used"),
     (lambda d: d["board"].update(enable_lines=[0, 0]), "board.enable_lines", "repeated"),
     (lambda d: d["board"].update(enable_lines="all"), "board.enable_lines", "expected a list"),
     (lambda d: d["board"].update(enable_lines=[3, 8]), "board.enable_lines",

@@ -262,6 +262,10 @@ class _Reader:
         unknown = sorted(set(data) - set(_SECTIONS))
         if unknown:
             self.fail(unknown[0], f"unknown section; allowed: {', '.join(sorted(_SECTIONS))}")
+        if isinstance(data.get("board"), Mapping) and "watchdog_digital_channels" in data["board"]:
+            self.fail("board.watchdog_digital_channels", "no longer used: every digital output "
+                      "goes tristate on watchdog expiry (the Q8 series accepts all or none); "
+                      "list the amplifier's enable lines in board.enable_lines instead")
         board = self.read_board(self.table(data, "board", _SECTIONS["board"]))
         n_enc, n_ao = board.encoder_inputs, board.analog_outputs
         enc_table = self.table(data, "encoders", _SECTIONS["encoders"])

@@ -27,6 +27,8 @@ class ErrorCode:
     """A digital output channel number is not valid on this board."""
     CONFLICTING_DIGITAL_DIRECTIONS = 143
     """A digital channel was given as both an input and an output."""
+    CLOCK_NOT_SUPPORTED = 144
+    """The clock is not supported by the driver of this board."""
     CLOCK_FREQUENCY_NOT_POSITIVE = 149
     """The clock frequency is zero or negative."""
     TOO_MANY_SAMPLES_FOR_BUFFER = 159

@@ -289,7 +289,7 @@ class HIL:
                                 if num_samples < 0 else "integer out of range for t_uint32")
         if clock not in (Clock.HARDWARE_CLOCK_0, Clock.HARDWARE_CLOCK_1, Clock.HARDWARE_CLOCK_2,
                          Clock.HARDWARE_CLOCK_3, Clock.SYSTEM_CLOCK_1, Clock.SYSTEM_CLOCK_2):
-            raise ValueError(f"unknown clock {clock}")
+            _fail(E.CLOCK_NOT_SUPPORTED)
         if not frequency > 0:
             _fail(E.CLOCK_FREQUENCY_NOT_POSITIVE)
         task.frequency = float(frequency)
