@@ -5,7 +5,8 @@ a sample clock (:class:`~heli_lib.rig.base.Rig`). ``"sim"``, the default, is the
 simulator with quantizing, noisy encoders, in real time or faster; ``"quanser"`` is the
 helicopter on a Quanser HIL board, configured by a rig file. :class:`~heli_lib.rig.loop.Loop`
 flies a controller along a :class:`~heli_lib.rig.plan.FlightPlan` under the checks of
-:mod:`heli_lib.rig.safety` and logs every sample.
+:mod:`heli_lib.rig.safety` and logs every sample. :func:`heli_lib.rig.preflight.preflight`
+(``heli rig check``) checks a lab rig before its first flight, with the amplifier disabled.
 
 Nothing here imports SymPy; the Quanser SDK is imported only when a Quanser rig is made.
 
