@@ -143,3 +143,11 @@ def test_board_faults_exit_nonzero_from_heli_run(tmp_path, capsys, setup, words)
     printed = capsys.readouterr().out
     assert rc == 1 and words in printed and out.exists()
     assert fake.last_card.motor_voltages == (0.0, 0.0) and not fake.last_card.is_valid()
+
+
+def test_a_board_that_does_not_report_its_channels_is_skipped_not_failed(fake, tmp_path,
+                                                                          capsys):
+    fake.failures["get_integer_property"] = 675     # HIL_GET_INTEGER_PROPERTY_NOT_SUPPORTED
+    rc, items, out = check(capsys, rig_file(tmp_path))
+    assert rc == 0 and items["channel counts"] == "SKIP"
+    assert "the board does not report them" in out.out and "(Quanser error 675)" in out.out

@@ -37,12 +37,18 @@ class ErrorCode:
     """Not enough buffer space for the encoder channels of the read."""
     MISSING_ANALOG_OUTPUT_BUFFER = 164
     """Not enough values for the analog output channels of the write."""
+    HIL_GET_INTEGER_PROPERTY_NOT_SUPPORTED = 675
+    """hil_get_integer_property is not supported by this particular card."""
     PROPERTY_NOT_RECOGNIZED = 681
     """A property was not recognized by the board-specific driver."""
     UNRECOGNIZED_BOARD_TYPE = 179
     """The board type is not recognized."""
     HIL_SET_ANALOG_OUTPUT_RANGES_NOT_SUPPORTED = 461
     """hil_set_analog_output_ranges is not supported by this particular card."""
+    HIL_WATCHDOG_STOP = 596
+    """hil_watchdog_stop is not supported by this particular card."""
+    HIL_WATCHDOG_IS_EXPIRED = 598
+    """hil_watchdog_is_expired is not supported by this particular card."""
     HIL_WATCHDOG_CLEAR = 599
     """hil_watchdog_clear is not supported by this particular card."""
     HIL_INVALID_DIGITAL_STATE = 600
