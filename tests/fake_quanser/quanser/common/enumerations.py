@@ -17,10 +17,10 @@ class ErrorCode:
     BUFFER_OVERFLOW = 111
     """For a read, the task buffer has overflowed: the caller did not keep up with the
     sampling rate."""
-    INVALID_DIGITAL_INPUT_CHANNEL = 127
-    """A digital input channel number is not valid on this board."""
     INVALID_ENCODER_INPUT_CHANNEL = 124
     """An encoder input channel number is not valid on this board."""
+    INVALID_DIGITAL_INPUT_CHANNEL = 127
+    """A digital input channel number is not valid on this board."""
     INVALID_ANALOG_OUTPUT_CHANNEL = 133
     """An analog output channel number is not valid on this board."""
     INVALID_DIGITAL_OUTPUT_CHANNEL = 139
@@ -37,10 +37,6 @@ class ErrorCode:
     """Not enough buffer space for the encoder channels of the read."""
     MISSING_ANALOG_OUTPUT_BUFFER = 164
     """Not enough values for the analog output channels of the write."""
-    HIL_GET_INTEGER_PROPERTY_NOT_SUPPORTED = 675
-    """hil_get_integer_property is not supported by this particular card."""
-    PROPERTY_NOT_RECOGNIZED = 681
-    """A property was not recognized by the board-specific driver."""
     UNRECOGNIZED_BOARD_TYPE = 179
     """The board type is not recognized."""
     HIL_SET_ANALOG_OUTPUT_RANGES_NOT_SUPPORTED = 461
@@ -64,4 +60,7 @@ class ErrorCode:
     Q8_SERIES_EXPIRATIONS_NOT_CONFIGURED = 614
     """The Q8 series needs every analog and digital output configured for expiry, not
     just some of the channels."""
-
+    HIL_GET_INTEGER_PROPERTY_NOT_SUPPORTED = 675
+    """hil_get_integer_property is not supported by this particular card."""
+    PROPERTY_NOT_RECOGNIZED = 681
+    """A property was not recognized by the board-specific driver."""
