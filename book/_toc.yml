@@ -54,6 +54,20 @@ parts:
       - file: chapters/12_lqr_observer
         sections:
           - file: chapters/exercises/ex12_lqr_observer
+  - caption: API reference
+    chapters:
+      - file: book/api/index
+        sections:
+          - file: book/api/heli_lib
+          - file: book/api/params
+          - file: book/api/symbolic
+          - file: book/api/generated
+          - file: book/api/flatness
+          - file: book/api/control
+          - file: book/api/sim
+          - file: book/api/rig
+          - file: book/api/exercises
+          - file: book/api/cli
   - caption: Back matter
     chapters:
       - file: book/paper_map
