@@ -4,7 +4,10 @@ Runtime modules (no SymPy): :mod:`.gevrey` (Gevrey transitions), :mod:`.referenc
 (references and the presets of Figs. 3 and 4), :mod:`.coefficients` (the simplified model
 (27) numerically), :mod:`.flat` (flat parametrization), :mod:`.feasibility`,
 :mod:`.controller` (:class:`FlatnessController`), :mod:`.batch` (N runs at once),
-:mod:`.estimator` (velocity estimation), :mod:`.errors`.
+:mod:`.estimator` (velocity estimation), :mod:`.observer` (the model-based state
+estimate, :class:`ModelObserver`), :mod:`.lqr` (the LQR with integral action of the lab
+courses, :class:`LQRController`), :mod:`.select` (controllers and estimators by name),
+:mod:`.errors`.
 
 Everything here runs without SymPy. The laws are derived at build time in
 :mod:`heli_lib.symbolic` (:mod:`~heli_lib.symbolic.simplified` for (27),
@@ -25,9 +28,12 @@ from .feasibility import check_reference
 from .flat import FlatParametrization
 from .coefficients import Coefficients, SimplifiedModel
 from .gevrey import Transition
+from .lqr import LQRController, LQRWeights
+from .observer import ModelObserver, ObserverTuning
 from .reference import Reference, Signal, elevation_preset, travel_preset
 
 __all__ = ["FlatnessController", "Gains", "ControlError", "InfeasibleReferenceError",
            "ModelStructureError", "NoPitchSolutionError", "SingularityError", "VelocityEstimator",
            "check_reference", "FlatParametrization", "Coefficients", "SimplifiedModel",
-           "Transition", "Reference", "Signal", "elevation_preset", "travel_preset"]
+           "Transition", "Reference", "Signal", "elevation_preset", "travel_preset",
+           "LQRController", "LQRWeights", "ModelObserver", "ObserverTuning"]

@@ -144,6 +144,10 @@ class ModelObserver:
         Noise intensities of the design.
     counts_per_rev : 3 ints
         Encoder resolutions (quantization noise of the design).
+    approximate : bool
+        Passed to :meth:`Coefficients.from_parameters`: a rig whose motors or body 3 are
+        not symmetric is modelled by (27) with mean offsets; the disturbance states take
+        up the rest.
 
     Attributes
     ----------

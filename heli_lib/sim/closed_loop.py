@@ -1,9 +1,11 @@
-"""Sampled closed loop: encoders, velocity estimate, controller, zero-order hold, plant.
+"""Sampled closed loop: encoders, state estimate, controller, zero-order hold, plant.
 
 Every sample time ``Ts`` (1 ms, as on the paper's rig) the loop
 
 1. reads the encoders at the plant's true angles (quantized, optionally noisy),
-2. estimates the velocities from those angles (the rig measures angles only),
+2. estimates the velocities from those angles (the rig measures angles only); a
+   model-based estimator also gets the voltages applied since the previous sample and
+   gives the controller its own angles,
 3. asks the controller for thrusts ``(F_b, F_f)`` and turns them into motor voltages,
 4. holds the voltages constant while the plant is integrated to the next sample.
 

@@ -60,7 +60,7 @@ def hold_ripple(res, window: int = 51, after: float = 0.0) -> dict:
 
 
 def peak_voltage(res) -> float:
-    """Largest |V| of either motor over the run, V."""
+    """Largest ``abs(V)`` of either motor over the run, V."""
     return float(np.abs(res.V).max())
 
 
