@@ -43,23 +43,20 @@ BASELINE_WINDOW = 15.0
 
 class BaselinePlant:
     """Classical RK4 on the public model API, numpy per stage; the plant interface that
-    :func:`heli_lib.sim.closed_loop.simulate` drives (q, v, K_f, saturate, advance)."""
+    :func:`heli_lib.sim.closed_loop.simulate` drives (q, v, actuator, advance)."""
 
     name = "baseline"
 
     def __init__(self, params):
         self.model = heli_lib.HelicopterModel(params)
         self.fr = StickSlip.from_params(params)
-        self.K_f, self.v_max = params.actuator.K_f, params.actuator.v_max
+        self.actuator = params.actuator
         self.reset()
 
     def reset(self, q=(0.0, 0.0, 0.0), v=(0.0, 0.0, 0.0)):
         self.q, self.v = list(q), list(v)
         self.stuck = [x == 0.0 for x in v]
         self.dirs = [1.0] * 3
-
-    def saturate(self, V):
-        return tuple(float(np.clip(x, -self.v_max, self.v_max)) for x in V)
 
     def _forces(self, q, v, F):
         m = self.model
@@ -73,7 +70,7 @@ class BaselinePlant:
         return np.array(a)
 
     def advance(self, V, h, n_sub=1):
-        F = self.K_f * np.clip(np.asarray(V, float), -self.v_max, self.v_max)
+        F = np.array(self.actuator.thrusts(V[0], V[1]))
         q, v = np.array(self.q), np.array(self.v)
         D, rhs = self._forces(q, v, F)
         self.stuck, self.dirs, vv = settle_modes(self.fr, tuple(D.ravel()), tuple(rhs),

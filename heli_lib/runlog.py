@@ -29,11 +29,17 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["BASE_COLUMNS", "RunLog", "RunLogError", "read_run", "sidecar_path", "params_meta",
+__all__ = ["BASE_COLUMNS", "COMMAND_COLUMNS", "RunLog", "RunLogError", "read_run", "sidecar_path", "params_meta",
            "to_jsonable"]
 
 BASE_COLUMNS: tuple[str, ...] = ("t", "q1", "q2", "q3", "dq1", "dq2", "dq3", "q1_ref", "q2_ref",
                                  "F_b", "F_f", "V_b", "V_f")
+#: What the controller commanded, beside what was applied: in every log of a sampled loop
+#: (simulator and rig) ``V_b``, ``V_f`` are the voltages *applied* to the motors and
+#: ``F_b``, ``F_f`` their thrusts; ``V_*_cmd``, ``F_*_cmd`` are the controller's command
+#: (within the actuator's voltage limit) and ``limited`` the bits of what limited the
+#: sample (1 the voltage limit, 2 the slew limit, 4 a ramp-down; :mod:`heli_lib.actuator`).
+COMMAND_COLUMNS: tuple[str, ...] = ("F_b_cmd", "F_f_cmd", "V_b_cmd", "V_f_cmd", "limited")
 
 
 class RunLogError(ValueError):
@@ -81,7 +87,7 @@ def params_meta(p: Any) -> dict[str, Any]:
 
     >>> import heli_lib
     >>> m = params_meta(heli_lib.Parameters.default())
-    >>> m["values"]["a_x3"], m["actuator"]["v_max"], m["friction"]["static_ratio"]
+    >>> m["values"]["a_x3"], m["actuator"]["voltage_limit"], m["friction"]["static_ratio"]
     (0.66, 24.0, 1.5)
     """
     fr, act = p.friction, p.actuator
@@ -91,8 +97,7 @@ def params_meta(p: Any) -> dict[str, Any]:
         "friction": {"viscous": np.asarray(fr.viscous, float).tolist(),
                      "coulomb": np.asarray(fr.coulomb, float).tolist(),
                      "static_ratio": float(fr.static_ratio)},
-        "actuator": {"K_f": float(act.K_f), "v_max": float(act.v_max),
-                     "amp_gain": float(act.amp_gain), "dac_limit": float(act.dac_limit)},
+        "actuator": {k: float(v) for k, v in act.to_dict().items()},
     }
 
 

@@ -4,6 +4,8 @@ import math
 import numpy as np
 import pytest
 
+from heli_lib.actuator import VOLTAGE
+
 from heli_lib import Parameters
 from heli_lib.control.controller import FlatnessController, Gains
 from heli_lib.control.errors import SingularityError
@@ -51,17 +53,34 @@ def test_saturation_and_anti_windup():
     ctl = FlatnessController(P, ref)
     # a large elevation error below the reference: the law wants a big thrust
     q, dq = [0.0, 1.0, 0.0], [0.0, 2.0, 0.0]
-    F_b, F_f = ctl.step(0.0, q, dq)
-    assert ctl.saturated
-    vm, K_f = P.actuator.v_max, P.actuator.K_f
-    assert max(abs(v) for v in ctl.last_voltages) == pytest.approx(vm)
-    assert max(abs(F_b), abs(F_f)) == pytest.approx(K_f * vm)
+    cmd = ctl.sample(0.0, q, dq)
+    assert ctl.saturated and cmd.limited == VOLTAGE
+    vm, K_f = P.actuator.voltage_limit, P.actuator.K_f
+    assert max(abs(cmd.V_b), abs(cmd.V_f)) == pytest.approx(vm)
+    assert max(abs(cmd.F_b), abs(cmd.F_f)) == pytest.approx(K_f * vm)
+    assert (cmd.F_b, cmd.F_f) == (K_f * cmd.V_b, K_f * cmd.V_f)
     ctl.step(0.001, q, dq)
     assert ctl.xi == [0.0, 0.0]            # held while saturated
     free = FlatnessController(P, ref, anti_windup=False)
     free.step(0.0, q, dq)
     free.step(0.001, q, dq)
     assert free.xi[1] == pytest.approx(0.001 * 1.0)
+
+
+def test_anti_windup_sees_what_was_applied():
+    # Unsaturated near hover: the integrators run, unless the voltages applied (a slew
+    # limit, a ramp-down) differ from the command, reported through applied().
+    ref = elevation_preset()
+    q, dq = [0.0, 0.01, 0.0], [0.0, 0.0, 0.0]
+    for report, grows in (("same", True), ("ramped", False)):
+        ctl = FlatnessController(P, ref)
+        cmd = ctl.sample(0.0, q, dq)
+        assert cmd.limited == 0
+        ctl.applied(cmd.V_b, cmd.V_f) if report == "same" else ctl.applied(0.5 * cmd.V_b,
+                                                                          0.5 * cmd.V_f)
+        ctl.sample(0.001, q, dq)
+        assert (ctl.xi[1] == pytest.approx(0.001 * 0.01)) is grows, (report, ctl.xi)
+        assert (ctl.xi[1] == 0.0) is not grows
 
 
 def test_singular_configurations_raise_with_time_not_nan():

@@ -40,7 +40,7 @@ def test_pitch_rates_by_finite_differences():
 def test_presets_are_feasible_with_margins():
     for ref in (travel_preset(), elevation_preset()):
         rep = check_reference(P, ref, dt=0.05)
-        assert rep.max_abs_voltage < 0.5 * P.actuator.v_max
+        assert rep.max_abs_voltage < 0.5 * P.actuator.voltage_limit
         assert rep.max_abs_pitch_deg < 10
         assert np.isfinite(rep.voltages).all()
 

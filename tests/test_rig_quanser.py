@@ -123,18 +123,9 @@ def _simulator_errors(preset):
     from heli_lib.sim.closed_loop import simulate
     from heli_lib.sim.plant import FullPlant
 
-    class Rates:  # simulate() wants update(q) -> dq
-        def __init__(self):
-            self.est = VelocityEstimator(DT)
-
-        def reset(self, q0):
-            self.est.reset(q0)
-
-        def update(self, q):
-            return self.est.update(q)[1]
-
     p = Parameters.default()
-    res = simulate(FullPlant(p), FlatnessController(p, preset), preset, estimator=Rates())
+    res = simulate(FullPlant(p), FlatnessController(p, preset), preset,
+                   estimator=VelocityEstimator(DT))
     return np.array(res.max_errors_deg())
 
 

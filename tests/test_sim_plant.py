@@ -102,10 +102,10 @@ def test_simplified_plant_is_model_27():
 
 def test_voltage_saturation_and_motor_constant():
     plant = FullPlant(P)
-    vm, kf = P.actuator.v_max, P.actuator.K_f
+    vm, kf = P.actuator.voltage_limit, P.actuator.K_f
     assert plant.thrusts((30.0, -30.0)) == (kf * vm, -kf * vm)
     assert plant.thrusts((3.0, -2.0)) == (kf * 3.0, -kf * 2.0)
-    assert plant.saturate((float("nan"), 50.0)) == (0.0, vm)
+    assert plant.actuator.clip(float("nan"), 50.0) == (0.0, vm)
     # saturated and unsaturated voltages must give identical motion
     a, b = FullPlant(P), FullPlant(P)
     a.advance((24.0, 24.0), 0.05)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..actuator import Command
 from ..generated import controller_numpy as _gn
 from ..params import Parameters
 from .controller import FlatnessController, Gains
@@ -56,11 +57,16 @@ class BatchFlatnessController:
         self._e_prev = np.zeros((2, self.n))
         self._hold = np.zeros(self.n, dtype=bool)
         self.saturated = np.zeros(self.n, dtype=bool)
-        self.last_voltages = np.zeros((2, self.n))
         self.failed = np.zeros(self.n, dtype=bool)
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray, yd=None) -> np.ndarray:
-        """Thrusts (2, n) for states q, dq of shape (3, n) at sample time ``t``."""
+        """Thrusts (2, n) of :meth:`sample`."""
+        c = self.sample(t, q, dq, yd)
+        return np.stack([c.F_b, c.F_f])
+
+    def sample(self, t: float, q: np.ndarray, dq: np.ndarray, yd=None) -> Command:
+        """The :class:`~heli_lib.actuator.Command` of arrays (n,) for states q, dq of shape
+        (3, n) at sample time ``t``; the actuator is the scalar controller's."""
         s = self.scalar
         if self._t_prev is not None:
             dt = t - self._t_prev
@@ -87,12 +93,8 @@ class BatchFlatnessController:
                 self.failed |= bad
         u1 = np.where(self.failed, 0.0, u1)
         u2 = np.where(self.failed, 0.0, u2)
-        V = np.stack([0.5 * (u1 + u2), 0.5 * (u1 - u2)]) / s.K_f
-        sat = (np.abs(V) > s.v_max).any(axis=0)
-        V = np.clip(V, -s.v_max, s.v_max)
+        cmd = s.actuator.command_array(0.5 * (u1 + u2), 0.5 * (u1 - u2))
         self._t_prev = t
         self._e_prev = np.stack([q[0] - r1[0], q[1] - r2[0]])
-        self._hold = sat
-        self.saturated = sat
-        self.last_voltages = V
-        return s.K_f * V
+        self._hold = self.saturated = cmd.limited != 0
+        return cmd

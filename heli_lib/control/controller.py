@@ -3,20 +3,30 @@
 The laws come from :mod:`heli_lib.control.symbolic_controller` through
 ``heli_lib/generated/controller_math.py``: u1 from (29) makes the elevation error obey (28),
 u2 from (32) makes the travel error obey (31). Thrusts are ``F_b = (u1 + u2)/2``,
-``F_f = (u1 - u2)/2``, voltages ``V = F / K_f`` limited to ``±v_max``.
+``F_f = (u1 - u2)/2``; the actuator (:class:`heli_lib.actuator.Actuator`) turns them into
+voltages ``V = F / K_f`` within its voltage limit. A sample returns one
+:class:`~heli_lib.actuator.Command`.
+
+The controller interface every sampled loop uses (:mod:`heli_lib.sampling`)::
+
+    controller.reset()
+    cmd = controller.sample(t, q, dq, yd=None)   # -> Command (thrusts, voltages, limits)
+    controller.applied(V_b, V_f)                 # what finally reached the motors
 
 Integrators: ``e1I = ∫ e1``, ``e2I = ∫ e2``. In :meth:`FlatnessController.step` (sampled
 use) they advance by the rectangle rule with the previous sample's error; the continuous
 form (:meth:`~FlatnessController.integrator_rates`, :meth:`~FlatnessController.as_nlsys`)
-integrates ``e`` exactly. Anti-windup by conditional integration: while a voltage
-saturates the integrators hold, so they do not accumulate error the motors cannot remove.
+integrates ``e`` exactly. Anti-windup by conditional integration: while the voltages
+applied differ from the law's (the actuator's voltage limit, or, reported through
+:meth:`~FlatnessController.applied`, the safety layer's slew limit or a ramp-down) the
+integrators hold, so they do not accumulate error the motors cannot remove.
 
 >>> from heli_lib import Parameters
 >>> from heli_lib.control.reference import travel_preset
 >>> ctl = FlatnessController(Parameters.default(), travel_preset())
->>> F_b, F_f = ctl.step(0.0, [0, 0, 0], [0, 0, 0])          # hover: equal thrusts
->>> round(F_b + F_f, 4), round(F_b - F_f, 12) == 0
-(0.9676, True)
+>>> cmd = ctl.sample(0.0, [0, 0, 0], [0, 0, 0])          # hover: equal thrusts
+>>> round(cmd.F_b + cmd.F_f, 4), round(cmd.F_b - cmd.F_f, 12) == 0, round(cmd.V_b, 3)
+(0.9676, True, 4.072)
 """
 from __future__ import annotations
 
@@ -25,6 +35,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..actuator import Actuator, Command
 from ..generated import controller_math as _g
 from ..params import Parameters
 from .coefficients import Coefficients
@@ -123,7 +134,7 @@ class FlatnessController:
     Parameters
     ----------
     params : Parameters
-        The rig (coefficients of (27), K_f and v_max are taken from it).
+        The model the law is designed on (coefficients of (27)).
     reference : Reference
         Desired outputs, with ``evaluate(t) -> (2, K)``.
     gains : Gains, optional
@@ -135,10 +146,14 @@ class FlatnessController:
         ``|w| = |a_x u1 + a3 sin q2 sin² q3|`` below ``singular_tol`` times the hover value.
     approximate : bool
         Passed to :meth:`Coefficients.from_parameters`.
+    actuator : Actuator, optional
+        K_f and the voltage limit; default ``params.actuator`` (on a rig: that with the rig
+        file's limits, :meth:`Actuator.on_rig`).
     """
 
     def __init__(self, params: Parameters, reference, gains: Gains | None = None,
-                 anti_windup: bool = True, singular_tol: float = 1e-3, approximate: bool = False):
+                 anti_windup: bool = True, singular_tol: float = 1e-3, approximate: bool = False,
+                 actuator: Actuator | None = None):
         self.params = params
         self.reference = reference
         self.gains = Gains.default() if gains is None else gains
@@ -148,8 +163,7 @@ class FlatnessController:
         self._c = self.coefficients.as_tuple()
         self._k = self.gains.as_tuple()
         self._kc = tuple(float(v) for v in _g.control_constants(self._c, self._k))
-        self.K_f = float(params.actuator.K_f)
-        self.v_max = float(params.actuator.v_max)
+        self.actuator = params.actuator if actuator is None else actuator
         self._w_min = self.singular_tol * abs(self.coefficients.a_x * self.coefficients.hover_thrust())
         self.reset()
 
@@ -160,7 +174,7 @@ class FlatnessController:
         self._t_prev: float | None = None
         self._e_prev = (0.0, 0.0)
         self._hold = False
-        self.last_voltages = (0.0, 0.0)
+        self._cmd = Command(0.0, 0.0, 0.0, 0.0, 0)
         self.saturated = False
 
     # -- the law -----------------------------------------------------------------------
@@ -209,40 +223,48 @@ class FlatnessController:
                                    "elevation at ±90°: the travel torque vanishes")
 
     def saturate(self, u1: float, u2: float) -> tuple[float, float, float, float, bool]:
-        """(F_b, F_f, V_b, V_f, saturated) from (u1, u2) with ``V = F / K_f`` in ``±v_max``."""
-        V_b = 0.5 * (u1 + u2) / self.K_f
-        V_f = 0.5 * (u1 - u2) / self.K_f
-        vm = self.v_max
-        sat = abs(V_b) > vm or abs(V_f) > vm
-        if sat:
-            V_b = vm if V_b > vm else (-vm if V_b < -vm else V_b)
-            V_f = vm if V_f > vm else (-vm if V_f < -vm else V_f)
-        return self.K_f * V_b, self.K_f * V_f, V_b, V_f, sat
+        """(F_b, F_f, V_b, V_f, saturated) from (u1, u2), by the actuator's limit."""
+        c = self.actuator.command(0.5 * (u1 + u2), 0.5 * (u1 - u2))
+        return c.F_b, c.F_f, c.V_b, c.V_f, bool(c.limited)
 
     # -- sampled use -------------------------------------------------------------------
-    def step(self, t: float, q, dq, yd=None) -> tuple[float, float]:
-        """Thrusts (F_b, F_f) for the measured q, dq at sample time ``t``.
+    def sample(self, t: float, q, dq, yd=None) -> Command:
+        """The command for the measured q, dq at sample time ``t``.
 
-        ``yd`` (shape (2, K >= 5)) may be given precomputed (``reference.evaluate_array``);
-        otherwise the reference is evaluated at ``t``. Voltages of the last step are in
-        ``last_voltages``, the saturation flag in ``saturated``.
+        ``yd`` (shape (2, K >= 5)): the reference jets at ``t`` if the caller has them
+        precomputed (``reference.evaluate_array``); otherwise the reference is evaluated at
+        ``t``. Report what reached the motors with :meth:`applied`.
         """
         if self._t_prev is not None:
             dt = t - self._t_prev
             if dt < 0:
-                raise ValueError(f"FlatnessController.step: time went back from {self._t_prev} to {t}")
+                raise ValueError(f"FlatnessController.sample: time went back from {self._t_prev} to {t}")
             if not (self.anti_windup and self._hold):
                 self.xi[0] += dt * self._e_prev[0]
                 self.xi[1] += dt * self._e_prev[1]
         q, dq, r1, r2 = self._inputs(t, q, dq, yd)
         u1, u2 = self._raw(t, q, dq, self.xi, r1, r2)[:2]
-        F_b, F_f, V_b, V_f, sat = self.saturate(u1, u2)
+        cmd = self.actuator.command(0.5 * (u1 + u2), 0.5 * (u1 - u2))
         self._t_prev = t
         self._e_prev = (q[0] - r1[0], q[1] - r2[0])
-        self._hold = sat
-        self.saturated = sat
-        self.last_voltages = (V_b, V_f)
-        return F_b, F_f
+        self._hold = self.saturated = cmd.limited != 0
+        self._cmd = cmd
+        return cmd
+
+    def applied(self, V_b: float, V_f: float) -> None:
+        """Anti-windup feedback: the voltages that finally reached the motors this sample.
+
+        When they differ from the last command's (a slew limit, a ramp-down, a soft
+        landing), the integrators hold at the next sample as they do under saturation.
+        """
+        c = self._cmd
+        if V_b != c.V_b or V_f != c.V_f:
+            self._hold = True
+
+    def step(self, t: float, q, dq, yd=None) -> tuple[float, float]:
+        """Thrusts ``(F_b, F_f)`` of :meth:`sample` (for interactive use; loops use ``sample``)."""
+        c = self.sample(t, q, dq, yd)
+        return c.F_b, c.F_f
 
     # -- continuous use ----------------------------------------------------------------
     def output(self, t: float, q, dq, xi) -> tuple[float, float]:
@@ -285,6 +307,6 @@ class FlatnessController:
     def to_dict(self) -> dict:
         """Settings for a run log's sidecar."""
         return {"gains": self.gains.to_dict(), "anti_windup": self.anti_windup,
-                "singular_tol": self.singular_tol, "K_f": self.K_f, "v_max": self.v_max,
+                "singular_tol": self.singular_tol, "actuator": self.actuator.to_dict(),
                 "coefficients": asdict(self.coefficients),
                 "reference": self.reference.to_dict()}

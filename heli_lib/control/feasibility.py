@@ -71,7 +71,7 @@ def check_reference(params: Parameters, reference, dt: float = 0.01,
     min_w_ratio : float
         Smallest allowed |w| relative to its hover value a_x u1(hover).
     v_max : float, optional
-        Voltage limit; default ``params.actuator.v_max``.
+        Voltage limit; default ``params.actuator.voltage_limit``.
 
     Raises
     ------
@@ -88,7 +88,7 @@ def check_reference(params: Parameters, reference, dt: float = 0.01,
     t = np.linspace(0.0, reference.duration, n)
     traj = flat.along(reference, t)
     K_f = float(params.actuator.K_f)
-    vm = float(params.actuator.v_max if v_max is None else v_max)
+    vm = float(params.actuator.voltage_limit if v_max is None else v_max)
     V = traj.thrusts / K_f
     q2, q3 = traj.q[1], traj.q[2]
     w = coeffs.a_x * traj.u1 + coeffs.a3 * np.sin(q2) * np.sin(q3) ** 2

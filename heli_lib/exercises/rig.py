@@ -68,6 +68,6 @@ def _hover_voltage() -> Spec:
     v = u1 / 2 / p.actuator.K_f
     return Spec(v, kind="numeric", rtol=1e-6, what="voltage", mistakes=[
         Mistake("one motor", 2 * v, "two motors share the thrust: each gives u1 / 2."),
-        Mistake("dac", v / p.actuator.amp_gain,
+        Mistake("dac", v / p.actuator.amplifier_gain,
                 "that is the DAC command; the question asks for the motor voltage (amplifier gain 3)."),
     ])

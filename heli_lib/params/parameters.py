@@ -10,6 +10,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ..actuator import LIMIT_KEYS, Actuator, read_limits
 from ..tomlfile import finite_number, load_toml
 from .names import GEOMETRY, PARAM_NAMES
 from .parts import Part, RigidBody, compose, cylinder_x_inertia, sphere_inertia
@@ -35,16 +36,6 @@ class Friction:
     def static(self) -> np.ndarray:
         """Breakaway torques, N m."""
         return self.static_ratio * self.coulomb
-
-
-@dataclass(frozen=True)
-class Actuator:
-    """Thrust constant and voltage limits of the motors and amplifier."""
-
-    K_f: float
-    v_max: float
-    amp_gain: float
-    dac_limit: float
 
 
 @dataclass(frozen=True)
@@ -123,10 +114,12 @@ _TOP = {"geometry", "environment", "actuator", "friction", "body1", "body2", "bo
 _SECTIONS = {
     "geometry": GEOMETRY[:-1],
     "environment": ("g",),
-    "actuator": ("K_f", "v_max", "amp_gain", "dac_limit"),
+    "actuator": ("K_f",) + LIMIT_KEYS,
     "friction": ("viscous", "coulomb", "static_ratio"),
 }
-_POSITIVE = {"a_h", "a_x3", "a_y4", "a_y5", "g", "K_f", "v_max", "amp_gain", "dac_limit"}
+_POSITIVE = {"a_h", "a_x3", "a_y4", "a_y5", "g", "K_f"}
+#: Keys of earlier parameter files, and what they are called now (one schema with the rig file).
+_RENAMED = {"actuator": {"v_max": "voltage_limit", "amp_gain": "amplifier_gain"}}
 _NONNEG = {"a_z3"}
 _PART_KEYS = {"name", "mass", "position", "inertia", "shape", "role"}
 
@@ -154,6 +147,9 @@ class _Reader:
             self.fail(name, f"expected a table, got {type(t).__name__}")
         want = set(_SECTIONS[name])
         for k in t:
+            if k in _RENAMED.get(name, {}):
+                self.fail(f"{name}.{k}", f"renamed to {_RENAMED[name][k]!r} (the rig file's "
+                          "[motors] uses the same names)")
             if k not in want:
                 self.fail(f"{name}.{k}", f"unknown key (expected one of {sorted(want)})")
         for k in _SECTIONS[name]:
@@ -226,7 +222,7 @@ class _Reader:
             if k not in _TOP:
                 self.fail(k, f"unknown section (expected one of {sorted(_TOP)})")
         vals: dict[str, Any] = {}
-        for sec in ("geometry", "environment", "actuator"):
+        for sec in ("geometry", "environment"):
             t = self.table(data, sec)
             for k in _SECTIONS[sec]:
                 v = self.number(f"{sec}.{k}", t[k])
@@ -235,6 +231,11 @@ class _Reader:
                 if k in _NONNEG and v < 0:
                     self.fail(f"{sec}.{k}", f"length must not be negative, got {v}")
                 vals[k] = v
+        act = self.table(data, "actuator")
+        K_f = self.number("actuator.K_f", act["K_f"])
+        if K_f <= 0:
+            self.fail("actuator.K_f", f"must be positive, got {K_f}")
+        limits = read_limits(act, "actuator", lambda v, key: self.number(key, v), self.fail)
         fr = self.table(data, "friction")
         visc = self.vector("friction.viscous", fr["viscous"])
         coul = self.vector("friction.coulomb", fr["coulomb"])
@@ -261,7 +262,7 @@ class _Reader:
             **{k: vals[k] for k in GEOMETRY},
             bodies=bodies,
             friction=Friction(visc, coul, ratio),
-            actuator=Actuator(vals["K_f"], vals["v_max"], vals["amp_gain"], vals["dac_limit"]),
+            actuator=Actuator(K_f, **limits),
             parts=tuple(parts),
             source=self.source,
         )

@@ -28,6 +28,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ..actuator import read_limits
 from ..tomlfile import finite_number, load_toml
 
 __all__ = [
@@ -88,7 +89,11 @@ class EncoderConfig:
 
 @dataclass(frozen=True)
 class MotorConfig:
-    """Analog outputs of the two motors and the amplifier between DAC and motor."""
+    """Analog outputs of the two motors and the amplifier between DAC and motor.
+
+    The limits have the names of :data:`heli_lib.actuator.LIMIT_KEYS` and are read by the
+    same :func:`heli_lib.actuator.read_limits` as the parameter file's ``[actuator]``.
+    """
 
     front_channel: int
     back_channel: int
@@ -305,13 +310,9 @@ class _Reader:
             chans.append(c)
         if chans[0] == chans[1]:
             self.fail("motors.back_channel", f"front and back motor share analog output {chans[0]}")
-        gain = self.number(t, "motors", "amplifier_gain", positive=True)
-        dac = self.number(t, "motors", "dac_limit", positive=True)
-        vlim = self.number(t, "motors", "voltage_limit", positive=True)
-        if vlim > gain * dac + 1e-12:
-            self.fail("motors.voltage_limit", f"{vlim} V exceeds what the amplifier can give "
-                      f"(amplifier_gain * dac_limit = {gain * dac} V)")
-        return MotorConfig(chans[0], chans[1], gain, dac, vlim)
+        lim = read_limits(t, "motors", lambda v, key: finite_number(v, key, self.fail), self.fail)
+        return MotorConfig(chans[0], chans[1], lim["amplifier_gain"], lim["dac_limit"],
+                           lim["voltage_limit"])
 
     def read_safety(self, t, encoders, rate: float) -> SafetyConfig:
         s = "safety"

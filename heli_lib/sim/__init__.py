@@ -3,7 +3,7 @@ closed loop, the paper's scenarios and a batched Monte-Carlo mode.
 
 - :mod:`.friction`: stick-slip joint friction and an event-located reference integrator.
 - :mod:`.plant`: :class:`~.plant.FullPlant` (full model, original forces (20)) and
-  :class:`~.plant.SimplifiedPlant` (model (27)), voltage saturation, ``F = K_f V``.
+  :class:`~.plant.SimplifiedPlant` (model (27)), their actuator (``F = K_f V``) and end stops.
 - :mod:`.sensors`: quantizing (and optionally noisy) encoders.
 - :mod:`.closed_loop`: controller sampled at 1 ms with zero-order hold.
 - :mod:`.scenarios`: the travel and elevation manoeuvres from steady hover.

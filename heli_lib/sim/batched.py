@@ -41,14 +41,14 @@ _IDX = {n: i for i, n in enumerate(PARAM_NAMES)}
 @dataclass(frozen=True)
 class ParameterBatch:
     """N parameter sets: ``p`` (38, N) in PARAM_NAMES order, friction (3, N) arrays,
-    ``K_f`` (N,) and the common voltage limit."""
+    ``K_f`` (N,) and the common actuator limits (``actuator``, whose K_f is the nominal)."""
 
     p: np.ndarray
     viscous: np.ndarray
     coulomb: np.ndarray
     static_ratio: np.ndarray
     K_f: np.ndarray
-    v_max: float
+    actuator: object
     nominal: object = None
 
     @property
@@ -86,19 +86,18 @@ class ParameterBatch:
             visc[:, 0], coul[:, 0], kf[0] = fr.viscous, fr.coulomb, params.actuator.K_f
         if (p[[_IDX[f"m{i}"] for i in (1, 2, 3)]] <= 0).any() or (kf <= 0).any():
             raise ValueError("ParameterBatch: perturbation too large (a mass or K_f <= 0)")
-        return cls(p, visc, coul, ratio, kf, float(params.actuator.v_max), params)
+        return cls(p, visc, coul, ratio, kf, params.actuator, params)
 
     def run_params(self, i: int):
         """Run ``i`` as a parameter object the scalar plant takes (``vector()``, ``friction``,
         ``actuator``)."""
-        from ..params import Actuator, Friction
+        from ..params import Friction
 
-        base = self.nominal.actuator
         return SimpleNamespace(
             vector=lambda: self.p[:, i].copy(),
             friction=Friction(self.viscous[:, i].copy(), self.coulomb[:, i].copy(),
                               float(self.static_ratio[i])),
-            actuator=Actuator(float(self.K_f[i]), self.v_max, base.amp_gain, base.dac_limit))
+            actuator=replace(self.actuator, K_f=float(self.K_f[i])))
 
 
 class BatchPlant:
@@ -114,7 +113,7 @@ class BatchPlant:
         self.coulomb = batch.coulomb if friction else z
         self.static = self.coulomb * batch.static_ratio
         self.active = bool(friction)
-        self.K_f, self.v_max = batch.K_f, batch.v_max
+        self.K_f, self.actuator = batch.K_f, batch.actuator
         self.reset()
 
     def reset(self, q=None, v=None):
@@ -180,7 +179,7 @@ class BatchPlant:
         event and switches the mode there: events are rare per run, and one scalar step
         costs far less than a second pass over all runs.
         """
-        Vs = np.clip(np.nan_to_num(np.asarray(V, float), nan=0.0), -self.v_max, self.v_max)
+        Vs = self.actuator.clip_array(V)
         Fb, Ff = self.K_f * Vs[0], self.K_f * Vs[1]
         if self._cache is None:
             self._cache = self.terms(self.q, self.v)
@@ -304,8 +303,8 @@ def simulate_batch(batch: ParameterBatch, reference, duration: float | None = No
         dq = np.einsum("s,sjn->jn", C2, xe) + D2 * qm
         xe = np.einsum("rs,sjn->rjn", Ad, xe) + Bd[:, None, None] * qm
         r1, r2 = yd[0, :, k], yd[1, :, k]
-        ctl.step(t, qm, dq, yd[:, :, k])
-        Vb, Vf = ctl.last_voltages
+        cmd = ctl.sample(t, qm, dq, yd[:, :, k])
+        Vb, Vf = cmd.V_b, cmd.V_f
         err = np.abs(q[:2] - np.array([r1[0], r2[0]])[:, None])
         np.maximum(max_err, err, out=max_err)
         np.maximum(max_v, np.maximum(np.abs(Vb), np.abs(Vf)), out=max_v)

@@ -1,7 +1,8 @@
 """Simulated plants: the full model with stick-slip friction, and the simplified model (27).
 
-Both plants take motor voltages, saturate them at ``±v_max`` and produce thrusts
-``F = K_f V`` (MODEL.md; motor dynamics neglected), and integrate
+Both plants take motor voltages and turn them into thrusts by their actuator
+(:meth:`heli_lib.actuator.Actuator.thrusts`: clipped to the voltage limit, ``F = K_f V``;
+motor dynamics neglected), and integrate
 
     D(q) q'' = B(q) F - h(q, q') + f + tau_ext,   h = C(q, q') q' + g(q),
 
@@ -25,6 +26,11 @@ up to there, the mode switched, and the rest of the step integrated. Against Sci
 - :class:`SimplifiedPlant`: constant ``diag(D(0))``, the exact potential and the modified
   forces (25), i.e. the simplified model (27) the controller is designed on.
 
+Either may stand on the rig's mechanical stops (:class:`EndStops`: the table under the body
+at rest, the top of the elevation range, the pitch stops), inelastic, acting between
+integration steps; without them (the default of the classes) the model is free, as in the
+paper. :func:`make_plant`, the simulator's and the simulated rig's plants have them.
+
 Examples
 --------
 Steady hover at q = 0: the hover voltages hold the plant in place, friction or not.
@@ -44,6 +50,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import math
+from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
@@ -52,14 +59,56 @@ from ..generated import model_math as _model
 from ..generated import plant_math as _plant
 from .friction import StickSlip, settle_modes, solve3
 
-__all__ = ["Plant", "FullPlant", "SimplifiedPlant", "make_plant", "METHODS"]
+__all__ = ["ModelPlant", "FullPlant", "SimplifiedPlant", "EndStops", "make_plant", "METHODS",
+           "ELEVATION_RANGE_DEG"]
 
 #: Fixed-step integrators: classical Runge-Kutta (4 evaluations per step, order 4) and
 #: Bogacki-Shampine with first-same-as-last reuse (3 evaluations per step, order 3).
 METHODS = ("bs3", "rk4")
 
+#: Quanser's 3-DOF helicopter: the elevation travels 63.5° from the table up to its stop.
+ELEVATION_RANGE_DEG = 63.5
 
-class Plant(ABC):
+
+@dataclass(frozen=True)
+class EndStops:
+    """Mechanical stops (lower, upper) of elevation q2 and pitch q3, rad; travel has none.
+
+    The upper elevation stop is the table the body lies on at rest (q2 grows downwards).
+
+    >>> s = EndStops.quanser(math.radians(27.5))
+    >>> [round(math.degrees(x), 1) for x in s.elevation + s.pitch]
+    [-36.0, 27.5, -32.0, 32.0]
+    """
+
+    elevation: tuple[float, float]
+    pitch: tuple[float, float]
+
+    @classmethod
+    def quanser(cls, rest_elevation: float = math.radians(27.5)) -> "EndStops":
+        """The stops of Quanser's stand around the rest elevation (the table)."""
+        from ..control.feasibility import PITCH_LIMIT_DEG
+
+        p = math.radians(PITCH_LIMIT_DEG)
+        return cls((rest_elevation - math.radians(ELEVATION_RANGE_DEG), rest_elevation), (-p, p))
+
+    def apply(self, q: list, v: list) -> None:
+        """Stop the joints (in place) that are at or beyond a stop: inelastic, the joint rests
+        against it; friction re-decides the mode at the next step (a zero velocity is a
+        stick/slip boundary)."""
+        for j, (lo, hi) in ((1, self.elevation), (2, self.pitch)):
+            x = q[j]
+            if x > hi:
+                q[j] = hi
+                if v[j] >= 0.0:
+                    v[j] = 0.0
+            elif x < lo:
+                q[j] = lo
+                if v[j] <= 0.0:
+                    v[j] = 0.0
+
+
+class ModelPlant(ABC):
     """Common part of the plants: state, voltages to thrusts, fixed-step RK4 with friction.
 
     Parameters
@@ -70,6 +119,10 @@ class Plant(ABC):
         none, or a :class:`~heli_lib.sim.friction.StickSlip` of your own.
     tau_ext : 3 floats
         Constant external joint torques (disturbances, test loads), N m.
+    method : {"bs3", "rk4"}
+        The integrator.
+    stops : EndStops, optional
+        Mechanical stops; none by default (the free model).
 
     Attributes
     ----------
@@ -82,7 +135,8 @@ class Plant(ABC):
     name = "plant"
 
     def __init__(self, params, friction: bool | StickSlip = True,
-                 tau_ext: Sequence[float] = (0.0, 0.0, 0.0), method: str = "bs3"):
+                 tau_ext: Sequence[float] = (0.0, 0.0, 0.0), method: str = "bs3",
+                 stops: EndStops | None = None):
         if method not in METHODS:
             raise ValueError(f"unknown integration method {method!r}: expected one of {METHODS}")
         self.method = method
@@ -95,8 +149,8 @@ class Plant(ABC):
         if len(tau) != 3 or not all(math.isfinite(x) for x in tau):
             raise ValueError(f"tau_ext must be 3 finite numbers, got {tau_ext!r}")
         self.tau_ext = tau
-        act = params.actuator
-        self.K_f, self.v_max = float(act.K_f), float(act.v_max)
+        self.actuator = params.actuator
+        self.stops = stops
         self.reset()
 
     # -- the model, one evaluation -----------------------------------------------------------
@@ -130,25 +184,16 @@ class Plant(ABC):
 
     # -- inputs -------------------------------------------------------------------------------
     def thrusts(self, V) -> tuple[float, float]:
-        """Thrusts of motor voltages ``(V_b, V_f)`` after saturation at ``±v_max``."""
-        vm, kf = self.v_max, self.K_f
-        vb, vf = float(V[0]), float(V[1])   # numpy scalars would slow every operation down
-        return (kf * min(max(vb, -vm), vm), kf * min(max(vf, -vm), vm))
-
-    def saturate(self, V) -> tuple[float, float]:
-        """Voltages clipped to ``±v_max``; NaN becomes 0 V (motors off)."""
-        vm = self.v_max
-        a, b = float(V[0]), float(V[1])
-        a = 0.0 if a != a else (vm if a > vm else (-vm if a < -vm else a))
-        b = 0.0 if b != b else (vm if b > vm else (-vm if b < -vm else b))
-        return a, b
+        """Thrusts of motor voltages ``(V_b, V_f)`` (the actuator clips them)."""
+        return self.actuator.thrusts(V[0], V[1])
 
     def hover_voltages(self, q: Sequence[float] = (0.0, 0.0, 0.0)) -> tuple[float, float]:
         """Voltages that hold the plant at rest at ``q`` (gravity balance, least squares)."""
         t = self.terms(q, (0.0, 0.0, 0.0))
         B = np.array(t[9:15]).reshape(3, 2)
         F, *_ = np.linalg.lstsq(B, np.array(t[6:9]) - np.array(self.tau_ext), rcond=None)
-        return float(F[0] / self.K_f), float(F[1] / self.K_f)
+        K_f = self.actuator.K_f
+        return float(F[0] / K_f), float(F[1] / K_f)
 
     # -- state ---------------------------------------------------------------------------------
     def reset(self, q: Sequence[float] = (0.0, 0.0, 0.0), v: Sequence[float] = (0.0, 0.0, 0.0)):
@@ -187,8 +232,11 @@ class Plant(ABC):
         """
         F = self.thrusts(V)
         h = T / n_sub
+        stops = self.stops
         for _ in range(n_sub):
             self._step_with_events(F, h)
+            if stops is not None:
+                stops.apply(self.q, self.v)
 
     def _rhs(self, t, Fb, Ff):
         """rhs = B F - h + tau_ext from a terms tuple."""
@@ -398,7 +446,7 @@ class Plant(ABC):
         return qn, vn, pt(qn, vn, k)
 
 
-class FullPlant(Plant):
+class FullPlant(ModelPlant):
     """The full model: D(q), C(q, q'), g(q) and the original forces (20).
 
     The dynamics come from ``heli_lib/generated/plant_math.py`` (see
@@ -408,11 +456,12 @@ class FullPlant(Plant):
     name = "full"
 
     def __init__(self, params, friction: bool | StickSlip = True,
-                 tau_ext: Sequence[float] = (0.0, 0.0, 0.0), method: str = "bs3"):
+                 tau_ext: Sequence[float] = (0.0, 0.0, 0.0), method: str = "bs3",
+                 stops: EndStops | None = None):
         p = tuple(float(x) for x in params.vector())
         self.k = tuple(_plant.plant_constants(p))
         self._lumped = tuple(_model.lumped_parameters(p))
-        super().__init__(params, friction, tau_ext, method)
+        super().__init__(params, friction, tau_ext, method, stops)
         k, pt = self.k, _plant.plant_terms
         self._pt, self._k = pt, k               # the integrators call pt(q, v, k) directly
         self.terms = lambda q, v: pt(q, v, k)
@@ -421,7 +470,7 @@ class FullPlant(Plant):
         return float(_model.potential_energy(tuple(q), self._lumped))
 
 
-class SimplifiedPlant(Plant):
+class SimplifiedPlant(ModelPlant):
     """The simplified model (27): ``diag(D(0)) q'' = B_mod(q) F - ∂U/∂q`` (plus friction).
 
     Built from the same generated model as the full plant: the constant diagonal of D(0),
@@ -431,14 +480,15 @@ class SimplifiedPlant(Plant):
     name = "simplified"
 
     def __init__(self, params, friction: bool | StickSlip = False,
-                 tau_ext: Sequence[float] = (0.0, 0.0, 0.0), method: str = "bs3"):
+                 tau_ext: Sequence[float] = (0.0, 0.0, 0.0), method: str = "bs3",
+                 stops: EndStops | None = None):
         p = tuple(float(x) for x in params.vector())
         L = tuple(_model.lumped_parameters(p))
         self._lumped = L
         D0 = _model.mass_matrix((0.0, 0.0, 0.0), L)
         d11, d22, d33 = float(D0[0][0]), float(D0[1][1]), float(D0[2][2])
         self.diag = (d11, d22, d33)
-        super().__init__(params, friction, tau_ext, method)
+        super().__init__(params, friction, tau_ext, method, stops)
         gv, Bm = _model.gravity_vector, _model.input_matrix_modified
 
         def terms(q, v):
@@ -453,15 +503,24 @@ class SimplifiedPlant(Plant):
         return float(_model.potential_energy(tuple(q), self._lumped))
 
 
-def make_plant(kind: str, params, friction: bool | None = None, **kw) -> Plant:
+def make_plant(kind: str, params, friction: bool | None = None,
+               stops: EndStops | None | str = "quanser", **kw) -> ModelPlant:
     """``"full"`` or ``"simplified"``; friction defaults to on for the full plant only.
+
+    ``stops``: the plant's mechanical stops, by default those of Quanser's stand
+    (:meth:`EndStops.quanser`); ``None`` for a free body.
 
     >>> import heli_lib
     >>> make_plant("simplified", heli_lib.Parameters.default()).name
     'simplified'
     """
+    if isinstance(stops, str):
+        if stops != "quanser":
+            raise ValueError(f"unknown stops {stops!r}: expected 'quanser', an EndStops or None")
+        stops = EndStops.quanser()
     if kind == "full":
-        return FullPlant(params, True if friction is None else friction, **kw)
+        return FullPlant(params, True if friction is None else friction, stops=stops, **kw)
     if kind == "simplified":
-        return SimplifiedPlant(params, False if friction is None else friction, **kw)
+        return SimplifiedPlant(params, False if friction is None else friction, stops=stops,
+                               **kw)
     raise ValueError(f"unknown plant {kind!r}: expected 'full' or 'simplified'")

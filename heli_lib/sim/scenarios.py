@@ -21,8 +21,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .closed_loop import EXTRA_COLUMNS, SimResult, simulate
-from .plant import Plant, make_plant
+from ..runlog import BASE_COLUMNS
+from .closed_loop import COLUMNS, SimResult, simulate
+from .plant import ModelPlant, make_plant
 from .sensors import Encoders
 
 __all__ = ["Scenario", "make_scenario", "reference_for", "run_scenario"]
@@ -41,7 +42,7 @@ class Scenario:
 
     name: str
     params: Any
-    plant: Plant
+    plant: ModelPlant
     controller: Any
     reference: Any
     encoders: Encoders
@@ -80,7 +81,7 @@ class Scenario:
         if log_path is not None:
             from ..runlog import RunLog
 
-            log = RunLog(log_path, extra_columns=EXTRA_COLUMNS,
+            log = RunLog(log_path, extra_columns=COLUMNS[len(BASE_COLUMNS):],
                          meta=self.meta() | {"duration": duration or self.reference.duration})
         try:
             res = simulate(self.plant, self.controller, self.reference, duration=duration,
