@@ -27,7 +27,7 @@ def config(changes=()):
 def lift_front(fake):
     # the hand on the fake board's plant: pitch the front motor up by 8 deg (q3 < 0)
     def hand(k):
-        plant = fake.last_card.plant.plant
+        plant = fake.last_card.plant
         plant.q[2] = math.radians(-8.0 * k / 199)
         plant.v[2] = 0.0
     return hand

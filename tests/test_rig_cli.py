@@ -87,10 +87,11 @@ def test_the_rig_loop_never_imports_sympy(tmp_path, kind):
     code = f"""
 import math, sys
 sys.path.insert(0, {FAKE_PATH!r})
+from heli_lib.rig import connect
 from heli_lib.rig.experiment import run_experiment
 kw = {{"speedup": math.inf}} if {kind!r} == "sim" else {{"config": {EXAMPLE!r}}}
-res, path = run_experiment({kind!r}, "travel", duration=0.2, out={str(tmp_path / 'r.csv')!r},
-                           takeoff_time=5.0, landing_time=5.0, **kw)
+res, path = run_experiment(connect({kind!r}, **kw), "travel", duration=0.2,
+                           out={str(tmp_path / 'r.csv')!r}, takeoff_time=5.0, landing_time=5.0)
 assert res.status == "complete", res.traceback or res.reason
 print(sorted(m for m in sys.modules if m.split(".")[0] == "sympy"))
 """

@@ -186,7 +186,7 @@ def test_start_up_refuses_a_body_that_is_not_at_rest(fake, tmp_path):
     # (so the reading is the rest angle), but it falls back when let go during the check
     def held_plant():
         p = world.default_plant()
-        p.plant.q[1] = math.radians(22.5)
+        p.q[1] = math.radians(22.5)
         return p
 
     fake.plant_factory = held_plant

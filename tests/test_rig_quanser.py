@@ -60,8 +60,8 @@ def test_signs_offsets_and_volts_follow_the_model_description(fake):
     # move the simulated body by hand: the fake reports Quanser's -q angles as counts with
     # Quanser's gains; the backend must give back the model's angles
     target = [0.7, math.radians(-10.0), math.radians(12.0)]
-    card.plant.plant.q[:] = target
-    card.plant.plant.v[:] = [0.0, 0.0, 0.0]
+    card.plant.q[:] = target
+    card.plant.v[:] = [0.0, 0.0, 0.0]
     raw = np.zeros(3, dtype=np.int32)
     card.read_encoder(np.array([0, 1, 2], dtype=np.uint32), 3, raw)
     # Quanser conventions: travel counts = -q1 / (2pi/8192); raising the body is Quanser's

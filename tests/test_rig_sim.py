@@ -13,30 +13,100 @@ sys.path.insert(0, str(Path(__file__).parent))
 from rig_support import use_fake_quanser  # noqa: E402
 
 from heli_lib.rig import RigError, connect  # noqa: E402
-from heli_lib.rig.sim_rig import REST, STOPS, Plant  # noqa: E402
+from heli_lib.rig.config import RigConfig  # noqa: E402
+from heli_lib.rig.sim_rig import stand_plant  # noqa: E402
+from heli_lib.sim.plant import EndStops  # noqa: E402
 
 RES_ELEV = 2 * math.pi / 4096
+REST = tuple(RigConfig.example().rest_angles)
+STOPS = EndStops.quanser(REST[1])
+
+
+def heavy_params(mass=5.0):
+    """The default parameters with a helicopter body of ``mass`` kg (every part of body 3
+    scaled alike, so its centre of mass stays)."""
+    import heli_lib.params.parameters as pp
+    import tomllib
+    from importlib import resources
+
+    data = tomllib.loads(resources.files("heli_lib.params").joinpath("default.toml").read_text())
+    body = data["body3"]
+    k = mass / sum(p["mass"] for p in body)
+    for part in body:
+        part["mass"] *= k
+        if "inertia" in part:
+            part["inertia"] = [x * k for x in part["inertia"]]
+    return pp.Parameters.from_dict(data, source="heavy.toml")
 
 
 def test_body_rests_on_the_table_and_hits_the_stops():
-    plant = Plant()
+    plant = stand_plant()
     for _ in range(500):
-        plant.step(0.0, 0.0, 1e-3)          # no thrust: gravity pushes it onto the table
-    assert plant.q[1] == pytest.approx(REST[1], abs=1e-12) and plant.dq[1] == 0.0
+        plant.advance((0.0, 0.0), 1e-3)     # no thrust: gravity pushes it onto the table
+    assert plant.q[1] == pytest.approx(REST[1], abs=1e-12) and plant.v[1] == 0.0
     for _ in range(3000):
-        plant.step(20.0, 20.0, 1e-3)        # full thrust: up to the upper elevation stop
-    assert plant.q[1] == pytest.approx(STOPS[1][0]) and plant.dq[1] == pytest.approx(0.0)
-    plant = Plant(q0=(0.0, 0.0, 0.0))
+        plant.advance((20.0, 20.0), 1e-3)   # full thrust: up to the upper elevation stop
+    assert plant.q[1] == pytest.approx(STOPS.elevation[0]) and plant.v[1] == pytest.approx(0.0)
+    plant.reset((0.0, 0.0, 0.0))
     for _ in range(3000):
-        plant.step(6.0, 0.0, 1e-3)          # back motor only: pitch onto its stop
-    assert abs(plant.q[2]) == pytest.approx(STOPS[2][1])
+        plant.advance((6.0, 0.0), 1e-3)     # back motor only: pitch onto its stop
+    assert abs(plant.q[2]) == pytest.approx(STOPS.pitch[1])
+
+
+def test_a_heavy_body_stays_on_the_table():
+    # 5 kg: full voltage cannot lift it; the table holds it (a free model falls through it),
+    # and the same stand stops the simulator's own plant
+    from heli_lib.sim.plant import make_plant
+
+    p = heavy_params(5.0)
+    assert p.bodies[2].mass == pytest.approx(5.0)
+    rig = connect("sim", speedup=math.inf, params=p, noise_counts=0.0)
+    with rig:
+        for _ in range(2000):
+            rig.read()
+            rig.write(24.0, 24.0)
+        _, q = rig.read()
+    assert q[1] == pytest.approx(REST[1]) and rig.plant.q[1] == pytest.approx(REST[1])
+    free = make_plant("full", p, stops=None)
+    held = make_plant("full", p)
+    for plant in (free, held):
+        plant.reset()
+        plant.advance((24.0, 24.0), 2.0, n_sub=2000)
+    assert free.q[1] > STOPS.elevation[1] + math.radians(1.0)      # through the table
+    assert held.q[1] == pytest.approx(STOPS.elevation[1]) and held.v[1] == 0.0
+
+
+def _with_sign(axis, sign):
+    import tomllib
+    from importlib import resources
+
+    data = tomllib.loads(resources.files("heli_lib.rig").joinpath("q8_usb_example.toml").read_text())
+    data["encoders"][axis]["sign"] = sign
+    return RigConfig.from_dict(data, source=f"{axis}-sign.toml")
+
+
+def test_the_sim_rig_applies_the_rig_files_signs():
+    # the same true motion read through the example file and through one with the
+    # elevation sign flipped: the flipped file reports the mirror image about the rest angle
+    readings = {}
+    for name, cfg in (("example", RigConfig.example()), ("flipped", _with_sign("elevation", 1))):
+        rig = connect("sim", cfg, speedup=math.inf, noise_counts=0.0)
+        with rig:
+            rig.read()
+            rig.plant.q[1] = REST[1] - math.radians(5.0)      # the body 5 deg up
+            rig.plant.q[2] = math.radians(3.0)
+            readings[name] = rig.read()[1]
+    good, bad = readings["example"], readings["flipped"]
+    assert math.degrees(good[1]) == pytest.approx(22.5, abs=0.05)
+    assert math.degrees(bad[1]) == pytest.approx(32.5, abs=0.05)      # "below the table"
+    assert good[2] == pytest.approx(bad[2])                           # pitch untouched
 
 
 def test_encoders_quantize_around_rest_and_noise_is_seeded():
     def readings(seed, noise):
         rig = connect("sim", speedup=math.inf, noise_counts=noise, seed=seed)
         with rig:
-            rig.plant.plant.q[1] = REST[1] - 0.3 * RES_ELEV     # between two counts
+            rig.plant.q[1] = REST[1] - 0.3 * RES_ELEV     # between two counts
             out = []
             for _ in range(200):
                 _, q = rig.read()

@@ -8,8 +8,9 @@
 ``heli run`` takes off from rest, flies the preset and lands, with a live status line (time,
 phase, tracking errors, voltages, deadline misses) on stderr. Before the motors of the real
 rig spin it asks for confirmation, unless ``--yes`` is given. Exit status: 0 when the run
-completed, 1 when it ended by a fault or an error (the reason is printed and in the log),
-2 for bad arguments or configuration, 130 when interrupted.
+completed, 1 when it ended by a fault or an error (the reason is printed and in the log;
+a fault of the supervisor may have landed softly first), 2 for bad arguments or
+configuration (a plan the pre-flight check refuses included), 130 when interrupted.
 """
 from __future__ import annotations
 
@@ -115,6 +116,7 @@ def _run(args) -> int:
     from ..params import ParameterError, Parameters
     from ..rig import RigConfigError, RigError, connect
     from ..rig.experiment import run_experiment
+    from ..rig.supervisor import PreflightError
 
     out = Path(args.out)
     if out.suffix.lower() != ".csv":
@@ -142,9 +144,11 @@ def _run(args) -> int:
         return 1
     status = None if args.quiet else StatusLine()
     try:
-        result, path = run_experiment(args.rig, args.scenario, duration=args.duration, out=out,
-                                      params=params, overrun=args.overrun, status=status,
-                                      rig_object=rig)
+        result, path = run_experiment(rig, args.scenario, duration=args.duration, out=out,
+                                      params=params, overrun=args.overrun, status=status)
+    except PreflightError as exc:   # the plan cannot be flown: refused before the rig started
+        _err(f"run: {exc}")
+        return 2
     except ValueError as exc:  # e.g. a --duration longer than the preset
         rig.close()
         _err(f"run: {exc}")

@@ -24,8 +24,8 @@ On the simulated rig the "hand" is the plant's state:
 >>> from heli_lib.rig import connect
 >>> rig = connect("sim", speedup=math.inf, noise_counts=0.0)
 >>> def lift(k):                            # lift the body by 10 deg over the recording
-...     rig.plant.plant.q[1] = math.radians(27.5 - 10.0 * k / 299)
-...     rig.plant.plant.v[1] = 0.0
+...     rig.plant.q[1] = math.radians(27.5 - 10.0 * k / 299)
+...     rig.plant.v[1] = 0.0
 >>> samples = record(rig, 300, hand=lift)
 >>> check_move(samples, "elevation", "up")
 'elevation: moved -10.02 deg for "up": as expected (the model angle must decrease)'

@@ -33,7 +33,7 @@ from ..tomlfile import finite_number, load_toml
 
 __all__ = [
     "RigConfigError", "BoardConfig", "EncoderConfig", "MotorConfig", "SafetyConfig",
-    "RigConfig", "AXES", "BOARDS",
+    "SupervisorConfig", "RigConfig", "AXES", "BOARDS",
 ]
 
 #: Model axes in the order of q = [q1, q2, q3].
@@ -117,6 +117,28 @@ class SafetyConfig:
 
 
 @dataclass(frozen=True)
+class SupervisorConfig:
+    """What the flight supervisor (:mod:`heli_lib.rig.supervisor`) tolerates.
+
+    The optional ``[supervisor]`` table of a rig file; angles in rad, times in s.
+    """
+
+    #: the body has left the table once its elevation is this far from the rest angle ...
+    liftoff_angle: float = math.radians(2.0)
+    #: ... which must happen within this time after the plan's elevation has left it so far
+    liftoff_time: float = 2.0
+    #: the voltage limit may hold this long without a break
+    saturation_time: float = 1.0
+    #: tracking errors of travel and elevation allowed once airborne
+    travel_error: float = math.radians(15.0)
+    elevation_error: float = math.radians(8.0)
+    #: a soft landing ramps the voltages from the command to 0 V over this time
+    soft_landing_time: float = 3.0
+    #: pre-flight: the hover voltage along the plan may use at most this share of the limit
+    hover_margin: float = 0.8
+
+
+@dataclass(frozen=True)
 class RigConfig:
     """A validated rig configuration (read it with :meth:`from_toml`)."""
 
@@ -125,6 +147,7 @@ class RigConfig:
     motors: MotorConfig
     safety: SafetyConfig
     source: str = "<dict>"
+    supervisor: SupervisorConfig = SupervisorConfig()
 
     @classmethod
     def from_toml(cls, path: str | Path) -> "RigConfig":
@@ -192,6 +215,8 @@ _SECTIONS = {
     "motors": {"front_channel", "back_channel", "amplifier_gain", "dac_limit", "voltage_limit"},
     "safety": {"elevation_min_deg", "elevation_max_deg", "pitch_limit_deg", "max_rate_deg_s",
                "slew_rate", "max_jump_deg", "rest_tolerance_deg", "max_overruns"},
+    "supervisor": {"liftoff_deg", "liftoff_time_s", "saturation_time_s", "travel_error_deg",
+                   "elevation_error_deg", "soft_landing_time_s", "hover_margin"},
 }
 _ENCODER_KEYS = {"channel", "counts_per_rev", "quanser_sign", "sign", "offset_deg"}
 
@@ -258,7 +283,30 @@ class _Reader:
         motors = self.read_motors(self.table(data, "motors", _SECTIONS["motors"]), n_ao)
         safety = self.read_safety(self.table(data, "safety", _SECTIONS["safety"]), encoders,
                                   board.sample_rate)
-        return RigConfig(board, encoders, motors, safety, self.source)  # type: ignore[arg-type]
+        sup = self.read_supervisor(self.table(data, "supervisor", _SECTIONS["supervisor"])
+                                   if "supervisor" in data else {})
+        return RigConfig(board, encoders, motors, safety, self.source, sup)  # type: ignore[arg-type]
+
+    def read_supervisor(self, t) -> SupervisorConfig:
+        d = SupervisorConfig()
+        s = "supervisor"
+
+        def get(key, default, convert=lambda x: x, hi=None):
+            if key not in t:
+                return default
+            v = self.number(t, s, key, positive=True)
+            if hi is not None and v > hi:
+                self.fail(f"{s}.{key}", f"must be at most {hi}, got {v}")
+            return convert(v)
+
+        return SupervisorConfig(
+            liftoff_angle=get("liftoff_deg", d.liftoff_angle, math.radians, 20.0),
+            liftoff_time=get("liftoff_time_s", d.liftoff_time, hi=30.0),
+            saturation_time=get("saturation_time_s", d.saturation_time, hi=30.0),
+            travel_error=get("travel_error_deg", d.travel_error, math.radians, 180.0),
+            elevation_error=get("elevation_error_deg", d.elevation_error, math.radians, 60.0),
+            soft_landing_time=get("soft_landing_time_s", d.soft_landing_time, hi=30.0),
+            hover_margin=get("hover_margin", d.hover_margin, hi=1.0))
 
     def read_board(self, t) -> BoardConfig:
         kind = self.get(t, "board", "type")

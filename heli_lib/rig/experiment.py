@@ -12,8 +12,9 @@ Examples
 --------
 >>> import math, tempfile, pathlib
 >>> out = pathlib.Path(tempfile.mkdtemp()) / "run.csv"
->>> result, path = run_experiment("sim", "elevation", duration=0.5, out=out,
-...                               speedup=math.inf, takeoff_time=4.0, landing_time=5.0)
+>>> from heli_lib.rig import connect
+>>> result, path = run_experiment(connect("sim", speedup=math.inf), "elevation", duration=0.5,
+...                               out=out, takeoff_time=4.0, landing_time=5.0)
 >>> result.status, result.samples, path.name
 ('complete', 11000, 'run.csv')
 >>> rep = replay(path)
@@ -41,66 +42,67 @@ def preset(scenario: str):
     return control_preset(scenario)
 
 
-def run_experiment(rig: str = "sim", scenario: str = "travel",
-                   config: RigConfig | str | Path | None = None, duration: float | None = None,
+def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
                    out: str | Path = "run.csv", params=None, overrun: str = "log",
                    status: Callable[[dict], None] | None = None, takeoff_time: float = 6.0,
-                   landing_time: float = 6.0, rig_object=None, **rig_kw):
-    """Fly ``scenario`` on ``rig`` ("sim" or "quanser"); returns ``(RunResult, csv path)``.
+                   landing_time: float = 6.0):
+    """Fly ``scenario`` on ``rig``; returns ``(RunResult, csv path)``.
+
+    Before the rig is started the plan is checked against the rig's voltage limit with the
+    parameters (:func:`heli_lib.rig.supervisor.preflight`); an infeasible one raises
+    :class:`~heli_lib.rig.supervisor.PreflightError` and the rig is closed untouched.
 
     Parameters
     ----------
-    rig : {"sim", "quanser"}
-        Which rig (ignored when ``rig_object`` is given).
+    rig : Rig
+        A rig from :func:`heli_lib.rig.connect`, not yet started (closed when done).
     scenario : {"travel", "elevation"}
         The preset flown between take-off and landing.
-    config : RigConfig or path, optional
-        Rig file (required for "quanser"; the sim rig defaults to the shipped example).
     duration : float, optional
         Fly only the first ``duration`` seconds of the preset.
     out : path
         The run log (CSV; the JSON sidecar goes beside it).
     params : Parameters, optional
-        Model parameters of controller (and simulated plant); default ``Parameters.default()``.
+        The model the controller is designed on; default ``Parameters.default()``. (A
+        simulated rig's true plant is its own, ``connect("sim", params=...)``.)
     overrun : {"log", "stop"}
         Deadline-miss policy of the loop.
     status : callable, optional
         Live status callback (see :class:`~heli_lib.rig.loop.Loop`).
     takeoff_time, landing_time : float
         Lengths of the take-off and landing transitions, s.
-    rig_object : Rig, optional
-        An already connected rig.
-    **rig_kw
-        Passed to :func:`heli_lib.rig.connect` (e.g. ``speedup`` of the sim rig).
     """
     from .. import __version__
     from ..control.controller import FlatnessController
     from ..params import Parameters
     from ..runlog import RunLog, params_meta
-    from . import connect
     from .loop import LOG_COLUMNS, Loop
     from .plan import FlightPlan
+    from .supervisor import preflight
 
     params = Parameters.default() if params is None else params
-    ref = preset(scenario)  # before the rig: a bad scenario must not touch the board
-    if rig_object is None:
-        if rig == "sim":
-            rig_kw.setdefault("params", params)
-        rig_object = connect(rig, config, **rig_kw)
-    cfg = rig_object.config
-    plan = FlightPlan(ref, float(cfg.rest_angles[1]), duration_preset=duration,
-                      takeoff_time=takeoff_time, landing_time=landing_time,
-                      sample_time=rig_object.sample_time)
-    controller = FlatnessController(params, plan)
+    try:
+        ref = preset(scenario)  # before the rig: a bad scenario must not touch the board
+        cfg = rig.config
+        plan = FlightPlan(ref, float(cfg.rest_angles[1]), duration_preset=duration,
+                          takeoff_time=takeoff_time, landing_time=landing_time,
+                          sample_time=rig.sample_time)
+        actuator = params.actuator.on_rig(cfg.motors)
+        report = preflight(params, plan, actuator, cfg.supervisor)
+    except BaseException:
+        rig.close()
+        raise
+    controller = FlatnessController(params, plan, actuator=actuator)
     out = Path(out)
-    meta = {"kind": f"rig-{rig_object.kind}", "scenario": scenario,
+    meta = {"kind": f"rig-{rig.kind}", "scenario": scenario,
             "software": {"heli_lib": __version__}, "params": params_meta(params),
+            "actuator": actuator.to_dict(), "preflight": report.to_dict(),
             "gains": controller.gains.to_dict(), "trajectory": plan.to_dict(),
-            "rig": rig_object.info(), "rig_config": _config_meta(cfg),
-            "overrun_policy": overrun, "sample_time": rig_object.sample_time}
+            "rig": rig.info(), "rig_config": _config_meta(cfg),
+            "overrun_policy": overrun, "sample_time": rig.sample_time}
     log = RunLog(out, extra_columns=LOG_COLUMNS, meta=meta)
-    result = Loop(rig_object, controller, plan, log=log, K_f=params.actuator.K_f,
-                  overrun=overrun, status=status).run()
+    result = Loop(rig, controller, plan, actuator, log=log, overrun=overrun,
+                  status=status).run()
     return result, out
 
 
@@ -110,7 +112,8 @@ def _config_meta(cfg: RigConfig) -> dict:
     return {"source": cfg.source, "board": asdict(cfg.board),
             "encoders": {a: asdict(e) for a, e in zip(("travel", "elevation", "pitch"),
                                                       cfg.encoders)},
-            "motors": asdict(cfg.motors), "safety": asdict(cfg.safety)}
+            "motors": asdict(cfg.motors), "safety": asdict(cfg.safety),
+            "supervisor": asdict(cfg.supervisor)}
 
 
 @dataclass
@@ -156,14 +159,15 @@ class Replay:
 
 
 def replay(path: str | Path, params=None) -> Replay:
-    """Run the simulated plant (:class:`~heli_lib.rig.sim_rig.Plant`) on a log's voltages.
+    """Run the simulated plant (:func:`~heli_lib.rig.sim_rig.stand_plant`) on a log's
+    applied voltages.
 
     The plant starts at the first logged angles at rest; sample k's voltages are held from
     ``t_k`` to ``t_{k+1}``, as the rig's DAC held them.
     """
     from ..params import Parameters
     from ..runlog import read_run
-    from .sim_rig import Plant
+    from .sim_rig import stand_plant
 
     cols, meta = read_run(path)
     t = np.asarray(cols["t"], float)
@@ -176,13 +180,18 @@ def replay(path: str | Path, params=None) -> Replay:
     q_meas = np.array([cols["q1"], cols["q2"], cols["q3"]])
     V = np.array([cols["V_b"], cols["V_f"]])
     q0 = q_meas[:, 0]
-    plant = Plant(params, q0=q0)
+    # the stand of the logged rig: its table at the rig file's rest elevation
+    enc = (meta.get("rig_config") or {}).get("encoders") or {}
+    axes = ("travel", "elevation", "pitch")
+    rest = [float(enc[a]["offset"]) for a in axes] if all(a in enc for a in axes) else q0
+    plant = stand_plant(params, rest=rest)
+    plant.reset(q0)
     model = np.empty_like(q_meas)
     model[:, 0] = q0
     for k in range(t.size - 1):
         dt = t[k + 1] - t[k]
         if dt > 0:
             v_b, v_f = V[0, k], V[1, k]
-            plant.step(0.0 if math.isnan(v_b) else v_b, 0.0 if math.isnan(v_f) else v_f, dt)
+            plant.advance((v_b, v_f), dt)     # the actuator takes NaN for 0 V
         model[:, k + 1] = plant.q
     return Replay(t, q_meas, model, V, meta)

@@ -1,15 +1,23 @@
 """The real-time loop: every sample read, check, estimate, control, limit, write, log.
 
-One sample of :meth:`Loop.run`::
+One sample of :meth:`Loop.run`; the middle is the sample step the simulator takes too
+(:class:`heli_lib.sampling.SampleStep`)::
 
-    t, q  = rig.read()                      # blocks on the sample clock
-    safety.check_measurement(q)             # finite, no encoder jump, inside the envelope
-    _, dq = estimator.update(q)             # velocities from angles
+    t, q_meas = rig.read()                        # blocks on the sample clock
+    safety.check_measurement(q_meas)              # finite, no encoder jump, inside the envelope
+    q, dq     = estimator.update(q_meas, V)       # angles and rates for the controller
     safety.check_rates(dq)
-    F     = controller.step(t, q, dq)       # thrusts (F_b, F_f), N
-    V     = safety.limit(scale(t) * F / K_f)  # finite, limited, slew-limited volts
+    cmd       = controller.sample(t, q, dq)       # Command: thrusts, voltages, limits
+    V         = safety.limit(scale(t) * cmd.V)    # finite, limited, slew-limited volts
     rig.write(V)
-    log.write(...)                          # every sample, flushed every few
+    controller.applied(V)                         # anti-windup sees the slew limit and ramps
+    supervisor.check(...)                         # take-off, saturation, tracking
+    log.write(...)                                # every sample, flushed every few
+
+``scale(t)`` is the plan's ramp-down times a soft landing's ramp. The log's ``V_b``, ``V_f``
+are the voltages applied, ``F_b``, ``F_f`` their thrusts (the actuator's K_f), the
+``*_cmd`` columns the controller's command and ``limited`` what limited it
+(:data:`heli_lib.runlog.COMMAND_COLUMNS`).
 
 The compute time (from the sample's arrival to the voltage written) is measured every sample
 with ``time.perf_counter``; a sample whose compute time exceeds the ``deadline`` (default:
@@ -17,23 +25,27 @@ the sample time) is a deadline miss. The ``overrun`` policy decides what a miss 
 ``"log"`` counts it and faults only after ``max_overruns`` consecutive misses (from the rig
 file), ``"stop"`` faults at the first.
 
-Whatever ends the run (the plan is done, a safety fault, an exception in the controller,
-Ctrl-C), the loop writes 0 V at once, then stops the rig and closes the log with the status
-and the reason.
+Whatever ends the run (the plan is done, a fault, an exception in the controller, Ctrl-C),
+the loop writes 0 V at once, then stops the rig and closes the log with the status and the
+reason. The one exception is a fault of the supervisor (:mod:`heli_lib.rig.supervisor`) with
+the body in the air: the loop lands softly first, ramping the voltages to 0 V, then ends
+with the fault's status and reason.
 
 Examples
 --------
 >>> import math
+>>> from heli_lib import Parameters
 >>> from heli_lib.rig import connect
->>> class Hold:                       # a stand-in controller: constant thrust
-...     def step(self, t, q, dq): return 0.0, 0.0
+>>> from heli_lib.sampling import ThrustLaw
 >>> class Plan:                       # a stand-in plan: 20 ms of sitting still
 ...     duration = 0.02
 ...     def evaluate(self, t, order=0): return np.zeros((2, 1))
 ...     def phase(self, t): return "flight" if t < self.duration else "done"
 ...     def output_scale(self, t): return 1.0
 >>> rig = connect("sim", speedup=math.inf)
->>> result = Loop(rig, Hold(), Plan(), startup_samples=5).run()
+>>> act = Parameters.default().actuator
+>>> hold = ThrustLaw(lambda t, q, dq: (0.0, 0.0), act)      # constant (zero) thrust
+>>> result = Loop(rig, hold, Plan(), act, startup_samples=5, supervisor=None).run()
 >>> result.status, result.samples, rig.last_voltages
 ('complete', 20, (0.0, 0.0))
 """
@@ -47,41 +59,21 @@ from typing import Callable
 
 import numpy as np
 
+from ..actuator import RAMP
+from ..runlog import BASE_COLUMNS, COMMAND_COLUMNS
+from ..sampling import RateEstimator, SampleStep, as_estimator
 from .plan import PHASES
 from .safety import Safety, SafetyFault, startup_check
 
-__all__ = ["Loop", "RunResult", "ScalarRates", "OVERRUN_POLICIES", "LOG_COLUMNS"]
+__all__ = ["Loop", "RunResult", "OVERRUN_POLICIES", "LOG_COLUMNS", "COLUMNS"]
 
 OVERRUN_POLICIES = ("log", "stop")
-#: Columns the loop adds to the run log after the standard ones. ``F_b``, ``F_f`` are the
-#: thrusts applied (K_f times the limited voltages), ``F_*_cmd`` what the controller asked.
-LOG_COLUMNS = ("F_b_cmd", "F_f_cmd", "phase", "compute_us", "deadline_misses")
-
-
-class ScalarRates:
-    """The loop's fast path of :class:`heli_lib.control.estimator.VelocityEstimator`.
-
-    ``reset(q0)`` and ``update(q) -> rates`` on the estimator's float updater
-    (:meth:`~heli_lib.control.estimator.VelocityEstimator.rate_updater`); the loop passes
-    measured angles to the controller and needs the rates only.
-
-    >>> from heli_lib.control.estimator import VelocityEstimator
-    >>> ref, fast = VelocityEstimator(1e-3), ScalarRates(VelocityEstimator(1e-3))
-    >>> ref.reset([0.0, 0.1, 0.0]); fast.reset([0.0, 0.1, 0.0])
-    >>> for k in range(50):
-    ...     q = [1e-3 * k, 0.1 - 2e-4 * k, 0.01 * math.sin(k)]
-    ...     a, b = ref.update(q)[1], fast.update(q)
-    >>> bool(np.allclose(a, b, rtol=0, atol=1e-12))
-    True
-    """
-
-    def __init__(self, estimator):
-        self.est = estimator
-        self.reset(np.zeros(estimator.n))
-
-    def reset(self, q0) -> None:
-        self.est.reset(q0)
-        self.update = self.est.rate_updater()
+#: Columns the loop adds to the run log after the standard ones: the command beside what
+#: was applied (:data:`heli_lib.runlog.COMMAND_COLUMNS`), the phase (index into
+#: :data:`~heli_lib.rig.plan.PHASES`), the compute time and the deadline misses so far.
+LOG_COLUMNS = COMMAND_COLUMNS + ("phase", "compute_us", "deadline_misses")
+#: All columns of a rig log, in order.
+COLUMNS = BASE_COLUMNS + LOG_COLUMNS
 
 
 @dataclass
@@ -111,6 +103,12 @@ def _stats(x: list[float]) -> dict:
             "max": float(a.max()), "mean": float(a.mean()), "n": int(a.size)}
 
 
+def _row(t, q, dq, ref, F, V, cmd, limited, phase, compute_us, misses) -> tuple:
+    """One log row in the order of :data:`COLUMNS`."""
+    return (t, q[0], q[1], q[2], dq[0], dq[1], dq[2], ref[0], ref[1], F[0], F[1], V[0], V[1],
+            cmd[0], cmd[1], cmd[2], cmd[3], limited, phase, compute_us, misses)
+
+
 class Loop:
     """Runs a controller on a rig along a plan (see the module docstring).
 
@@ -118,21 +116,24 @@ class Loop:
     ----------
     rig : Rig
         A rig from :func:`heli_lib.rig.connect` (not yet started).
-    controller : object
-        ``step(t, q, dq) -> (F_b, F_f)`` in N; ``reset()`` is called when present.
+    controller : Controller
+        ``reset()``, ``sample(t, q, dq, yd=None) -> Command``, ``applied(V_b, V_f)``
+        (:class:`heli_lib.sampling.Controller`).
     plan : FlightPlan or similar
         ``duration``, ``evaluate(t, order)``, ``phase(t)``, ``output_scale(t)``.
+    actuator : Actuator
+        The one the controller commands through (its K_f gives the applied thrusts in the
+        log, its voltage limit the safety layer's).
     safety : Safety, optional
-        Default: from the rig's configuration.
+        Default: from the rig's configuration and the actuator.
+    supervisor : Supervisor or None, optional
+        Default: from the rig file's ``[supervisor]`` table; ``None`` for none.
     log : RunLog, optional
-        Receives one row per sample (columns: the standard ones plus :data:`LOG_COLUMNS`).
-    estimator : object, optional
-        ``reset(q0)`` and ``update(q) -> (q_filtered, dq)`` (the controller gets the
-        measured angles and the estimated rates); default
-        :class:`heli_lib.control.estimator.VelocityEstimator` at the rig's sample time
-        (stepped by :class:`ScalarRates`).
-    K_f : float
-        Thrust per motor volt, N/V (default from the rig's parameters or the defaults).
+        Receives one row per sample (columns :data:`COLUMNS`).
+    estimator : Estimator, optional
+        ``reset(q0)`` and ``update(q_meas, V_applied) -> (q, dq)``
+        (:class:`heli_lib.sampling.Estimator`; a ``VelocityEstimator`` is wrapped); default
+        :class:`heli_lib.control.estimator.VelocityEstimator` at the rig's sample time.
     overrun : {"log", "stop"}
         Deadline-miss policy.
     deadline : float, optional
@@ -146,27 +147,28 @@ class Loop:
         they control).
     """
 
-    def __init__(self, rig, controller, plan, safety: Safety | None = None, log=None,
-                 estimator=None, K_f: float | None = None, overrun: str = "log",
+    def __init__(self, rig, controller, plan, actuator, safety: Safety | None = None,
+                 supervisor="config", log=None, estimator=None, overrun: str = "log",
                  deadline: float | None = None, status: Callable[[dict], None] | None = None,
                  startup_samples: int = 500, clock: Callable[[], float] = time.perf_counter):
         if overrun not in OVERRUN_POLICIES:
             raise ValueError(f"overrun policy must be one of {OVERRUN_POLICIES}, got {overrun!r}")
+        if log is not None and tuple(log.columns) != COLUMNS:
+            raise ValueError(f"Loop: the log's columns must be {COLUMNS}, got {log.columns}")
         self.rig, self.controller, self.plan, self.log = rig, controller, plan, log
+        self.actuator = actuator
         cfg = rig.config
-        self.safety = safety or Safety(cfg, rig.sample_time)
+        self.safety = safety or Safety(cfg, rig.sample_time, actuator)
+        if supervisor == "config":
+            from .supervisor import Supervisor
+
+            supervisor = Supervisor(cfg.supervisor, float(cfg.rest_angles[1]))
+        self.supervisor = supervisor
         if estimator is None:
             from ..control.estimator import VelocityEstimator
 
-            estimator = ScalarRates(VelocityEstimator(rig.sample_time))
-        self.estimator = estimator
-        if K_f is None:
-            params = getattr(rig, "params", None)
-            if params is None:
-                from ..params import Parameters
-                params = Parameters.default()
-            K_f = params.actuator.K_f
-        self.K_f = float(K_f)
+            estimator = RateEstimator(VelocityEstimator(rig.sample_time))
+        self.estimator = as_estimator(estimator)
         self.overrun = overrun
         self.deadline = float(deadline or rig.sample_time)
         self.max_overruns = cfg.safety.max_overruns
@@ -175,6 +177,7 @@ class Loop:
         self.clock = clock
         self.compute: list[float] = []
         self.cycle: list[float] = []
+        self.soft_landing_time = cfg.supervisor.soft_landing_time
 
     def run(self) -> RunResult:
         """Start the rig, fly the plan, and always end at 0 V with the rig stopped."""
@@ -184,19 +187,25 @@ class Loop:
         self._last = None
         self._traceback = ""
         self._last_dq = (math.nan, math.nan, math.nan)
+        self._landing: tuple[float, SafetyFault] | None = None
         status, reason, kind, startup = "complete", "plan finished", "", {}
         try:
             rig.start()
             self.safety.reset()
             startup = startup_check(rig, self.safety, self.startup_samples)
-            if hasattr(self.controller, "reset"):
-                self.controller.reset()
-            if hasattr(self.estimator, "reset"):
-                self.estimator.reset(np.array(self.safety.last_q))
+            if self.supervisor is not None:
+                self.supervisor.reset()
             self._fly()
+            if self._landing is not None:      # a supervisor's fault, landed softly
+                fault = self._landing[1]
+                status, reason, kind = "fault", fault.reason, fault.kind
         except SafetyFault as exc:
             rig.zero_outputs()
             status, reason, kind = "fault", exc.reason, exc.kind
+            if self._landing is not None:
+                first = self._landing[1]
+                reason = f"{first.reason}; during the soft landing: {exc.reason}"
+                kind = first.kind
         except KeyboardInterrupt:
             rig.zero_outputs()
             status, kind = "interrupted", "interrupt"
@@ -215,33 +224,40 @@ class Loop:
                 # The sample that failed, with the 0 V that answered it: the log ends where
                 # the motors stopped.
                 t, q = self._last
-                dq = self._last_dq
                 try:
                     ref = self.plan.evaluate(t, 0)[:, 0]
                 except Exception:  # noqa: BLE001 - the row is written whatever the plan does
                     ref = (math.nan, math.nan)
-                log.write((t, q[0], q[1], q[2], dq[0], dq[1], dq[2], ref[0], ref[1],
-                           0.0, 0.0, 0.0, 0.0, math.nan, math.nan, PHASES.index("done"),
-                           math.nan, self._misses))
+                nan4 = (math.nan,) * 4
+                log.write(_row(t, q, self._last_dq, ref, (0.0, 0.0), (0.0, 0.0), nan4, 0,
+                               PHASES.index("done"), math.nan, self._misses))
             log.close(status, result=result.to_dict(), rig=rig.info())
         return result
 
     def _fly(self):
-        rig, safety, est, ctrl, plan, log = (self.rig, self.safety, self.estimator,
-                                             self.controller, self.plan, self.log)
+        rig, safety, plan, log = self.rig, self.safety, self.plan, self.log
+        sup = self.supervisor
         perf = self.clock
-        if isinstance(est, ScalarRates):
-            est_update = est.update
-        else:
-            upd = est.update
+        K_f = self.actuator.K_f
+        limit = safety.limit_bits
+        write = rig.write
+        output_scale = plan.output_scale
+        landing = None          # (t0, ramp time) of a soft landing
 
-            def est_update(q):
-                return upd(q)[1]
-        K_f = self.K_f
-        inv_kf = 1.0 / K_f
+        def actuate(t, cmd):
+            s = output_scale(t)
+            if landing is not None:
+                s *= max(0.0, 1.0 - (t - landing[0]) / landing[1])
+            v_b, v_f, bits = limit(s * cmd.V_b, s * cmd.V_f)
+            write(v_b, v_f)
+            return v_b, v_f, cmd.limited | bits | (RAMP if s < 1.0 else 0)
+
+        step = SampleStep(self.estimator, self.controller, actuate, safety.check_rates)
+        step.reset(list(self.safety.last_q))
         deadline, policy, max_over = self.deadline, self.overrun, self.max_overruns
         compute, cycle = self.compute, self.cycle
         phase_index = {p: i for i, p in enumerate(PHASES)}
+        i_soft = phase_index["soft_landing"]
         status_every = max(1, int(round(0.1 / rig.sample_time)))
         consecutive = 0
         t0 = None
@@ -254,16 +270,11 @@ class Loop:
             self._t = t
             self._last = (t, q)
             phase = plan.phase(t)
-            if phase == "done":
+            if phase == "done" or (landing is not None and t - landing[0] >= landing[1]):
                 return
             safety.check_measurement(q)
-            dq = est_update(q)
-            self._last_dq = dq
-            safety.check_rates(dq)
-            F_b, F_f = ctrl.step(t, q, dq)
-            s = plan.output_scale(t) * inv_kf
-            v_b, v_f = safety.limit(s * F_b, s * F_f)
-            rig.write(v_b, v_f)
+            s = step(t, q)
+            self._last_dq = dq = s.dq
             c1 = perf()
             dt_c = c1 - c0
             compute.append(dt_c)
@@ -280,14 +291,27 @@ class Loop:
             else:
                 consecutive = 0
             ref = plan.evaluate(t, 0)
+            r = (ref[0, 0], ref[1, 0])
+            V = (s.V_b, s.V_f)
+            fault = None
+            if sup is not None and landing is None and overrun is None:
+                try:
+                    sup.check(t, phase, q, r, s.limited, V)
+                except SafetyFault as exc:
+                    fault = exc
             if log is not None:
-                log.write((t, q[0], q[1], q[2], dq[0], dq[1], dq[2], ref[0, 0], ref[1, 0],
-                           K_f * v_b, K_f * v_f, v_b, v_f, F_b, F_f, phase_index[phase],
-                           dt_c * 1e6, self._misses))
+                log.write(_row(t, q, dq, r, (K_f * s.V_b, K_f * s.V_f), V, s.cmd, s.limited,
+                               i_soft if landing is not None else phase_index[phase],
+                               dt_c * 1e6, self._misses))
             if overrun is not None:
                 raise SafetyFault("overrun", overrun)
+            if fault is not None:
+                if not fault.land:
+                    raise fault
+                landing = (t, self.soft_landing_time)
+                self._landing = (t, fault)
             if self.status is not None and self._samples % status_every == 0:
-                self.status({"t": t, "phase": phase, "e1": q[0] - ref[0, 0],
-                             "e2": q[1] - ref[1, 0], "V_b": v_b, "V_f": v_f,
-                             "deadline_misses": self._misses})
+                self.status({"t": t, "phase": "soft_landing" if landing else phase,
+                             "e1": q[0] - r[0], "e2": q[1] - r[1], "V_b": s.V_b,
+                             "V_f": s.V_f, "deadline_misses": self._misses})
             cycle.append(perf() - c0)

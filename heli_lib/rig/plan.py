@@ -39,8 +39,9 @@ from ..control.reference import Reference
 
 __all__ = ["FlightPlan", "PHASES"]
 
-#: Phases of a run, in order; the log stores the index.
-PHASES = ("startup", "takeoff", "flight", "landing", "rampdown", "done")
+#: Phases of a run, in order; the log stores the index. ``soft_landing`` is not a phase of
+#: the plan: the loop's ramp to 0 V after a fault of the supervisor.
+PHASES = ("startup", "takeoff", "flight", "landing", "rampdown", "done", "soft_landing")
 
 
 @dataclass(frozen=True)

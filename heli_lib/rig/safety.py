@@ -32,18 +32,24 @@ import math
 
 import numpy as np
 
+from ..actuator import SLEW, VOLTAGE
 from .config import AXES, RigConfig
 
 __all__ = ["Safety", "SafetyFault", "startup_check"]
 
 
 class SafetyFault(RuntimeError):
-    """A safety check failed; ``kind`` is a short tag, ``reason`` the full text."""
+    """A safety check failed; ``kind`` is a short tag, ``reason`` the full text.
 
-    def __init__(self, kind: str, reason: str):
+    ``land``: the loop lands softly (the supervisor's faults of a body in the air) instead
+    of writing 0 V at once (every other fault).
+    """
+
+    def __init__(self, kind: str, reason: str, land: bool = False):
         super().__init__(reason)
         self.kind = kind
         self.reason = reason
+        self.land = bool(land)
 
 
 class Safety:
@@ -52,16 +58,19 @@ class Safety:
     Parameters
     ----------
     config : RigConfig
-        Limits (``config.safety``, ``config.motors.voltage_limit``).
+        Limits (``config.safety``; the voltage limit ``config.motors.voltage_limit``).
     dt : float
         Sample time, s (for the slew limit).
+    actuator : Actuator, optional
+        Whose voltage limit applies (on a rig the rig file's, :meth:`Actuator.on_rig`).
     """
 
-    def __init__(self, config: RigConfig, dt: float):
+    def __init__(self, config: RigConfig, dt: float, actuator=None):
         s = config.safety
         self.config = config
         self.dt = float(dt)
-        self.v_limit = float(config.motors.voltage_limit)
+        self.v_limit = float(config.motors.voltage_limit if actuator is None
+                             else actuator.voltage_limit)
         self.dv = float(s.slew_rate) * self.dt
         self.q2_lo, self.q2_hi = s.elevation_min, s.elevation_max
         self.q3_lim = s.pitch_limit
@@ -108,17 +117,26 @@ class Safety:
 
     def limit(self, v_b: float, v_f: float) -> tuple[float, float]:
         """The voltages to apply: finite, within ``voltage_limit``, slew-rate limited."""
+        return self.limit_bits(v_b, v_f)[:2]
+
+    def limit_bits(self, v_b: float, v_f: float) -> tuple[float, float, int]:
+        """:meth:`limit` and the bits (:data:`heli_lib.actuator.VOLTAGE`, ``SLEW``) of
+        what limited the voltages."""
         v_b, v_f = float(v_b), float(v_f)
         if not (math.isfinite(v_b) and math.isfinite(v_f)):
             raise SafetyFault("nonfinite", f"non-finite motor command: V_b = {v_b}, V_f = {v_f}")
         lim, dv = self.v_limit, self.dv
-        out = []
-        for v, last in zip((v_b, v_f), self.last_v):
-            v = min(max(v, -lim), lim)
-            v = min(max(v, last - dv), last + dv)
-            out.append(v)
-        self.last_v = (out[0], out[1])
-        return self.last_v
+        (lb, lf), bits = self.last_v, 0
+        if v_b > lim or v_b < -lim or v_f > lim or v_f < -lim:
+            bits = VOLTAGE
+            v_b = min(max(v_b, -lim), lim)
+            v_f = min(max(v_f, -lim), lim)
+        if v_b > lb + dv or v_b < lb - dv or v_f > lf + dv or v_f < lf - dv:
+            bits |= SLEW
+            v_b = min(max(v_b, lb - dv), lb + dv)
+            v_f = min(max(v_f, lf - dv), lf + dv)
+        self.last_v = (v_b, v_f)
+        return v_b, v_f, bits
 
 
 def startup_check(rig, safety: Safety, samples: int = 100) -> dict:

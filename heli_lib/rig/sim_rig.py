@@ -1,11 +1,18 @@
-"""The ``sim`` rig: the full-plant simulator behind the rig interface.
+"""The ``sim`` rig: the full-plant simulator behind the rig interface, built like the lab rig.
 
 The plant is the simulator's full plant (:class:`heli_lib.sim.plant.FullPlant`: the full
-Lagrangian model with stick-slip joint friction, integrated over each sample with the voltage held
-as the rig's DAC holds it) plus the mechanical stops of the rig: the table under the body at
-rest (q2 = +27.5°), the elevation range of 63.5° and the pitch stops at ±32°. The angles
-pass through quantizing, slightly noisy encoders (:class:`heli_lib.sim.sensors.Encoders`),
-zeroed at rest like the lab rig.
+Lagrangian model with stick-slip joint friction, integrated over each sample with the
+voltage held as the rig's DAC holds it) on the mechanical stops of the stand
+(:class:`heli_lib.sim.plant.EndStops`): the table under the body at the rig file's rest
+elevation, the top of the elevation range and the pitch stops. Its parameters may differ
+from the controller's (``params``: the *true* plant).
+
+The angles pass through the encoders as on the lab rig: the simulated encoders count in the
+directions Quanser wires them (:data:`WIRING`), zeroed at rest, quantized and slightly
+noisy, and the counts become angles by the rig file's map
+(:meth:`~heli_lib.rig.config.RigConfig.counts_to_angles`: its signs, resolutions and rest
+angles). A wrong sign in the rig file therefore shows here as it would on the lab rig: the
+controller sees the body move the wrong way.
 
 ``speedup`` paces the simulation against the wall clock: 1 is real time (a lab rehearsal),
 10 ten times faster, ``math.inf`` as fast as the computer goes (tests, the book).
@@ -27,80 +34,44 @@ import time
 
 import numpy as np
 
-from ..control.feasibility import PITCH_LIMIT_DEG
 from .base import Rig
 from .config import RigConfig
 
-__all__ = ["Plant", "SimRig", "REST", "STOPS"]
+__all__ = ["SimRig", "stand_plant", "WIRING"]
 
-#: Model angles of the body lying on the table (where the encoders are zeroed).
-REST = (0.0, math.radians(27.5), 0.0)
-#: Mechanical stops (lower, upper) of elevation and pitch in rad; travel has none.
-STOPS = {1: (math.radians(27.5 - 63.5), math.radians(27.5)),
-         2: (math.radians(-PITCH_LIMIT_DEG), math.radians(PITCH_LIMIT_DEG))}
+#: Model radians per count, in sign, of Quanser's encoders as wired on the 3-DOF helicopter
+#: (travel, elevation, pitch): Quanser's angles are -q1, -q2, -q3 of the model and its
+#: encoder gains K_EC_T = +2 pi/8192, K_EC_E = -2 pi/4096, K_EC_P = +2 pi/4096.
+WIRING = (-1, 1, -1)
 
 
-class Plant:
-    """The simulated helicopter on its stand: the full plant plus the mechanical stops.
-
-    Wraps :class:`heli_lib.sim.plant.FullPlant` (full model, stick-slip friction, fixed-step
-    integration over each sample) and adds what a free model lacks: the table under the body and the stops
-    of elevation and pitch (:data:`STOPS`), inelastic, acting between steps.
+def stand_plant(params=None, rest=None, friction: bool = True):
+    """The full plant standing on Quanser's stand, at rest on the table.
 
     Parameters
     ----------
     params : Parameters, optional
-        Rig parameters (default: ``Parameters.default()``).
-    q0, dq0 : sequence of 3 float, optional
-        Initial angles (default :data:`REST`) and velocities (default 0).
+        The true plant (default ``Parameters.default()``).
+    rest : 3 floats, optional
+        Rest angles, rad; the table is at the rest elevation (default: the shipped rig
+        file's, q2 = 27.5°).
     friction : bool
-        Stick-slip joint friction from ``params.friction``.
-    stops : bool
-        The mechanical stops.
+        Stick-slip joint friction.
 
-    Examples
-    --------
-    >>> p = Plant()
-    >>> p.step(0.0, 0.0, 1e-3)           # no thrust: the body stays on the table
-    >>> round(math.degrees(p.q[1]), 6), p.t
-    (27.5, 0.001)
+    >>> p = stand_plant()
+    >>> p.advance((0.0, 0.0), 1e-3)           # no thrust: the body stays on the table
+    >>> round(math.degrees(p.q[1]), 6)
+    27.5
     """
+    from ..params import Parameters
+    from ..sim.plant import EndStops, FullPlant
 
-    def __init__(self, params=None, q0=None, dq0=None, friction: bool = True, stops: bool = True):
-        from ..params import Parameters
-        from ..sim.plant import FullPlant
-
-        self.params = Parameters.default() if params is None else params
-        self.plant = FullPlant(self.params, friction=friction)
-        self.plant.reset(REST if q0 is None else q0, (0.0, 0.0, 0.0) if dq0 is None else dq0)
-        self.stops = stops
-        self.t = 0.0
-
-    @property
-    def q(self) -> list[float]:
-        """True angles [q1, q2, q3], rad."""
-        return self.plant.q
-
-    @property
-    def dq(self) -> list[float]:
-        """True velocities, rad/s."""
-        return self.plant.v
-
-    def step(self, v_b: float, v_f: float, dt: float) -> None:
-        """Advance by ``dt`` with motor voltages ``v_b``, ``v_f`` held (V)."""
-        pl = self.plant
-        pl.advance((v_b, v_f), dt)
-        if self.stops:
-            q, v = pl.q, pl.v
-            for j, (lo, hi) in STOPS.items():
-                if q[j] > hi and v[j] >= 0.0 or q[j] < lo and v[j] <= 0.0:
-                    # Inelastic stop: the joint rests against it; friction re-decides the
-                    # mode at the next step (a zero velocity is a stick/slip boundary).
-                    q[j] = hi if q[j] > hi else lo
-                    v[j] = 0.0
-                elif q[j] > hi or q[j] < lo:
-                    q[j] = min(max(q[j], lo), hi)
-        self.t += dt
+    rest = RigConfig.example().rest_angles if rest is None else rest
+    rest = [float(x) for x in rest]
+    plant = FullPlant(Parameters.default() if params is None else params, friction=friction,
+                      stops=EndStops.quanser(rest[1]))
+    plant.reset(rest)
+    return plant
 
 
 class SimRig(Rig):
@@ -109,23 +80,27 @@ class SimRig(Rig):
     Parameters
     ----------
     config : RigConfig, optional
-        Rig file for encoder resolution and rest angles (default: the shipped example).
+        The rig file: encoder signs, resolutions and rest angles, sample rate (default: the
+        shipped example).
     params : Parameters, optional
-        Plant parameters (default: ``Parameters.default()``).
+        The true plant's parameters (default: ``Parameters.default()``).
     speedup : float
         Simulated seconds per wall-clock second (1 = real time, ``math.inf`` = no waiting).
     noise_counts : float
         Encoder noise, standard deviation in counts before quantization.
     seed : int
         Seed of the encoder noise.
-    plant : object, optional
-        A ready plant (``q``, ``dq``, ``t``, ``step(v_b, v_f, dt)``) instead of :class:`Plant`.
+    plant : ModelPlant, optional
+        A ready plant (``q``, ``advance((V_b, V_f), dt)``) instead of :func:`stand_plant`.
+    wiring : 3 signs
+        Directions the simulated encoders count in (default :data:`WIRING`).
     """
 
     kind = "sim"
 
     def __init__(self, config: RigConfig | None = None, params=None, speedup: float = 1.0,
-                 noise_counts: float = 0.2, seed: int = 0, plant=None, sample_time=None):
+                 noise_counts: float = 0.2, seed: int = 0, plant=None, sample_time=None,
+                 wiring=WIRING):
         from ..sim.sensors import Encoders
 
         self.config = RigConfig.example() if config is None else config
@@ -134,10 +109,15 @@ class SimRig(Rig):
             raise ValueError(f"speedup must be positive, got {speedup!r}")
         self.speedup = float(speedup)
         self.params = params
-        self.plant = plant if plant is not None else Plant(params)
+        rest = self.config.rest_angles
+        self.plant = plant if plant is not None else stand_plant(params, rest)
         cpr = [e.counts_per_rev for e in self.config.encoders]
-        self.encoders = Encoders(cpr, noise_counts=noise_counts, seed=seed,
-                                 zero=self.config.rest_angles)
+        # counts of the encoders as built (zeroed at rest) ...
+        self.encoders = Encoders(cpr, noise_counts=noise_counts, seed=seed, zero=rest)
+        self.wiring = tuple(int(w) for w in wiring)
+        # ... and the rig file's map from counts to angles
+        self._gains = [float(e.gain) for e in self.config.encoders]
+        self._rest = [float(x) for x in rest]
         self.noise_counts = noise_counts
         self._v = (0.0, 0.0)
         self._k = -1
@@ -150,7 +130,7 @@ class SimRig(Rig):
     def _read(self):
         self._k += 1
         if self._k > 0:
-            self.plant.step(self._v[0], self._v[1], self.sample_time)
+            self.plant.advance(self._v, self.sample_time)
         t = self._k * self.sample_time
         if math.isfinite(self.speedup):
             # Sleep most of the way, then spin: sleep alone overshoots by a scheduler tick.
@@ -159,7 +139,9 @@ class SimRig(Rig):
                 if left > 2e-3:
                     time.sleep(left - 1e-3)
         q = self.plant.q
-        return t, np.array(self.encoders.measure_scalar(q[0], q[1], q[2]))
+        c = self.encoders.counts_scalar(q[0], q[1], q[2])
+        (w1, w2, w3), (g1, g2, g3), (z1, z2, z3) = self.wiring, self._gains, self._rest
+        return t, np.array((z1 + g1 * (w1 * c[0]), z2 + g2 * (w2 * c[1]), z3 + g3 * (w3 * c[2])))
 
     def _write(self, v_b: float, v_f: float) -> None:
         self._v = (v_b, v_f)

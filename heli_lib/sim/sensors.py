@@ -79,6 +79,17 @@ class Encoders:
         """What the controller reads at true angles ``q``: quantized (and noisy) angles."""
         return self.angles(self.counts(q))
 
+    def counts_scalar(self, q1: float, q2: float, q3: float) -> tuple[int, int, int]:
+        """:meth:`counts` for one sample on plain floats: counts from the zero, in the
+        direction of the angles (the simulated rig gives them the wiring's signs)."""
+        r1, r2, r3 = self._res
+        z1, z2, z3 = self._z
+        c1, c2, c3 = (q1 - z1) / r1, (q2 - z2) / r2, (q3 - z3) / r3
+        if self.noise_counts:
+            n1, n2, n3 = self._rng.normal(scale=self.noise_counts, size=3)
+            c1, c2, c3 = c1 + n1, c2 + n2, c3 + n3
+        return round(c1), round(c2), round(c3)
+
     def measure_scalar(self, q1: float, q2: float, q3: float) -> tuple[float, float, float]:
         """:meth:`measure` for one sample on plain floats (the fast path of the loop).
 

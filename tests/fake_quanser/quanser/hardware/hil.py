@@ -249,7 +249,7 @@ class HIL:
 
     def _advance(self, dt: float) -> None:
         v_b, v_f = self.motor_voltages
-        self.plant.step(v_b, v_f, dt)
+        self.plant.advance((v_b, v_f), dt)
         # time as a count of clock ticks: no drift from adding up periods
         self._ticks += 1
         self.t = self._ticks * dt

@@ -1,8 +1,8 @@
 """What the fake adds to the HIL API: the simulated helicopter and fault injection.
 
 The plant is made by ``FAKE.plant_factory()`` when a card opens; it must offer ``q`` (model
-angles, rad), ``t`` and ``step(v_b, v_f, dt)`` (motor voltages, V). The default is the
-full-plant simulator of :mod:`heli_lib.rig.sim_rig` starting at rest.
+angles, rad) and ``advance((v_b, v_f), dt)`` (motor voltages, V). The default is the
+full plant on its stand (:func:`heli_lib.rig.sim_rig.stand_plant`) starting at rest.
 
 The angles reach the encoders in Quanser's conventions (MODEL.md): travel, elevation and
 pitch are -q1, -q2, -q3, with gains K_EC_T = 2 pi/8192, K_EC_P = 2 pi/4096 and
@@ -28,9 +28,9 @@ NUM_ENCODERS = NUM_ANALOG_OUTPUTS = NUM_DIGITAL = 8
 
 
 def default_plant():
-    from heli_lib.rig.sim_rig import Plant
+    from heli_lib.rig.sim_rig import stand_plant
 
-    return Plant()
+    return stand_plant()
 
 
 @dataclass

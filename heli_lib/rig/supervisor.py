@@ -1,0 +1,203 @@
+"""The flight supervisor: before flight, the plan against the voltage limit; during flight,
+a take-off that does not happen, a saturation that does not end, a tracking error too large.
+
+The safety layer (:mod:`heli_lib.rig.safety`) guards each sample against what must never
+happen (a NaN, an encoder jump, the envelope, a rate); the supervisor watches whether the
+flight goes as planned. Its thresholds are the rig file's optional ``[supervisor]`` table
+(:class:`~heli_lib.rig.config.SupervisorConfig`).
+
+**Before flight** (:func:`preflight`): the hover voltage, the voltage per motor that holds
+the body still at each elevation of the plan (gravity balance of the full model with the
+given parameters), must stay within ``hover_margin`` of the voltage limit all along the plan,
+and the flat parametrization's voltages along the plan within the limit itself
+(:func:`heli_lib.control.feasibility.check_reference`). An infeasible plan is refused with
+the numbers, before the rig is touched.
+
+**During flight** (:class:`Supervisor`, every sample):
+
+=============  ===========================================================  ============
+fault kind     when                                                         then
+=============  ===========================================================  ============
+``takeoff``    the plan's elevation has left the rest angle by               0 V at once
+               ``liftoff_deg`` and the body's has not, ``liftoff_time_s``
+               later ("did not take off", with voltage and elevation)
+``saturation`` once airborne, the voltage limit holds for more than         soft landing
+               ``saturation_time_s`` without a break
+``tracking``   once airborne, a travel or elevation error beyond            soft landing
+               ``travel_error_deg`` / ``elevation_error_deg``
+=============  ===========================================================  ============
+
+A body that never left the table lies on it: switching the motors off is the safe end. A
+body in the air with the motors saturated or off its path is still controllable: cutting
+the motors would drop it onto the table, so it lands softly: the voltages are ramped from
+what the controller commands to 0 V over ``soft_landing_time_s`` while the controller keeps
+flying the plan (its anti-windup sees the ramp). During the plan's own ramp-down the
+supervisor is silent (the ramp takes the thrust away on purpose). Every other fault (the
+safety layer's, a board error, the watchdog, an exception, an overrun, Ctrl-C) cuts to 0 V
+at once, during a soft landing too.
+
+Examples
+--------
+>>> import math
+>>> from heli_lib import Parameters
+>>> from heli_lib.control.reference import elevation_preset
+>>> from heli_lib.rig.config import RigConfig
+>>> from heli_lib.rig.plan import FlightPlan
+>>> cfg = RigConfig.example()
+>>> plan = FlightPlan(elevation_preset(), cfg.rest_angles[1])
+>>> act = Parameters.default().actuator.on_rig(cfg.motors)
+>>> rep = preflight(Parameters.default(), plan, act, cfg.supervisor)
+>>> round(rep.hover_voltage, 2), round(math.degrees(rep.hover_elevation), 1)
+(4.63, -15.0)
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..actuator import VOLTAGE
+from .config import SupervisorConfig
+from .safety import SafetyFault
+
+__all__ = ["Supervisor", "preflight", "PreflightError", "PreflightReport"]
+
+
+class PreflightError(ValueError):
+    """The plan cannot be flown with these parameters on this rig; the message says why."""
+
+
+@dataclass(frozen=True)
+class PreflightReport:
+    """What :func:`preflight` found: the largest hover voltage along the plan and where."""
+
+    hover_voltage: float          # V per motor, the larger of the two
+    hover_elevation: float        # rad, where it is needed
+    hover_time: float             # s into the plan
+    max_voltage: float            # V, the flat parametrization's largest |V| along the plan
+    voltage_limit: float
+    hover_margin: float
+
+    def to_dict(self) -> dict:
+        return {"hover_voltage": self.hover_voltage,
+                "hover_elevation_deg": math.degrees(self.hover_elevation),
+                "hover_time": self.hover_time, "max_voltage": self.max_voltage,
+                "voltage_limit": self.voltage_limit, "hover_margin": self.hover_margin}
+
+
+def preflight(params, plan, actuator, config: SupervisorConfig | None = None,
+              dt: float = 0.05) -> PreflightReport:
+    """Check ``plan`` against ``actuator``'s voltage limit with ``params`` (see the module
+    docstring); raises :class:`PreflightError` naming the voltage needed, returns the
+    :class:`PreflightReport` otherwise.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameters the rig is believed to have (the controller's).
+    plan : FlightPlan or Reference
+        ``duration`` and ``evaluate_array(t, order)``.
+    actuator : Actuator
+        K_f and the voltage limit (on a rig: with the rig file's limits).
+    config : SupervisorConfig, optional
+        For ``hover_margin`` (default 0.8).
+    dt : float
+        Grid step along the plan, s.
+    """
+    from ..control.errors import InfeasibleReferenceError, SingularityError
+    from ..control.feasibility import check_reference
+    from ..sim.plant import FullPlant
+
+    cfg = SupervisorConfig() if config is None else config
+    vlim = actuator.voltage_limit
+    where = f"parameters {getattr(params, 'source', '?')}"
+    t = np.arange(0.0, plan.duration + 0.5 * dt, dt)
+    q2 = np.asarray(plan.evaluate_array(t, 0))[1, 0]
+    # hover at every distinct elevation of the plan (gravity balance, pitch level)
+    plant = FullPlant(params, friction=False)
+    levels, idx = np.unique(np.round(q2, 4), return_index=True)
+    V = np.array([max(abs(v) for v in plant.hover_voltages((0.0, float(q2[i]), 0.0)))
+                  for i in idx]) * params.actuator.K_f / actuator.K_f
+    j = int(np.argmax(V))
+    k = int(idx[j])
+    hover, q2_h, t_h = float(V[j]), float(q2[k]), float(t[k])
+    allowed = cfg.hover_margin * vlim
+    if not hover <= allowed:
+        raise PreflightError(
+            f"pre-flight: the plan needs {hover:.1f} V per motor to hover at elevation "
+            f"{math.degrees(q2_h):.1f} deg (t = {t_h:.1f} s) with the {where}, more than "
+            f"{cfg.hover_margin:.0%} of the voltage limit {vlim:g} V ({allowed:.1f} V): the "
+            "body is too heavy for the motors (or K_f too small); the rig was not started")
+    try:
+        rep = check_reference(params, plan, dt=dt, v_max=vlim)
+    except (InfeasibleReferenceError, SingularityError) as exc:
+        raise PreflightError(f"pre-flight: the plan is infeasible with the {where}: {exc}; "
+                             "the rig was not started") from None
+    return PreflightReport(hover, q2_h, t_h, rep.max_abs_voltage, vlim, cfg.hover_margin)
+
+
+class Supervisor:
+    """The during-flight checks (see the module docstring).
+
+    Parameters
+    ----------
+    config : SupervisorConfig
+    rest_elevation : float
+        q2 of the body lying on the table, rad.
+
+    ``check(t, phase, q, ref, limited, V)`` is called every sample after the voltages were
+    written; it raises :class:`~heli_lib.rig.safety.SafetyFault` with ``land = True`` for a
+    soft landing, ``False`` for 0 V at once.
+    """
+
+    def __init__(self, config: SupervisorConfig, rest_elevation: float):
+        self.config = config
+        self.rest = float(rest_elevation)
+        self.reset()
+
+    def reset(self) -> None:
+        self.airborne = False
+        self.t_liftoff: float | None = None
+        self._t_ref_left: float | None = None
+        self._sat_since: float | None = None
+
+    def check(self, t: float, phase: str, q, ref, limited: int, V) -> None:
+        c = self.config
+        q2 = q[1]
+        if phase == "rampdown":
+            return
+        if not self.airborne:
+            if abs(q2 - self.rest) > c.liftoff_angle:
+                self.airborne, self.t_liftoff = True, t
+                return
+            if self._t_ref_left is None:
+                if abs(ref[1] - self.rest) > c.liftoff_angle:
+                    self._t_ref_left = t
+                return
+            if t - self._t_ref_left > c.liftoff_time:
+                raise SafetyFault("takeoff", (
+                    f"did not take off: the elevation is {math.degrees(q2):.2f} deg, within "
+                    f"{math.degrees(c.liftoff_angle):g} deg of its rest {math.degrees(self.rest):.2f}"
+                    f" deg, {c.liftoff_time:g} s after the plan's left it (t = "
+                    f"{self._t_ref_left:.2f} s; now at {math.degrees(ref[1]):.2f} deg), with "
+                    f"V_b = {V[0]:.2f} V, V_f = {V[1]:.2f} V: the motors cannot lift the body "
+                    "(too heavy, K_f too small, a motor or the amplifier off?)"), land=False)
+            return
+        if limited & VOLTAGE:
+            if self._sat_since is None:
+                self._sat_since = t
+            elif t - self._sat_since > c.saturation_time:
+                raise SafetyFault("saturation", (
+                    f"the voltage limit held for more than {c.saturation_time:g} s (since t = "
+                    f"{self._sat_since:.2f} s; V_b = {V[0]:.2f} V, V_f = {V[1]:.2f} V, "
+                    f"elevation {math.degrees(q2):.2f} deg): landing softly"), land=True)
+        else:
+            self._sat_since = None
+        e1, e2 = q[0] - ref[0], q2 - ref[1]
+        if abs(e1) > c.travel_error or abs(e2) > c.elevation_error:
+            axis, e, lim = (("travel", e1, c.travel_error) if abs(e1) > c.travel_error
+                            else ("elevation", e2, c.elevation_error))
+            raise SafetyFault("tracking", (
+                f"{axis} tracking error {math.degrees(e):+.2f} deg beyond the envelope "
+                f"+-{math.degrees(lim):g} deg at t = {t:.2f} s: landing softly"), land=True)
