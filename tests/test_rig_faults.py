@@ -197,3 +197,194 @@ def test_start_up_refuses_a_body_that_is_not_at_rest(fake, tmp_path):
     assert result.samples == 0 and meta["rows"] == len(cols["t"]) == 0
     assert all(v == (0.0, 0.0) for _, _, v in card.analog_writes)   # motors never ran
     assert not card.watchdog_running and not card.is_valid()
+
+
+# -- the supervisor's faults (heli_lib.rig.supervisor) ---------------------------------------
+def _weak_motors(factor):
+    """The default parameters with motors ``factor`` times weaker (K_f / factor)."""
+    import dataclasses
+
+    from heli_lib import Parameters
+
+    p = Parameters.default()
+    return p.replace(actuator=dataclasses.replace(p.actuator, K_f=p.actuator.K_f / factor))
+
+
+def _config(**supervisor):
+    import tomllib
+    from importlib import resources
+
+    from heli_lib.rig import RigConfig
+
+    text = resources.files("heli_lib.rig").joinpath("q8_usb_example.toml").read_text()
+    data = tomllib.loads(text)
+    data["supervisor"].update(supervisor)
+    return RigConfig.from_dict(data, source="rig.toml")
+
+
+def check_soft_landing(cols, result, fault_kind):
+    """After a supervisor's soft-landing fault: the ramp was flown, then 0 V."""
+    from heli_lib.actuator import RAMP
+    from heli_lib.rig import RigConfig
+    from heli_lib.rig.plan import PHASES
+
+    ramp_s = RigConfig.example().supervisor.soft_landing_time
+    soft = cols["phase"] == PHASES.index("soft_landing")
+    n = int(soft.sum())
+    assert n == pytest.approx(ramp_s / DT, abs=1), n
+    k0 = int(np.argmax(soft))                 # first sample of the ramp
+    t0 = cols["t"][k0 - 1]                    # the sample that saw the fault
+    assert result.fault_kind == fault_kind and result.t_end == pytest.approx(t0 + ramp_s, abs=DT)
+    # every ramp sample: at most the ramp's share of the command (the slew limit may hold
+    # it lower), and the RAMP bit set
+    share = np.clip(1.0 - (cols["t"][soft] - t0) / ramp_s, 0.0, 1.0)
+    for V in ("V_b", "V_f"):
+        assert np.all(np.abs(cols[V][soft]) <= share * np.abs(cols[V + "_cmd"][soft]) + 1e-9)
+    assert np.all(cols["limited"][soft].astype(int) & RAMP)
+    assert np.abs(cols["V_b"][soft][-10:]).max() < 0.05 * np.abs(cols["V_b"][soft][0])
+    return t0
+
+
+def test_a_rig_that_cannot_lift_did_not_take_off(fake, tmp_path):
+    # the true plant's motors are 12 times weaker than the controller believes: even 24 V
+    # cannot lift the body off the table
+    from heli_lib.rig import RigConfig
+    from heli_lib.rig.sim_rig import stand_plant
+
+    weak = _weak_motors(12.0)
+    fake.plant_factory = lambda: stand_plant(weak)
+    result, cols, meta, rig = fly(tmp_path)
+    check_shutdown(fake, result, cols, meta, "fault")
+    sup = RigConfig.example().supervisor
+    assert result.fault_kind == "takeoff" and result.reason.startswith("did not take off")
+    assert "V_b = 24.00 V" in result.reason and "elevation is 27.50 deg" in result.reason
+    # 0 V at once: liftoff_time after the plan's elevation left the rest by liftoff_deg
+    rest = math.radians(27.5)
+    left = cols["t"][np.argmax(np.abs(cols["q2_ref"] - rest) > sup.liftoff_angle)]
+    assert result.t_end == pytest.approx(left + sup.liftoff_time, abs=1.5 * DT)
+    assert result.t_end < 5.0                                   # within the take-off ramp
+    assert np.all(np.abs(cols["q2"] - rest) < sup.liftoff_angle)  # it never left the table
+
+
+def test_a_too_heavy_true_plant_on_the_sim_rig(tmp_path):
+    # the simulated rig's true body is 5 kg, the controller's the default 1.15 kg: the
+    # pre-flight check (on the controller's parameters) passes, the take-off fails
+    from test_rig_sim import heavy_params
+
+    from heli_lib.rig import connect
+    from heli_lib.rig.experiment import run_experiment
+    from heli_lib.runlog import read_run
+
+    rig = connect("sim", speedup=math.inf, params=heavy_params(5.0))
+    result, path = run_experiment(rig, "elevation", duration=2.0, out=tmp_path / "run.csv",
+                                  takeoff_time=5.0)
+    cols, meta = read_run(path)
+    assert result.status == "fault" and "did not take off" in result.reason
+    assert result.t_end < 4.0 and rig.last_voltages == (0.0, 0.0) and rig.closed
+    assert meta["status"] == "fault" and meta["rows"] == len(cols["t"]) == result.samples + 1
+    # the pre-flight check saw the controller's parameters: hover near q2 = 0 needs 4.07 V
+    from heli_lib import Parameters
+    from heli_lib.sim.plant import FullPlant
+
+    pf = meta["preflight"]
+    assert abs(pf["hover_elevation_deg"]) < 0.01
+    hover = FullPlant(Parameters.default()).hover_voltages(
+        (0.0, math.radians(pf["hover_elevation_deg"]), 0.0))
+    assert pf["hover_voltage"] == pytest.approx(max(hover), rel=1e-9)
+    assert pf["hover_voltage"] == pytest.approx(4.072, abs=1e-3)
+
+
+def test_prolonged_saturation_lands_softly(fake, tmp_path):
+    # motors 6.2 times weaker than believed: the body lifts off but cannot climb to hover,
+    # the voltage limit holds; with a wide tracking envelope the saturation check ends it
+    from heli_lib.rig.sim_rig import stand_plant
+
+    fake.plant_factory = lambda: stand_plant(_weak_motors(6.2))
+    cfg = _config(elevation_error_deg=60.0)
+    result, cols, meta, rig = fly(tmp_path, config=cfg)
+    check_shutdown(fake, result, cols, meta, "fault")
+    t0 = check_soft_landing(cols, result, "saturation")
+    assert "voltage limit held for more than 1 s" in result.reason
+    # the command was at the limit for the whole second before the fault
+    held = (cols["t"] > t0 - cfg.supervisor.saturation_time) & (cols["t"] <= t0)
+    assert np.all(np.abs(cols["V_b_cmd"][held]) == 24.0)
+    assert meta["result"]["fault_kind"] == "saturation"
+
+
+def test_a_tracking_error_beyond_the_envelope_lands_softly(fake, tmp_path):
+    # from T_FAULT the controller is cut off and each motor gives a constant 0.34 N, 70 % of
+    # hover: the body sinks below its path
+    from heli_lib.rig import RigConfig
+
+    result, cols, meta, rig = fly(tmp_path, lambda c: Faulty(c, T_FAULT, lambda t, F: (0.34, 0.34),
+                                                             use_inner=False))
+    check_shutdown(fake, result, cols, meta, "fault")
+    t0 = check_soft_landing(cols, result, "tracking")
+    assert "elevation tracking error" in result.reason
+    lim = RigConfig.example().supervisor.elevation_error
+    k = int(np.argmax(cols["t"] >= t0))
+    assert abs(cols["q2"][k] - cols["q2_ref"][k]) > lim            # the sample that saw it
+    assert np.all(np.abs(cols["q2"][:k] - cols["q2_ref"][:k]) <= lim)
+    assert cols["q2"][-1] > math.radians(20.0)                      # down near the table
+
+
+def test_a_wrong_sign_in_the_rig_file_on_the_sim_rig(tmp_path, capsys):
+    # the elevation encoder's sign flipped: the body rises, the rig file makes it read as
+    # sinking below the table; the envelope cuts the motors at once
+    from heli_lib.cli import main
+    from heli_lib.rig.config import RigConfig
+    from heli_lib.runlog import read_run
+
+    example = (Path(__file__).resolve().parents[1] / "heli_lib" / "rig" / "q8_usb_example.toml")
+    text = example.read_text()
+    line = "sign = -1                  # q2 = -elevation"
+    assert text.count(line) == 1
+    bad = tmp_path / "flipped.toml"
+    bad.write_text(text.replace(line, "sign = 1"))
+    assert RigConfig.from_toml(bad).encoder("elevation").sign == 1
+    out = tmp_path / "run.csv"
+    rc = main(["run", "--rig", "sim", "--config", str(bad), "--scenario", "elevation",
+               "--duration", "2", "--speedup", "inf", "--quiet", "--out", str(out)])
+    printed = capsys.readouterr().out
+    assert rc == 1 and "fault" in printed
+    cols, meta = read_run(out)
+    assert meta["status"] == "fault" and meta["result"]["fault_kind"] == "envelope"
+    assert "elevation q2" in meta["result"]["reason"]
+    assert meta["rows"] == len(cols["t"]) == meta["result"]["samples"] + 1
+    # 0 V at once: the failing sample is the last one flown, answered by 0 V
+    assert cols["V_b"][-1] == cols["V_f"][-1] == 0.0 and cols["V_b"][-2] > 0.0
+    # what the controller saw: the body "below the table" (q2 beyond 30 deg) while it rose
+    assert cols["q2"][-1] > math.radians(30.0)
+    assert cols["t"][-1] < 3.0                                  # early in the take-off
+
+
+@pytest.mark.parametrize("kind", ["sim", "quanser"])
+def test_a_too_heavy_parameter_file_is_refused_before_flight(fake, tmp_path, capsys, kind):
+    import tomli_w
+    from test_rig_sim import heavy_data, heavy_params
+
+    from heli_lib.cli import main
+    from heli_lib.sim.plant import FullPlant
+
+    params = tmp_path / "heavy.toml"
+    params.write_text(tomli_w.dumps(heavy_data(5.0)))
+    out = tmp_path / "run.csv"
+    example = Path(__file__).resolve().parents[1] / "heli_lib" / "rig" / "q8_usb_example.toml"
+    rc = main(["run", "--rig", kind, "--config", str(example), "--params", str(params),
+               "--scenario", "elevation", "--speedup", "inf", "--yes", "--quiet",
+               "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    # the hover voltage it would need, at the elevation where the plan needs the most
+    import re
+
+    m = re.search(r"pre-flight: the plan needs ([0-9.]+) V per motor to hover at elevation "
+                  r"(-?[0-9.]+) deg", err)
+    assert m, err
+    volts, elev = float(m.group(1)), math.radians(float(m.group(2)))
+    plant = FullPlant(heavy_params(5.0))
+    assert volts == pytest.approx(max(plant.hover_voltages((0.0, elev, 0.0))), abs=0.05)
+    for q2 in (27.5, 0.0, -15.0):       # rest, hover, the preset's top: none needs more
+        assert max(plant.hover_voltages((0.0, math.radians(q2), 0.0))) <= volts + 0.05
+    assert volts > 100.0 and "voltage limit 24 V" in err and str(params) in err
+    assert not out.exists() and fake.cards == []          # no log, no board opened

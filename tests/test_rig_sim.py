@@ -26,6 +26,12 @@ def heavy_params(mass=5.0):
     """The default parameters with a helicopter body of ``mass`` kg (every part of body 3
     scaled alike, so its centre of mass stays)."""
     import heli_lib.params.parameters as pp
+
+    return pp.Parameters.from_dict(heavy_data(mass), source="heavy.toml")
+
+
+def heavy_data(mass=5.0):
+    """The parameter file of :func:`heavy_params`, parsed."""
     import tomllib
     from importlib import resources
 
@@ -36,7 +42,7 @@ def heavy_params(mass=5.0):
         part["mass"] *= k
         if "inertia" in part:
             part["inertia"] = [x * k for x in part["inertia"]]
-    return pp.Parameters.from_dict(data, source="heavy.toml")
+    return data
 
 
 def test_body_rests_on_the_table_and_hits_the_stops():
