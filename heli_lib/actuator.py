@@ -32,7 +32,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any, Callable, Mapping, NamedTuple, NoReturn
 
-__all__ = ["Actuator", "Command", "LIMIT_KEYS", "VOLTAGE", "SLEW", "RAMP", "LIMIT_NAMES",
+__all__ = ["Actuator", "Command", "dac_volts", "LIMIT_KEYS", "VOLTAGE", "SLEW", "RAMP", "LIMIT_NAMES",
            "limits_text", "read_limits"]
 
 #: The hardware keys shared by the parameter file's ``[actuator]`` and the rig file's ``[motors]``.
@@ -149,9 +149,9 @@ class Actuator:
 
     # -- voltages to the board (Quanser backend) --------------------------------------------
     def to_dac(self, V_b: float, V_f: float) -> tuple[float, float]:
-        """DAC volts for motor volts: divided by the amplifier gain, within ``±dac_limit``."""
+        """DAC volts for motor volts (:func:`dac_volts`)."""
         g, d = self.amplifier_gain, self.dac_limit
-        return (min(max(V_b / g, -d), d), min(max(V_f / g, -d), d))
+        return dac_volts(V_b, g, d), dac_volts(V_f, g, d)
 
     # -- the rig's hardware -----------------------------------------------------------------
     def on_rig(self, motors) -> "Actuator":
@@ -165,6 +165,18 @@ class Actuator:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+def dac_volts(V: float, amplifier_gain: float, dac_limit: float) -> float:
+    """The DAC voltage for a motor voltage ``V``: divided by the amplifier gain, within
+    ``±dac_limit`` (the one place of this conversion: the Quanser backend and the rig
+    file's :meth:`~heli_lib.rig.config.RigConfig.motor_to_dac` use it).
+
+    >>> dac_volts(24.0, 3.0, 10.0), dac_volts(-40.0, 3.0, 10.0)
+    (8.0, -10.0)
+    """
+    v = V / amplifier_gain
+    return dac_limit if v > dac_limit else (-dac_limit if v < -dac_limit else v)
 
 
 def read_limits(table: Mapping[str, Any], section: str,

@@ -235,12 +235,18 @@ def check_soft_landing(cols, result, fault_kind):
     k0 = int(np.argmax(soft))                 # first sample of the ramp
     t0 = cols["t"][k0 - 1]                    # the sample that saw the fault
     assert result.fault_kind == fault_kind and result.t_end == pytest.approx(t0 + ramp_s, abs=DT)
-    # every ramp sample: at most the ramp's share of the command (the slew limit may hold
-    # it lower), and the RAMP bit set
-    share = np.clip(1.0 - (cols["t"][soft] - t0) / ramp_s, 0.0, 1.0)
+    # every ramp sample the slew limit left alone: the ramp's share of the command; and
+    # the RAMP bit set on all
+    from heli_lib.actuator import SLEW
+
+    bits = cols["limited"].astype(int)
+    free = soft & ~(bits & SLEW).astype(bool)
+    share = np.clip(1.0 - (cols["t"][free] - t0) / ramp_s, 0.0, 1.0)
+    assert free.sum() > 0.5 * n
     for V in ("V_b", "V_f"):
-        assert np.all(np.abs(cols[V][soft]) <= share * np.abs(cols[V + "_cmd"][soft]) + 1e-9)
-    assert np.all(cols["limited"][soft].astype(int) & RAMP)
+        np.testing.assert_allclose(cols[V][free], share * cols[V + "_cmd"][free], rtol=1e-7,
+                                   atol=1e-9)
+    assert np.all(bits[soft] & RAMP)
     assert np.abs(cols["V_b"][soft][-10:]).max() < 0.05 * np.abs(cols["V_b"][soft][0])
     return t0
 

@@ -169,3 +169,67 @@ def test_fake_board_is_as_strict_as_the_sdk_buffers():
     with pytest.raises(hw.HILError):
         card.write_analog(np.array([0], dtype=np.uint32), 1, np.zeros(1))
     assert len(fake.cards) == 1
+
+
+def test_rig_log_says_what_was_commanded_and_what_applied(tmp_path):
+    from heli_lib.actuator import RAMP, SLEW
+    from heli_lib.control.reference import elevation_preset
+    from heli_lib.rig.plan import PHASES
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from rig_support import flatness_run
+
+    result, cols, meta, rig = flatness_run(tmp_path, elevation_preset(), kind="sim",
+                                           duration=1.0, takeoff_time=4.0, speedup=math.inf)
+    assert result.status == "complete", result.reason
+    K_f = 0.1188
+    np.testing.assert_allclose(cols["F_b"], K_f * cols["V_b"], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(cols["F_b_cmd"], K_f * cols["V_b_cmd"], rtol=1e-9, atol=1e-12)
+    bits = cols["limited"].astype(int)
+    # the first take-off samples: the slew limit holds the applied voltage below the command
+    assert cols["V_b"][0] == pytest.approx(0.1) and cols["V_b_cmd"][0] > 2.0
+    assert bits[0] & SLEW and not bits[0] & RAMP
+    # the plan's ramp-down: applied = share of the command, marked RAMP
+    ramp = cols["phase"] == PHASES.index("rampdown")
+    assert ramp.any() and np.all(bits[ramp][1:] & RAMP)       # the first is at scale 1
+    scale = np.clip(1.0 - (cols["t"] - meta["plan"]["duration"] + 1.5) / 1.5, 0.0, 1.0)
+    free = ramp & ~(bits & SLEW).astype(bool)        # where the slew limit did not hold it
+    assert free.sum() > 1000
+    np.testing.assert_allclose(cols["V_b"][free], scale[free] * cols["V_b_cmd"][free],
+                               rtol=1e-9, atol=1e-9)
+    # in flight only the slew limit, now and then on the encoder noise; where nothing
+    # limits, applied = commanded, exactly
+    flight = (cols["phase"] == PHASES.index("flight")) & (bits == 0)
+    assert flight.sum() > 500 and not (bits[cols["phase"] == PHASES.index("flight")] & ~SLEW).any()
+    assert np.array_equal(cols["V_b"][flight], cols["V_b_cmd"][flight])
+
+
+def test_sim_log_says_what_was_commanded_and_what_applied():
+    from heli_lib.actuator import VOLTAGE
+    from heli_lib.sim.scenarios import make_scenario
+
+    scn = make_scenario("elevation")
+    res = scn.run(duration=1.0)
+    assert np.array_equal(res.V, res.V_cmd) and not res.limited.any()
+    np.testing.assert_array_equal(res.F, res.F_cmd)
+    cols = res.columns()
+    assert {"V_b_cmd", "F_f_cmd", "limited", "q1_meas"} <= set(cols)
+    # a plant 30 % heavier in its motors' eyes: the same command, and the log shows the
+    # plant's own thrusts for the voltages applied
+    from dataclasses import replace
+
+    from heli_lib import Parameters
+    from heli_lib.control.controller import FlatnessController
+    from heli_lib.control.reference import elevation_preset
+    from heli_lib.sim.closed_loop import simulate
+    from heli_lib.sim.plant import FullPlant
+
+    P = Parameters.default()
+    strong = P.replace(actuator=replace(P.actuator, K_f=1.3 * P.actuator.K_f))
+    ref = elevation_preset()
+    r = simulate(FullPlant(strong), FlatnessController(P, ref), ref, duration=0.5)
+    np.testing.assert_allclose(r.F, 1.3 * r.F_cmd, rtol=1e-12)
+    # saturation is marked
+    ctl = FlatnessController(P, ref)
+    hard = simulate(FullPlant(P), ctl, ref, duration=0.05, q0=(0.0, 0.6, 0.0))
+    assert hard.limited[0] & VOLTAGE and abs(hard.V[:, 0]).max() == 24.0

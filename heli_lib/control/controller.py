@@ -43,6 +43,11 @@ from .errors import SingularityError
 
 __all__ = ["Gains", "FlatnessController", "LawOutput"]
 
+# The generated law's outputs, in the order FlatnessController._raw unpacks them.
+if _g.CONTROL_OUTPUTS != ("u1", "u2", "w", "e1dd", "e1ddd", "c2", "c3"):  # pragma: no cover
+    raise ImportError(f"generated control law outputs {_g.CONTROL_OUTPUTS} are not those "
+                      "the controller unpacks: regenerate or update controller.py")
+
 
 def _place(poles) -> tuple[float, ...]:
     """Gains (k_0, ..., k_{n-1}) of e⁽ⁿ⁾ = -Σ k_j e⁽ʲ⁻¹⁾ with ∫e as first state (Ackermann)."""
@@ -206,9 +211,9 @@ class FlatnessController:
             self._check_angles(t, math.cos(q[1]), math.cos(q[2]))
             raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", 0.0, "w != 0",
                                    "the coefficient of u2 in q1⁽⁴⁾ vanishes") from None
-        self._check_angles(t, out[5], out[6])
-        w = out[2]
-        if not abs(w) >= self._w_min or not math.isfinite(out[1]):
+        u1, u2, w, e1dd, e1ddd, c2, c3 = out       # _g.CONTROL_OUTPUTS, checked at import
+        self._check_angles(t, c2, c3)
+        if not abs(w) >= self._w_min or not math.isfinite(u2):
             raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", w,
                                    f"|w| >= {self._w_min:.3g} N m",
                                    "the coefficient of u2 in q1⁽⁴⁾ vanishes")

@@ -28,7 +28,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..actuator import read_limits
+from ..actuator import dac_volts, read_limits
 from ..tomlfile import finite_number, load_toml
 
 __all__ = [
@@ -202,9 +202,12 @@ class RigConfig:
         return np.rint((np.asarray(q, dtype=float) - self.rest_angles) / gains).astype(np.int64)
 
     def motor_to_dac(self, volts) -> np.ndarray:
-        """Motor voltages to DAC volts (divide by the amplifier gain, clip to the DAC range)."""
-        v = np.asarray(volts, dtype=float) / self.motors.amplifier_gain
-        return np.clip(v, -self.motors.dac_limit, self.motors.dac_limit)
+        """Motor voltages to DAC volts (divide by the amplifier gain, clip to the DAC range;
+        :func:`heli_lib.actuator.dac_volts`)."""
+        m = self.motors
+        v = np.asarray(volts, dtype=float)
+        return np.array([dac_volts(float(x), m.amplifier_gain, m.dac_limit)
+                         for x in v.ravel()]).reshape(v.shape)
 
 
 # -- validation ------------------------------------------------------------------------------

@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..actuator import dac_volts
 from .base import Rig, RigError
 from .config import RigConfig, RigConfigError
 
@@ -148,9 +149,9 @@ class QuanserRig(Rig):
         return self._counts.copy()
 
     def _write(self, v_b: float, v_f: float) -> None:
-        d = self._dac
-        self._volts[0] = min(max(v_b / self._amp, -d), d)
-        self._volts[1] = min(max(v_f / self._amp, -d), d)
+        amp, d = self._amp, self._dac
+        self._volts[0] = dac_volts(v_b, amp, d)
+        self._volts[1] = dac_volts(v_f, amp, d)
         try:
             self.card.write_analog(self._ao, 2, self._volts)
         except self.hw.HILError as exc:

@@ -1,0 +1,118 @@
+"""The supervisor's rules one by one (its faults on whole runs are in test_rig_faults.py)."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from heli_lib import Parameters
+from heli_lib.actuator import RAMP, VOLTAGE
+from heli_lib.control.reference import elevation_preset, travel_preset
+from heli_lib.rig.config import RigConfig, RigConfigError
+from heli_lib.rig.plan import FlightPlan
+from heli_lib.rig.safety import SafetyFault
+from heli_lib.rig.supervisor import PreflightError, Supervisor, preflight
+
+CFG = RigConfig.example()
+REST = float(CFG.rest_angles[1])
+P = Parameters.default()
+
+
+@pytest.mark.parametrize("preset", [travel_preset, elevation_preset])
+def test_preflight_passes_the_presets_with_their_numbers(preset):
+    plan = FlightPlan(preset(), REST)
+    rep = preflight(P, plan, P.actuator.on_rig(CFG.motors), CFG.supervisor)
+    assert 4.0 < rep.hover_voltage < 0.8 * 24.0 and rep.max_voltage < 24.0
+    assert rep.voltage_limit == 24.0 and rep.to_dict()["hover_margin"] == 0.8
+
+
+def test_preflight_refuses_a_take_off_too_fast_for_the_controller():
+    # a 3 s take-off asks the thrust to nearly vanish at its end: the coefficient w of the
+    # travel law goes to zero (in flight: a SingularityError); refused before the rig starts
+    plan = FlightPlan(elevation_preset(), REST, duration_preset=1.0, takeoff_time=3.0)
+    with pytest.raises(PreflightError, match=r"pre-flight: the plan is infeasible .* w = "):
+        preflight(P, plan, P.actuator, CFG.supervisor)
+    preflight(P, FlightPlan(elevation_preset(), REST, duration_preset=1.0, takeoff_time=4.0),
+              P.actuator, CFG.supervisor)
+
+
+def test_preflight_uses_the_margin_of_the_rig_file():
+    plan = FlightPlan(elevation_preset(), REST, duration_preset=1.0)
+    # a rig whose amplifier gives only 5 V: 4.07 V of hover is more than 80 % of it
+    low = P.actuator.on_rig(type(CFG.motors)(0, 1, 3.0, 10.0, 5.0))
+    with pytest.raises(PreflightError, match=r"needs 4\.1 V per motor .* 80% of the voltage "
+                                             r"limit 5 V \(4\.0 V\)"):
+        preflight(P, plan, low, CFG.supervisor)
+
+
+def _fly(sup, samples):
+    """Feed ``(t, phase, q2, ref2, limited)`` samples; return the fault or None."""
+    try:
+        for t, phase, q2, r2, limited in samples:
+            sup.check(t, phase, (0.0, q2, 0.0), (0.0, r2), limited, (24.0, 24.0))
+    except SafetyFault as exc:
+        return exc
+    return None
+
+
+def test_takeoff_check_times_from_the_plan_leaving_the_rest():
+    c = CFG.supervisor
+    d = c.liftoff_angle
+    # the plan leaves the rest by liftoff_deg at t = 1; the body stays: fault right after 3 s
+    sup = Supervisor(c, REST)
+    ts = [k * 1e-3 for k in range(4000)]
+    samples = [(t, "takeoff", REST, REST - (2 * d if t >= 1.0 else 0.0), 0) for t in ts]
+    fault = _fly(sup, samples)
+    assert fault is not None and fault.kind == "takeoff" and not fault.land
+    assert "did not take off" in fault.reason and "(t = 1.00 s" in fault.reason
+    assert "V_b = 24.00 V" in fault.reason
+    # the body follows after 1.5 s: no fault, and it counts as airborne from then on
+    sup = Supervisor(c, REST)
+    follow = [(t, "takeoff", REST - (2 * d if t >= 2.5 else 0.0), REST - 2 * d * (t >= 1.0), 0)
+              for t in ts]
+    assert _fly(sup, follow) is None and sup.airborne and sup.t_liftoff == pytest.approx(2.5)
+
+
+def test_saturation_needs_an_unbroken_second_and_lands_softly():
+    c = CFG.supervisor
+    sup = Supervisor(c, REST)
+    sup.airborne = True
+    # saturated 0.9 s, one free sample, 0.9 s again: no fault; then an unbroken 1.0 s+
+    pattern = ([VOLTAGE] * 900 + [0] + [VOLTAGE | RAMP] * 900 + [0] + [VOLTAGE] * 1100)
+    samples = [(k * 1e-3, "flight", 0.0, 0.0, b) for k, b in enumerate(pattern)]
+    fault = _fly(sup, samples)
+    assert fault is not None and fault.kind == "saturation" and fault.land
+    assert "(since t = 1.80 s" in fault.reason
+    # the plan's own ramp-down is never judged
+    sup = Supervisor(c, REST)
+    sup.airborne = True
+    assert _fly(sup, [(k * 1e-3, "rampdown", 0.3, 0.0, VOLTAGE) for k in range(3000)]) is None
+
+
+def test_tracking_envelope_lands_softly():
+    c = CFG.supervisor
+    sup = Supervisor(c, REST)
+    sup.airborne = True
+    inside = c.elevation_error * 0.99
+    assert _fly(sup, [(0.0, "flight", inside, 0.0, 0)]) is None
+    fault = _fly(sup, [(0.001, "flight", -1.01 * c.elevation_error, 0.0, 0)])
+    assert fault.kind == "tracking" and fault.land and "elevation tracking error -8.08" in fault.reason
+
+
+def test_supervisor_table_of_the_rig_file_is_checked():
+    import tomllib
+    from importlib import resources
+
+    data = tomllib.loads(resources.files("heli_lib.rig").joinpath("q8_usb_example.toml").read_text())
+    data["supervisor"]["hover_margin"] = 1.5
+    with pytest.raises(RigConfigError, match="supervisor.hover_margin: must be at most 1.0"):
+        RigConfig.from_dict(data, source="rig.toml")
+    data["supervisor"] = {"liftoff_time_s": 3.0}
+    cfg = RigConfig.from_dict(data, source="rig.toml")
+    assert cfg.supervisor.liftoff_time == 3.0 and cfg.supervisor.saturation_time == 1.0
+    del data["supervisor"]
+    assert RigConfig.from_dict(data).supervisor == CFG.supervisor
+    data["supervisor"] = {"lift_off": 1}
+    with pytest.raises(RigConfigError, match="supervisor.lift_off: unknown key"):
+        RigConfig.from_dict(data, source="rig.toml")
+    assert math.degrees(CFG.supervisor.travel_error) == pytest.approx(15.0)
