@@ -60,7 +60,7 @@ def test_infeasible_references_are_refused_with_time_and_limit(ref, exc, pattern
 def test_near_vertical_pitch_is_singular_even_without_pitch_limit():
     ref = travel_preset(duration=2.0)
     with pytest.raises(SingularityError, match=r"at t = \d+\.\d+ s: cos q3") as info:
-        check_reference(P, ref, dt=0.01, pitch_limit_deg=90.0, v_max=1e6, min_w_ratio=0.0)
+        check_reference(P, ref, dt=0.01, pitch_limit_deg=90.0, voltage_limit=1e6, min_w_ratio=0.0)
     _check_info(info, ref)
 
 

@@ -24,6 +24,7 @@ True
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -45,7 +46,7 @@ def preset(scenario: str):
 def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
                    out: str | Path = "run.csv", params=None, overrun: str = "log",
                    status: Callable[[dict], None] | None = None, takeoff_time: float = 6.0,
-                   landing_time: float = 6.0):
+                   landing_time: float = 6.0, overwrite: bool = False):
     """Fly ``scenario`` on ``rig``; returns ``(RunResult, csv path)``.
 
     Before the rig is started the plan is checked against the rig's voltage limit with the
@@ -71,6 +72,9 @@ def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
         Live status callback (see :class:`~heli_lib.rig.loop.Loop`).
     takeoff_time, landing_time : float
         Lengths of the take-off and landing transitions, s.
+    overwrite : bool
+        Replace an existing log of the same name; by default an existing log raises
+        :class:`heli_lib.outfiles.OutputExistsError` before the rig is touched.
     """
     from .. import __version__
     from ..control.controller import FlatnessController
@@ -81,8 +85,17 @@ def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
     from .supervisor import preflight
 
     params = Parameters.default() if params is None else params
+    out = Path(out)
     try:
         ref = preset(scenario)  # before the rig: a bad scenario must not touch the board
+        if not overwrite:
+            from ..outfiles import OutputExistsError
+            from ..runlog import sidecar_path
+
+            there = [str(p) for p in (out, sidecar_path(out)) if p.exists()]
+            if there:
+                raise OutputExistsError(f"{' and '.join(there)}: a run log exists; pass "
+                                        "overwrite=True to replace it")
         cfg = rig.config
         plan = FlightPlan(ref, float(cfg.rest_angles[1]), duration_preset=duration,
                           takeoff_time=takeoff_time, landing_time=landing_time,
@@ -93,14 +106,13 @@ def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
         rig.close()
         raise
     controller = FlatnessController(params, plan, actuator=actuator)
-    out = Path(out)
     meta = {"kind": f"rig-{rig.kind}", "scenario": scenario,
-            "software": {"heli_lib": __version__}, "params": params_meta(params),
+            "software": {"heli_lib": __version__}, "parameters": params_meta(params),
             "actuator": actuator.to_dict(), "preflight": report.to_dict(),
             "gains": controller.gains.to_dict(), "trajectory": plan.to_dict(),
             "rig": rig.info(), "rig_config": _config_meta(cfg),
             "overrun_policy": overrun, "sample_time": rig.sample_time}
-    log = RunLog(out, extra_columns=LOG_COLUMNS, meta=meta)
+    log = RunLog(out, extra_columns=LOG_COLUMNS, meta=meta, overwrite=overwrite)
     result = Loop(rig, controller, plan, actuator, log=log, overrun=overrun,
                   status=status).run()
     return result, out
@@ -163,10 +175,13 @@ def replay(path: str | Path, params=None) -> Replay:
     applied voltages.
 
     The plant starts at the first logged angles at rest; sample k's voltages are held from
-    ``t_k`` to ``t_{k+1}``, as the rig's DAC held them.
+    ``t_k`` to ``t_{k+1}``, as the rig's DAC held them. The parameters are the ones the
+    sidecar records (its ``parameters`` entry), unless ``params`` is given; a log without
+    them replays on the defaults with a :class:`~heli_lib.runlog.RunLogWarning`.
     """
     from ..params import Parameters
-    from ..runlog import read_run
+    from ..runlog import (RunLogError, RunLogWarning, params_from_meta, read_run,
+                          sidecar_path)
     from .sim_rig import stand_plant
 
     cols, meta = read_run(path)
@@ -174,16 +189,26 @@ def replay(path: str | Path, params=None) -> Replay:
     if t.size < 2:
         raise ValueError(f"{path}: a replay needs at least two samples, the log has {t.size}")
     if params is None:
-        values = (meta.get("params") or {}).get("source")
-        params = Parameters.default() if not values or "default" in values else \
-            Parameters.from_toml(values)
+        # "params" is the key rig logs used before they shared the simulator's "parameters"
+        entry = meta.get("parameters") or meta.get("params")
+        if entry:
+            try:
+                params = params_from_meta(entry)
+            except RunLogError as exc:
+                raise RunLogError(f"{sidecar_path(path)}: {exc}") from None
+        else:
+            warnings.warn(RunLogWarning(f"{sidecar_path(path)}: no parameters recorded; "
+                                        "replaying on heli_lib's default parameters"),
+                          stacklevel=2)
+            params = Parameters.default()
     q_meas = np.array([cols["q1"], cols["q2"], cols["q3"]])
     V = np.array([cols["V_b"], cols["V_f"]])
     q0 = q_meas[:, 0]
-    # the stand of the logged rig: its table at the rig file's rest elevation
+    # the stand of the logged rig: its table at the rig file's rest elevation (a log
+    # without a rig file, a simulation's: the shipped rig file's)
     enc = (meta.get("rig_config") or {}).get("encoders") or {}
     axes = ("travel", "elevation", "pitch")
-    rest = [float(enc[a]["offset"]) for a in axes] if all(a in enc for a in axes) else q0
+    rest = [float(enc[a]["offset"]) for a in axes] if all(a in enc for a in axes) else None
     plant = stand_plant(params, rest=rest)
     plant.reset(q0)
     model = np.empty_like(q_meas)

@@ -130,7 +130,7 @@ def preflight(params, plan, actuator, config: SupervisorConfig | None = None,
             f"{cfg.hover_margin:.0%} of the voltage limit {vlim:g} V ({allowed:.1f} V): the "
             "body is too heavy for the motors (or K_f too small); the rig was not started")
     try:
-        rep = check_reference(params, plan, dt=dt, v_max=vlim)
+        rep = check_reference(params, plan, dt=dt, voltage_limit=vlim)
     except (InfeasibleReferenceError, SingularityError) as exc:
         raise PreflightError(f"pre-flight: the plan is infeasible with the {where}: {exc}; "
                              "the rig was not started") from None
