@@ -1,13 +1,16 @@
 """The rig loop's own cost per sample on the simulated rig, and its timing jitter.
 
-Three runs side by side on the sim rig without waiting (``speedup = inf``), each a take-off,
+Runs side by side on the sim rig without waiting (``speedup = inf``), each a take-off,
 10 s of the elevation preset and the landing (23 500 samples at 1 kHz):
 
 - **baseline**: a bare loop that reads the rig, runs estimator and controller and writes
   the voltages, nothing else (no safety, plan look-up, log); its cost is the ``write`` alone;
 - **loop overhead**: :class:`heli_lib.rig.loop.Loop` with everything (safety checks,
-  velocity estimator, plan look-up, slew limit, log row) *minus* the time spent inside the
-  controller's ``step``, measured around each call;
+  velocity estimator, plan look-up, slew limit, anti-windup feedback, log row) *minus* the
+  time spent inside the controller's ``sample``, measured around each call; once without the
+  flight supervisor (``supervisor=None``, the loop as it was before the supervisor) and
+  once with it (:mod:`heli_lib.rig.supervisor`, the default), alternating, so that both see
+  the same machine load;
 - **compute**: what the loop measures itself, from the sample's arrival to the voltage
   written (controller included), and its deadline misses against 1 ms.
 
@@ -43,7 +46,7 @@ GOAL_P99_US = 100.0
 
 
 class Timed:
-    """A controller wrapper that adds up the time spent inside ``step`` per sample."""
+    """A controller wrapper that adds up the time spent inside ``sample`` per sample."""
 
     def __init__(self, inner, clock=time.perf_counter):
         self.inner = inner
@@ -53,11 +56,14 @@ class Timed:
     def reset(self):
         self.inner.reset()
 
-    def step(self, t, q, dq):
+    def applied(self, V_b, V_f):
+        self.inner.applied(V_b, V_f)
+
+    def sample(self, t, q, dq, yd=None):
         t0 = self.clock()
-        F = self.inner.step(t, q, dq)
+        cmd = self.inner.sample(t, q, dq, yd)
         self.times.append(self.clock() - t0)
-        return F
+        return cmd
 
 
 class StampedRig:
@@ -101,27 +107,28 @@ def baseline(clock=time.perf_counter) -> list[float]:
 
     est = VelocityEstimator(rig.sample_time)
     est.reset(rig.config.rest_angles)
-    inv_kf = 1.0 / p.actuator.K_f
     times = []
     rig.start()
     n = int(round(plan.duration / rig.sample_time))
     for _ in range(n):
         t, q = rig.read()
         dq = est.update(q)[1]         # the controller needs rates: not counted as overhead
-        F_b, F_f = ctl.step(t, q, dq)
+        cmd = ctl.sample(t, q, dq)
         c2 = clock()
-        rig.write(F_b * inv_kf, F_f * inv_kf)
+        rig.write(cmd.V_b, cmd.V_f)
         c3 = clock()
         times.append(c3 - c2)
     rig.close()
     return times
 
 
-def full(tmp: Path, clock=time.perf_counter):
+def full(tmp: Path, clock=time.perf_counter, supervisor=True):
     p, rig, plan = make()
-    ctl = Timed(FlatnessController(p, plan), clock)
-    log = RunLog(tmp / "bench.csv", extra_columns=LOG_COLUMNS)
-    loop = Loop(rig, ctl, plan, log=log, startup_samples=500, clock=clock)
+    act = p.actuator.on_rig(rig.config.motors)
+    ctl = Timed(FlatnessController(p, plan, actuator=act), clock)
+    log = RunLog(tmp / "bench.csv", extra_columns=LOG_COLUMNS, overwrite=True)
+    extra = {} if supervisor else {"supervisor": None}
+    loop = Loop(rig, ctl, plan, act, log=log, startup_samples=500, clock=clock, **extra)
     result = loop.run()
     assert result.status == "complete", result.reason
     # the start-up check's samples call no controller; align on the flight samples
@@ -138,8 +145,9 @@ def jitter(tmp: Path, seconds: float = 3.0):
     # about `seconds` of real time: a take-off of that length, 1 s hover, a short landing
     plan = FlightPlan(elevation_preset(), float(rig.config.rest_angles[1]), duration_preset=1.0,
                       takeoff_time=seconds, landing_time=1.0, rampdown_time=0.5)
-    ctl = FlatnessController(p, plan)
-    loop = Loop(stamped, ctl, plan, startup_samples=100)
+    act = p.actuator.on_rig(rig.config.motors)
+    ctl = FlatnessController(p, plan, actuator=act)
+    loop = Loop(stamped, ctl, plan, act, startup_samples=100)
     loop.run()
     s = np.asarray(stamped.stamps)
     period = np.diff(s)
@@ -156,19 +164,35 @@ def main() -> int:
     for name, clock in (("wall clock (perf_counter)", time.perf_counter),
                         ("CPU time of the loop's thread (thread_time)", time.thread_time)):
         base = baseline(clock)
-        overhead, compute, ctl_t, result = full(tmp, clock)
-        b, o = pct(base), pct(overhead)
-        print(f"\n-- {name}; {len(overhead)} samples, sim rig without waiting, "
-              "elevation preset 10 s")
-        print(f"baseline: write only (us)   {fmt(b)}")
-        print(f"loop overhead (us)          {fmt(o)}")
-        print(f"controller step (us)        {fmt(pct(ctl_t))}")
-        print(f"compute read->write (us)    {fmt(pct(compute))}")
-        print(f"ratio overhead / baseline   p50 {o['p50'] / b['p50']:.1f}  "
-              f"p99 {o['p99'] / b['p99']:.1f}")
-        print(f"deadline misses (> 1 ms): {result.deadline_misses} of {result.samples}")
-        print(f"goal: loop overhead p99 < {GOAL_P99_US:.0f} us: "
-              f"{'met' if o['p99'] < GOAL_P99_US else 'NOT met'} ({o['p99']:.1f} us)")
+        # alternate the two loop variants, twice each, and pool the samples of each
+        runs: dict[bool, list] = {False: [], True: []}
+        for _ in range(2):
+            for sup in (False, True):
+                runs[sup].append(full(tmp, clock, supervisor=sup))
+        b = pct(base)
+        print(f"\n-- {name}; sim rig without waiting, elevation preset 10 s, "
+              f"{len(runs[True][0][0])} samples per run, 2 runs per loop variant")
+        print(f"baseline: write only (us)            {fmt(b)}")
+        o = {}
+        for sup, label in ((False, "loop overhead, no supervisor (us)"),
+                           (True, "loop overhead, with supervisor (us)")):
+            overhead = np.concatenate([r[0] for r in runs[sup]])
+            o[sup] = pct(overhead)
+            print(f"{label:<37}{fmt(o[sup])}")
+        ctl_t = np.concatenate([r[2] for r in runs[True]])
+        compute = np.concatenate([r[1] for r in runs[True]])
+        print(f"controller sample (us)               {fmt(pct(ctl_t))}")
+        print(f"compute read->write, supervised (us) {fmt(pct(compute))}")
+        print(f"ratio with / without supervisor      p50 {o[True]['p50'] / o[False]['p50']:.2f}  "
+              f"p99 {o[True]['p99'] / o[False]['p99']:.2f}")
+        print(f"ratio overhead / baseline (supervised) p50 {o[True]['p50'] / b['p50']:.1f}  "
+              f"p99 {o[True]['p99'] / b['p99']:.1f}")
+        misses = sum(r[3].deadline_misses for r in runs[True])
+        samples = sum(r[3].samples for r in runs[True])
+        print(f"deadline misses (> 1 ms), supervised: {misses} of {samples}")
+        p99 = o[True]["p99"]
+        print(f"goal: loop overhead p99 < {GOAL_P99_US:.0f} us with the supervisor: "
+              f"{'met' if p99 < GOAL_P99_US else 'NOT met'} ({p99:.1f} us)")
     print()
     period, late, loop = jitter(tmp)
     dp = (period - 1e-3)
