@@ -394,3 +394,20 @@ def test_a_too_heavy_parameter_file_is_refused_before_flight(fake, tmp_path, cap
         assert max(plant.hover_voltages((0.0, math.radians(q2), 0.0))) <= volts + 0.05
     assert volts > 100.0 and "voltage limit 24 V" in err and str(params) in err
     assert not out.exists() and fake.cards == []          # no log, no board opened
+
+
+def test_an_exception_during_a_soft_landing_cuts_at_once_and_keeps_both_reasons(fake, tmp_path):
+    def sink_then_fail(t, F):
+        if t >= T_FAULT + 2.5:                  # inside the soft landing (from 6.84 s)
+            raise RuntimeError("boom")
+        return 0.34, 0.34
+
+    result, cols, meta, rig = fly(tmp_path, lambda c: Faulty(c, T_FAULT, sink_then_fail,
+                                                             use_inner=False))
+    check_shutdown(fake, result, cols, meta, "error")
+    assert result.t_end == pytest.approx(T_FAULT + 2.5)
+    assert "elevation tracking error" in result.reason
+    assert result.reason.endswith("during the soft landing: RuntimeError: boom")
+    from heli_lib.rig.plan import PHASES
+
+    assert (cols["phase"] == PHASES.index("soft_landing")).sum() > 100

@@ -215,6 +215,9 @@ class Loop:
             status, reason, kind = "error", f"{type(exc).__name__}: {exc}", "exception"
             self._traceback = traceback.format_exc()
         finally:
+            if self._landing is not None and status in ("interrupted", "error"):
+                # what started the soft landing stays on record beside what ended it
+                reason = f"{self._landing[1].reason}; during the soft landing: {reason}"
             rig.zero_outputs()
             rig.close()
         result = RunResult(status, reason, self._samples, self._t, kind, self._misses,
