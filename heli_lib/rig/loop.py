@@ -193,6 +193,7 @@ class Loop:
             rig.start()
             self.safety.reset()
             startup = startup_check(rig, self.safety, self.startup_samples)
+            rig.enable_motors()          # the amplifier only after the check at 0 V
             if self.supervisor is not None:
                 self.supervisor.reset()
             self._fly()
@@ -220,6 +221,14 @@ class Loop:
                 reason = f"{self._landing[1].reason}; during the soft landing: {reason}"
             rig.zero_outputs()
             rig.close()
+        # A failed shutdown step fails the run, without hiding what stopped it.
+        problems = list(getattr(rig, "shutdown_errors", ()))
+        if problems:
+            note = "; ".join(problems)
+            if status == "complete":
+                status, kind, reason = "error", "shutdown", f"shutdown failed: {note}"
+            else:
+                reason = f"{reason} (then during shutdown: {note})"
         result = RunResult(status, reason, self._samples, self._t, kind, self._misses,
                            _stats(self.compute), _stats(self.cycle), startup, self._traceback)
         if log is not None:
