@@ -73,6 +73,9 @@ def check_shutdown(fake, result, cols, meta, status):
     zero_after = [w for w in card.analog_writes if w[0] >= card.t - 1e-9 and w[2] == (0.0, 0.0)]
     assert zero_after, "no 0 V write at the failing sample"
     assert card.motor_voltages == (0.0, 0.0)
+    # the amplifier's enable lines written low, after the 0 V
+    t_dig, _, levels = card.digital_writes[-1]
+    assert not any(levels) and not card.amplifier_enabled and t_dig >= t_last
     # watchdog stopped, task stopped and deleted, board closed
     events = [e for _, e in card.events]
     assert "watchdog_stop" in events and not card.watchdog_running
@@ -397,6 +400,9 @@ def test_a_too_heavy_true_plant_on_the_sim_rig(tmp_path):
     assert result.status == "fault" and "did not take off" in result.reason
     assert result.t_end < 4.0 and rig.last_voltages == (0.0, 0.0) and rig.closed
     assert meta["status"] == "fault" and meta["rows"] == len(cols["t"]) == result.samples + 1
+    # the sidecar keeps both: the true plant's parameters and the controller's
+    assert meta["rig"]["plant_parameters"]["values"]["m3"] == pytest.approx(5.0)
+    assert meta["parameters"]["values"]["m3"] == pytest.approx(1.15)
     # the pre-flight check saw the controller's parameters: hover near q2 = 0 needs 4.07 V
     from heli_lib import Parameters
     from heli_lib.sim.plant import FullPlant

@@ -147,5 +147,12 @@ class SimRig(Rig):
         self._v = (v_b, v_f)
 
     def info(self) -> dict:
-        return super().info() | {"speedup": self.speedup, "noise_counts": self.noise_counts,
-                                 "config": self.config.source}
+        """The log's record of this rig; with ``plant_parameters`` when the true plant's
+        parameters were given (they may differ from the controller's)."""
+        out = super().info() | {"speedup": self.speedup, "noise_counts": self.noise_counts,
+                                "config": self.config.source}
+        if self.params is not None:
+            from ..runlog import params_meta
+
+            out["plant_parameters"] = params_meta(self.params)
+        return out
