@@ -43,3 +43,30 @@ def test_heli_sim_unknown_scenario_is_a_usage_error(capsys):
         main(["sim", "--scenario", "hover", "--out", "x.csv"])
     assert exc.value.code == 2
     assert "invalid choice: 'hover'" in capsys.readouterr().err
+
+
+def test_heli_sim_with_a_too_heavy_body_rests_on_the_table(tmp_path, capsys):
+    # as a new user might: a 5 kg body. The simulator's plant stands on the rig's stops, so
+    # the body falls from hover onto the table (27.5 deg) and stays there, instead of
+    # swinging through to 140 deg as a free model would
+    import math
+    import sys
+    from pathlib import Path
+
+    import numpy as np
+    import tomli_w
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_rig_sim import heavy_data
+
+    params = tmp_path / "heavy.toml"
+    params.write_text(tomli_w.dumps(heavy_data(5.0)))
+    out = tmp_path / "heavy.csv"
+    rc = main(["sim", "--scenario", "elevation", "--duration", "4", "--params", str(params),
+               "--out", str(out), "--no-plot", "--quiet"])
+    assert rc == 0, capsys.readouterr().err
+    cols, _ = read_run(out)
+    q2 = np.degrees(cols["q2"])
+    assert q2.max() == pytest.approx(27.5, abs=1e-9) and q2[-1] == pytest.approx(27.5)
+    assert np.abs(np.degrees(cols["q3"])).max() <= 32.0 + 1e-9
+    assert np.all(np.abs(cols["V_b"]) <= 24.0) and math.isclose(abs(cols["V_b"][-1]), 24.0)
