@@ -386,7 +386,7 @@ def test_a_rig_that_cannot_lift_did_not_take_off(fake, tmp_path):
 
 def test_a_too_heavy_true_plant_on_the_sim_rig(tmp_path):
     # the simulated rig's true body is 5 kg, the controller's the default 1.15 kg: the
-    # pre-flight check (on the controller's parameters) passes, the take-off fails
+    # plan check (on the controller's parameters) passes, the take-off fails
     from test_rig_sim import heavy_params
 
     from heli_lib.rig import connect
@@ -403,11 +403,11 @@ def test_a_too_heavy_true_plant_on_the_sim_rig(tmp_path):
     # the sidecar keeps both: the true plant's parameters and the controller's
     assert meta["rig"]["plant_parameters"]["values"]["m3"] == pytest.approx(5.0)
     assert meta["parameters"]["values"]["m3"] == pytest.approx(1.15)
-    # the pre-flight check saw the controller's parameters: hover near q2 = 0 needs 4.07 V
+    # the plan check saw the controller's parameters: hover near q2 = 0 needs 4.07 V
     from heli_lib import Parameters
     from heli_lib.sim.plant import FullPlant
 
-    pf = meta["preflight"]
+    pf = meta["plan_check"]
     assert abs(pf["hover_elevation_deg"]) < 0.01
     hover = FullPlant(Parameters.default()).hover_voltages(
         (0.0, math.radians(pf["hover_elevation_deg"]), 0.0))
@@ -499,7 +499,7 @@ def test_a_too_heavy_parameter_file_is_refused_before_flight(fake, tmp_path, cap
     # the hover voltage it would need, at the elevation where the plan needs the most
     import re
 
-    m = re.search(r"pre-flight: the plan needs ([0-9.]+) V per motor to hover at elevation "
+    m = re.search(r"plan check: the plan needs ([0-9.]+) V per motor to hover at elevation "
                   r"(-?[0-9.]+) deg", err)
     assert m, err
     volts, elev = float(m.group(1)), math.radians(float(m.group(2)))

@@ -11,7 +11,7 @@ from heli_lib.control.reference import elevation_preset, travel_preset
 from heli_lib.rig.config import RigConfig, RigConfigError
 from heli_lib.rig.plan import FlightPlan
 from heli_lib.rig.safety import SafetyFault
-from heli_lib.rig.supervisor import PreflightError, Supervisor, preflight
+from heli_lib.rig.supervisor import PlanError, Supervisor, check_plan
 
 CFG = RigConfig.example()
 REST = float(CFG.rest_angles[1])
@@ -19,30 +19,30 @@ P = Parameters.default()
 
 
 @pytest.mark.parametrize("preset", [travel_preset, elevation_preset])
-def test_preflight_passes_the_presets_with_their_numbers(preset):
+def test_plan_check_passes_the_presets_with_their_numbers(preset):
     plan = FlightPlan(preset(), REST)
-    rep = preflight(P, plan, P.actuator.on_rig(CFG.motors), CFG.supervisor)
+    rep = check_plan(P, plan, P.actuator.on_rig(CFG.motors), CFG.supervisor)
     assert 4.0 < rep.hover_voltage < 0.8 * 24.0 and rep.max_voltage < 24.0
     assert rep.voltage_limit == 24.0 and rep.to_dict()["hover_margin"] == 0.8
 
 
-def test_preflight_refuses_a_take_off_too_fast_for_the_controller():
+def test_plan_check_refuses_a_take_off_too_fast_for_the_controller():
     # a 3 s take-off asks the thrust to nearly vanish at its end: the coefficient w of the
     # travel law goes to zero (in flight: a SingularityError); refused before the rig starts
     plan = FlightPlan(elevation_preset(), REST, duration_preset=1.0, takeoff_time=3.0)
-    with pytest.raises(PreflightError, match=r"pre-flight: the plan is infeasible .* w = "):
-        preflight(P, plan, P.actuator, CFG.supervisor)
-    preflight(P, FlightPlan(elevation_preset(), REST, duration_preset=1.0, takeoff_time=4.0),
+    with pytest.raises(PlanError, match=r"plan check: the plan is infeasible .* w = "):
+        check_plan(P, plan, P.actuator, CFG.supervisor)
+    check_plan(P, FlightPlan(elevation_preset(), REST, duration_preset=1.0, takeoff_time=4.0),
               P.actuator, CFG.supervisor)
 
 
-def test_preflight_uses_the_margin_of_the_rig_file():
+def test_plan_check_uses_the_margin_of_the_rig_file():
     plan = FlightPlan(elevation_preset(), REST, duration_preset=1.0)
     # a rig whose amplifier gives only 5 V: 4.07 V of hover is more than 80 % of it
     low = P.actuator.on_rig(type(CFG.motors)(0, 1, 3.0, 10.0, 5.0))
-    with pytest.raises(PreflightError, match=r"needs 4\.1 V per motor .* 80% of the voltage "
+    with pytest.raises(PlanError, match=r"needs 4\.1 V per motor .* 80% of the voltage "
                                              r"limit 5 V \(4\.0 V\)"):
-        preflight(P, plan, low, CFG.supervisor)
+        check_plan(P, plan, low, CFG.supervisor)
 
 
 def _fly(sup, samples):

@@ -12,7 +12,7 @@ phase, tracking errors, voltages, deadline misses) on stderr. Before the motors 
 rig spin it asks for confirmation, unless ``--yes`` is given. Exit status: 0 when the run
 completed, 1 when it ended by a fault or an error (the reason is printed and in the log;
 a fault of the supervisor may have landed softly first), 2 for bad arguments or
-configuration (a plan the pre-flight check refuses included), 130 when interrupted.
+configuration (a plan the supervisor's plan check refuses included), 130 when interrupted.
 
 ``heli rig check`` is the pre-flight check of the lab rig with the amplifier disabled
 (:mod:`heli_lib.rig.preflight`): it prints PASS, FAIL or SKIP per item, shows the live
@@ -152,7 +152,7 @@ def _run(args) -> int:
     from ..params import ParameterError, Parameters
     from ..rig import RigConfigError, RigError, connect
     from ..rig.experiment import run_experiment
-    from ..rig.supervisor import PreflightError
+    from ..rig.supervisor import PlanError
     from ..runlog import sidecar_path
 
     out = Path(args.out)
@@ -195,7 +195,7 @@ def _run(args) -> int:
         result, path = run_experiment(rig, args.scenario, duration=args.duration, out=out,
                                       params=params, overrun=args.overrun, status=status,
                                       overwrite=args.overwrite)
-    except PreflightError as exc:   # the plan cannot be flown: refused before the rig started
+    except PlanError as exc:   # the plan cannot be flown: refused before the rig started
         _err(f"run: {exc}")
         return 2
     except OutputError as exc:  # the log appeared meanwhile (the rig is closed)

@@ -156,7 +156,7 @@ class SupervisorConfig:
     elevation_error: float = math.radians(8.0)
     #: a soft landing ramps the voltages from the command to 0 V over this time
     soft_landing_time: float = 3.0
-    #: pre-flight: the hover voltage along the plan may use at most this share of the limit
+    #: plan check before flight: the hover voltage along the plan may use at most this share of the limit
     hover_margin: float = 0.8
 
 

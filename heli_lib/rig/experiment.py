@@ -23,7 +23,6 @@ True
 """
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,8 +49,8 @@ def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
     """Fly ``scenario`` on ``rig``; returns ``(RunResult, csv path)``.
 
     Before the rig is started the plan is checked against the rig's voltage limit with the
-    parameters (:func:`heli_lib.rig.supervisor.preflight`); an infeasible one raises
-    :class:`~heli_lib.rig.supervisor.PreflightError` and the rig is closed untouched.
+    parameters (:func:`heli_lib.rig.supervisor.check_plan`); an infeasible one raises
+    :class:`~heli_lib.rig.supervisor.PlanError` and the rig is closed untouched.
 
     Parameters
     ----------
@@ -82,7 +81,7 @@ def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
     from ..runlog import RunLog, params_meta
     from .loop import LOG_COLUMNS, Loop
     from .plan import FlightPlan
-    from .supervisor import preflight
+    from .supervisor import check_plan
 
     params = Parameters.default() if params is None else params
     out = Path(out)
@@ -101,14 +100,14 @@ def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
                           takeoff_time=takeoff_time, landing_time=landing_time,
                           sample_time=rig.sample_time)
         actuator = params.actuator.on_rig(cfg.motors)
-        report = preflight(params, plan, actuator, cfg.supervisor)
+        report = check_plan(params, plan, actuator, cfg.supervisor)
     except BaseException:
         rig.close()
         raise
     controller = FlatnessController(params, plan, actuator=actuator)
     meta = {"kind": f"rig-{rig.kind}", "scenario": scenario,
             "software": {"heli_lib": __version__}, "parameters": params_meta(params),
-            "actuator": actuator.to_dict(), "preflight": report.to_dict(),
+            "actuator": actuator.to_dict(), "plan_check": report.to_dict(),
             "gains": controller.gains.to_dict(), "trajectory": plan.to_dict(),
             "rig": rig.info(), "rig_config": _config_meta(cfg),
             "overrun_policy": overrun, "sample_time": rig.sample_time}

@@ -1,12 +1,15 @@
 """The flight supervisor: before flight, the plan against the voltage limit; during flight,
 a take-off that does not happen, a saturation that does not end, a tracking error too large.
 
+(Not to be confused with the rig's own pre-flight check, :mod:`heli_lib.rig.preflight`,
+``heli rig check``, which checks the board and the wiring with the amplifier disabled.)
+
 The safety layer (:mod:`heli_lib.rig.safety`) guards each sample against what must never
 happen (a NaN, an encoder jump, the envelope, a rate); the supervisor watches whether the
 flight goes as planned. Its thresholds are the rig file's optional ``[supervisor]`` table
 (:class:`~heli_lib.rig.config.SupervisorConfig`).
 
-**Before flight** (:func:`preflight`): the hover voltage, the voltage per motor that holds
+**Before flight** (:func:`check_plan`): the hover voltage, the voltage per motor that holds
 the body still at each elevation of the plan (gravity balance of the full model with the
 given parameters), must stay within ``hover_margin`` of the voltage limit all along the plan,
 and the flat parametrization's voltages along the plan within the limit itself
@@ -46,7 +49,7 @@ Examples
 >>> cfg = RigConfig.example()
 >>> plan = FlightPlan(elevation_preset(), cfg.rest_angles[1])
 >>> act = Parameters.default().actuator.on_rig(cfg.motors)
->>> rep = preflight(Parameters.default(), plan, act, cfg.supervisor)
+>>> rep = check_plan(Parameters.default(), plan, act, cfg.supervisor)
 >>> round(rep.hover_voltage, 2), round(math.degrees(rep.hover_elevation), 1)
 (4.63, -15.0)
 """
@@ -61,16 +64,16 @@ from ..actuator import VOLTAGE
 from .config import SupervisorConfig
 from .safety import SafetyFault
 
-__all__ = ["Supervisor", "preflight", "PreflightError", "PreflightReport"]
+__all__ = ["Supervisor", "check_plan", "PlanError", "PlanReport"]
 
 
-class PreflightError(ValueError):
+class PlanError(ValueError):
     """The plan cannot be flown with these parameters on this rig; the message says why."""
 
 
 @dataclass(frozen=True)
-class PreflightReport:
-    """What :func:`preflight` found: the largest hover voltage along the plan and where."""
+class PlanReport:
+    """What :func:`check_plan` found: the largest hover voltage along the plan and where."""
 
     hover_voltage: float          # V per motor, the larger of the two
     hover_elevation: float        # rad, where it is needed
@@ -86,11 +89,11 @@ class PreflightReport:
                 "voltage_limit": self.voltage_limit, "hover_margin": self.hover_margin}
 
 
-def preflight(params, plan, actuator, config: SupervisorConfig | None = None,
-              dt: float = 0.05) -> PreflightReport:
+def check_plan(params, plan, actuator, config: SupervisorConfig | None = None,
+              dt: float = 0.05) -> PlanReport:
     """Check ``plan`` against ``actuator``'s voltage limit with ``params`` (see the module
-    docstring); raises :class:`PreflightError` naming the voltage needed, returns the
-    :class:`PreflightReport` otherwise.
+    docstring); raises :class:`PlanError` naming the voltage needed, returns the
+    :class:`PlanReport` otherwise.
 
     Parameters
     ----------
@@ -124,17 +127,17 @@ def preflight(params, plan, actuator, config: SupervisorConfig | None = None,
     hover, q2_h, t_h = float(V[j]), float(q2[k]), float(t[k])
     allowed = cfg.hover_margin * vlim
     if not hover <= allowed:
-        raise PreflightError(
-            f"pre-flight: the plan needs {hover:.1f} V per motor to hover at elevation "
+        raise PlanError(
+            f"plan check: the plan needs {hover:.1f} V per motor to hover at elevation "
             f"{math.degrees(q2_h):.1f} deg (t = {t_h:.1f} s) with the {where}, more than "
             f"{cfg.hover_margin:.0%} of the voltage limit {vlim:g} V ({allowed:.1f} V): the "
             "body is too heavy for the motors (or K_f too small); the rig was not started")
     try:
         rep = check_reference(params, plan, dt=dt, voltage_limit=vlim)
     except (InfeasibleReferenceError, SingularityError) as exc:
-        raise PreflightError(f"pre-flight: the plan is infeasible with the {where}: {exc}; "
+        raise PlanError(f"plan check: the plan is infeasible with the {where}: {exc}; "
                              "the rig was not started") from None
-    return PreflightReport(hover, q2_h, t_h, rep.max_abs_voltage, vlim, cfg.hover_margin)
+    return PlanReport(hover, q2_h, t_h, rep.max_abs_voltage, vlim, cfg.hover_margin)
 
 
 class Supervisor:
