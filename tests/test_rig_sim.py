@@ -235,3 +235,28 @@ def test_sim_log_says_what_was_commanded_and_what_applied():
     ctl = FlatnessController(P, ref)
     hard = simulate(FullPlant(P), ctl, ref, duration=0.05, q0=(0.0, 0.6, 0.0))
     assert hard.limited[0] & VOLTAGE and abs(hard.V[:, 0]).max() == 24.0
+
+
+def test_the_sim_rig_stands_on_the_rig_files_stops():
+    import tomllib
+    from importlib import resources
+
+    from heli_lib.rig import RigConfigError
+
+    data = tomllib.loads(resources.files("heli_lib.rig").joinpath("q8_usb_example.toml").read_text())
+    data["stand"] = {"elevation_range_deg": 50.0, "pitch_stop_deg": 31.0}
+    data["encoders"]["elevation"]["offset_deg"] = 25.0      # a lower table
+    cfg = RigConfig.from_dict(data, source="rig.toml")
+    rig = connect("sim", cfg, speedup=math.inf, noise_counts=0.0)
+    assert rig.plant.stops.elevation == pytest.approx((math.radians(-25.0), math.radians(25.0)))
+    with rig:
+        for _ in range(2000):                    # back motor only: the pitch onto its stop
+            rig.read()
+            rig.write(8.0, 0.0)
+        _, q = rig.read()
+    assert abs(math.degrees(rig.plant.q[2])) == pytest.approx(31.0)
+    assert abs(math.degrees(q[2])) == pytest.approx(31.0, abs=0.1)      # as the encoders say
+    data["stand"] = {"pitch_stop_deg": 29.0}
+    with pytest.raises(RigConfigError, match=r"stand.pitch_stop_deg: must lie between "
+                                             r"safety.pitch_limit_deg \(30\) and 90"):
+        RigConfig.from_dict(data, source="rig.toml")

@@ -20,13 +20,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..params import Parameters
+from ..stand import PITCH_STOP_DEG
 from .coefficients import Coefficients
 from .errors import InfeasibleReferenceError, SingularityError
 from .flat import FlatParametrization, FlatTrajectory
 
 __all__ = ["FeasibilityReport", "check_reference", "PITCH_LIMIT_DEG"]
 
-PITCH_LIMIT_DEG = 32.0   # the rig's mechanical pitch range (MODEL.md)
+PITCH_LIMIT_DEG = PITCH_STOP_DEG   # the rig's mechanical pitch range (heli_lib.stand)
 
 
 @dataclass(frozen=True)

@@ -29,11 +29,12 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..actuator import dac_volts, read_limits
+from ..stand import ELEVATION_RANGE_DEG, PITCH_STOP_DEG
 from ..tomlfile import finite_number, load_toml
 
 __all__ = [
     "RigConfigError", "BoardType", "BoardConfig", "EncoderConfig", "MotorConfig", "SafetyConfig",
-    "SupervisorConfig", "RigConfig", "AXES", "BOARDS",
+    "SupervisorConfig", "StandConfig", "RigConfig", "AXES", "BOARDS",
 ]
 
 #: Model axes in the order of q = [q1, q2, q3].
@@ -139,6 +140,21 @@ class SafetyConfig:
 
 
 @dataclass(frozen=True)
+class StandConfig:
+    """The mechanical stops of the stand: the optional ``[stand]`` table of a rig file.
+
+    The table under the body is at the rest elevation (``encoders.elevation.offset_deg``);
+    the elevation travels ``elevation_range`` from it up to its upper stop, the pitch is
+    stopped at ``±pitch_stop`` (rad). The defaults are Quanser's 3-DOF helicopter
+    (:mod:`heli_lib.stand`). The
+    simulated rig stands on these stops (:meth:`RigConfig.end_stops`).
+    """
+
+    elevation_range: float = math.radians(ELEVATION_RANGE_DEG)
+    pitch_stop: float = math.radians(PITCH_STOP_DEG)
+
+
+@dataclass(frozen=True)
 class SupervisorConfig:
     """What the flight supervisor (:mod:`heli_lib.rig.supervisor`) tolerates.
 
@@ -170,6 +186,21 @@ class RigConfig:
     safety: SafetyConfig
     source: str = "<dict>"
     supervisor: SupervisorConfig = SupervisorConfig()
+    stand: StandConfig = StandConfig()
+
+    def end_stops(self):
+        """The stand's stops as a plant takes them (:class:`heli_lib.sim.plant.EndStops`):
+        the table at the rest elevation, the upper elevation stop, the pitch stops.
+
+        >>> s = RigConfig.example().end_stops()
+        >>> [round(math.degrees(x), 1) for x in s.elevation + s.pitch]
+        [-36.0, 27.5, -32.0, 32.0]
+        """
+        from ..sim.plant import EndStops
+
+        rest = float(self.encoders[1].offset)
+        p = self.stand.pitch_stop
+        return EndStops((rest - self.stand.elevation_range, rest), (-p, p))
 
     @classmethod
     def from_toml(cls, path: str | Path) -> "RigConfig":
@@ -242,6 +273,7 @@ _SECTIONS = {
                "slew_rate", "max_jump_deg", "rest_tolerance_deg", "max_overruns"},
     "supervisor": {"liftoff_deg", "liftoff_time_s", "saturation_time_s", "travel_error_deg",
                    "elevation_error_deg", "soft_landing_time_s", "hover_margin"},
+    "stand": {"elevation_range_deg", "pitch_stop_deg"},
 }
 _ENCODER_KEYS = {"channel", "counts_per_rev", "quanser_sign", "sign", "offset_deg"}
 
@@ -314,7 +346,23 @@ class _Reader:
                                   board.sample_rate)
         sup = self.read_supervisor(self.table(data, "supervisor", _SECTIONS["supervisor"])
                                    if "supervisor" in data else {})
-        return RigConfig(board, encoders, motors, safety, self.source, sup)  # type: ignore[arg-type]
+        stand = self.read_stand(self.table(data, "stand", _SECTIONS["stand"])
+                                if "stand" in data else {}, safety)
+        return RigConfig(board, encoders, motors, safety, self.source, sup,  # type: ignore[arg-type]
+                         stand)
+
+    def read_stand(self, t, safety: SafetyConfig) -> StandConfig:
+        d = StandConfig()
+        rng = math.radians(self.number(t, "stand", "elevation_range_deg", positive=True)) \
+            if "elevation_range_deg" in t else d.elevation_range
+        pitch = math.radians(self.number(t, "stand", "pitch_stop_deg", positive=True)) \
+            if "pitch_stop_deg" in t else d.pitch_stop
+        if not rng < math.pi:
+            self.fail("stand.elevation_range_deg", f"must be below 180, got {math.degrees(rng)}")
+        if not safety.pitch_limit < pitch < math.pi / 2:
+            self.fail("stand.pitch_stop_deg", f"must lie between safety.pitch_limit_deg "
+                      f"({math.degrees(safety.pitch_limit):g}) and 90, got {math.degrees(pitch)}")
+        return StandConfig(rng, pitch)
 
     def read_supervisor(self, t) -> SupervisorConfig:
         d = SupervisorConfig()

@@ -3,8 +3,9 @@
 The plant is the simulator's full plant (:class:`heli_lib.sim.plant.FullPlant`: the full
 Lagrangian model with stick-slip joint friction, integrated over each sample with the
 voltage held as the rig's DAC holds it) on the mechanical stops of the stand
-(:class:`heli_lib.sim.plant.EndStops`): the table under the body at the rig file's rest
-elevation, the top of the elevation range and the pitch stops. Its parameters may differ
+(:class:`heli_lib.sim.plant.EndStops`, from the rig file: :meth:`RigConfig.end_stops`): the
+table under the body at the rest elevation, the top of the elevation range and the pitch
+stops. Its parameters may differ
 from the controller's (``params``: the *true* plant).
 
 The angles pass through the encoders as on the lab rig: the simulated encoders count in the
@@ -45,18 +46,19 @@ __all__ = ["SimRig", "stand_plant", "WIRING"]
 WIRING = (-1, 1, -1)
 
 
-def stand_plant(params=None, rest=None, friction: bool = True):
-    """The full plant standing on Quanser's stand, at rest on the table.
+def stand_plant(params=None, rest=None, friction: bool = True, config: RigConfig | None = None):
+    """The full plant standing on the stand of a rig file, at rest on the table.
 
     Parameters
     ----------
     params : Parameters, optional
         The true plant (default ``Parameters.default()``).
     rest : 3 floats, optional
-        Rest angles, rad; the table is at the rest elevation (default: the shipped rig
-        file's, q2 = 27.5°).
+        Rest angles, rad; the table is at the rest elevation (default: the rig file's).
     friction : bool
         Stick-slip joint friction.
+    config : RigConfig, optional
+        The rig file with the stand's stops (default: the shipped example, Quanser's stand).
 
     >>> p = stand_plant()
     >>> p.advance((0.0, 0.0), 1e-3)           # no thrust: the body stays on the table
@@ -66,10 +68,13 @@ def stand_plant(params=None, rest=None, friction: bool = True):
     from ..params import Parameters
     from ..sim.plant import EndStops, FullPlant
 
-    rest = RigConfig.example().rest_angles if rest is None else rest
-    rest = [float(x) for x in rest]
+    config = RigConfig.example() if config is None else config
+    rest = [float(x) for x in (config.rest_angles if rest is None else rest)]
+    stops = config.end_stops()
+    lo, hi = stops.elevation
+    stops = EndStops((lo + rest[1] - hi, rest[1]), stops.pitch)    # the table at ``rest``
     plant = FullPlant(Parameters.default() if params is None else params, friction=friction,
-                      stops=EndStops.quanser(rest[1]))
+                      stops=stops)
     plant.reset(rest)
     return plant
 
@@ -110,7 +115,7 @@ class SimRig(Rig):
         self.speedup = float(speedup)
         self.params = params
         rest = self.config.rest_angles
-        self.plant = plant if plant is not None else stand_plant(params, rest)
+        self.plant = plant if plant is not None else stand_plant(params, config=self.config)
         cpr = [e.counts_per_rev for e in self.config.encoders]
         # counts of the encoders as built (zeroed at rest) ...
         self.encoders = Encoders(cpr, noise_counts=noise_counts, seed=seed, zero=rest)

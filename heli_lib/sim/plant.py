@@ -59,15 +59,11 @@ from ..generated import model_math as _model
 from ..generated import plant_math as _plant
 from .friction import StickSlip, settle_modes, solve3
 
-__all__ = ["ModelPlant", "FullPlant", "SimplifiedPlant", "EndStops", "make_plant", "METHODS",
-           "ELEVATION_RANGE_DEG"]
+__all__ = ["ModelPlant", "FullPlant", "SimplifiedPlant", "EndStops", "make_plant", "METHODS"]
 
 #: Fixed-step integrators: classical Runge-Kutta (4 evaluations per step, order 4) and
 #: Bogacki-Shampine with first-same-as-last reuse (3 evaluations per step, order 3).
 METHODS = ("bs3", "rk4")
-
-#: Quanser's 3-DOF helicopter: the elevation travels 63.5° from the table up to its stop.
-ELEVATION_RANGE_DEG = 63.5
 
 
 @dataclass(frozen=True)
@@ -86,10 +82,11 @@ class EndStops:
 
     @classmethod
     def quanser(cls, rest_elevation: float = math.radians(27.5)) -> "EndStops":
-        """The stops of Quanser's stand around the rest elevation (the table)."""
-        from ..control.feasibility import PITCH_LIMIT_DEG
+        """The stops of Quanser's stand (:mod:`heli_lib.stand`) around the rest elevation
+        (the table)."""
+        from ..stand import ELEVATION_RANGE_DEG, PITCH_STOP_DEG
 
-        p = math.radians(PITCH_LIMIT_DEG)
+        p = math.radians(PITCH_STOP_DEG)
         return cls((rest_elevation - math.radians(ELEVATION_RANGE_DEG), rest_elevation), (-p, p))
 
     def apply(self, q: list, v: list) -> None:
