@@ -18,17 +18,17 @@ the numbers, before the rig is touched.
 
 **During flight** (:class:`Supervisor`, every sample):
 
-=============  ===========================================================  ============
-fault kind     when                                                         then
-=============  ===========================================================  ============
-``takeoff``    the plan's elevation has left the rest angle by               0 V at once
-               ``liftoff_deg`` and the body's has not, ``liftoff_time_s``
-               later ("did not take off", with voltage and elevation)
-``saturation`` once airborne, the voltage limit holds for more than         soft landing
-               ``saturation_time_s`` without a break
-``tracking``   once airborne, a travel or elevation error beyond            soft landing
-               ``travel_error_deg`` / ``elevation_error_deg``
-=============  ===========================================================  ============
+==============  ==========================================================  ============
+fault kind      when                                                        then
+==============  ==========================================================  ============
+``takeoff``     the plan's elevation has left the rest angle by             0 V at once
+                ``liftoff_deg`` and the body's has not, ``liftoff_time_s``
+                later ("did not take off", with voltage and elevation)
+``saturation``  once airborne, the voltage limit holds for more than        soft landing
+                ``saturation_time_s`` without a break
+``tracking``    once airborne, a travel or elevation error beyond           soft landing
+                ``travel_error_deg`` / ``elevation_error_deg``
+==============  ==========================================================  ============
 
 A body that never left the table lies on it: switching the motors off is the safe end. A
 body in the air with the motors saturated or off its path is still controllable: cutting
