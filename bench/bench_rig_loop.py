@@ -1,13 +1,16 @@
 """The rig loop's own cost per sample on the simulated rig, and its timing jitter.
 
-Three runs side by side on the sim rig without waiting (``speedup = inf``), each a take-off,
+Runs side by side on the sim rig without waiting (``speedup = inf``), each a take-off,
 10 s of the elevation preset and the landing (23 500 samples at 1 kHz):
 
 - **baseline**: a bare loop that reads the rig, runs estimator and controller and writes
   the voltages, nothing else (no safety, plan look-up, log); its cost is the ``write`` alone;
 - **loop overhead**: :class:`heli_lib.rig.loop.Loop` with everything (safety checks,
-  velocity estimator, plan look-up, slew limit, log row) *minus* the time spent inside the
-  controller's ``step``, measured around each call;
+  velocity estimator, plan look-up, slew limit, anti-windup feedback, log row) *minus* the
+  time spent inside the controller's ``sample``, measured around each call; once without the
+  flight supervisor (``supervisor=None``, the loop as it was before the supervisor) and
+  once with it (:mod:`heli_lib.rig.supervisor`, the default), alternating, so that both see
+  the same machine load;
 - **compute**: what the loop measures itself, from the sample's arrival to the voltage
   written (controller included), and its deadline misses against 1 ms.
 
@@ -20,9 +23,9 @@ leaves out the time the process waits for a core on a shared, loaded machine.
 Then 3 s in real time (``speedup = 1``): the period between successive samples as the loop
 sees them (jitter against 1 ms) and each sample's lateness against the ideal schedule.
 
-Then the four combinations of estimator (today's filtered differentiator, the model
-observer) and controller (flatness, LQR) side by side, with the differentiator and the
-flatness controller as the baseline of the ratio.
+Then the four combinations of estimator (the filtered differentiator, the model observer)
+and controller (flatness, LQR) side by side, with the differentiator and the flatness
+controller as the baseline of the ratio.
 
 Run: ``python bench/bench_rig_loop.py``.
 """
@@ -47,7 +50,7 @@ GOAL_P99_US = 100.0
 
 
 class Timed:
-    """A controller wrapper that adds up the time spent inside ``step`` per sample."""
+    """A controller wrapper that adds up the time spent inside ``sample`` per sample."""
 
     def __init__(self, inner, clock=time.perf_counter):
         self.inner = inner
@@ -57,11 +60,14 @@ class Timed:
     def reset(self):
         self.inner.reset()
 
-    def step(self, t, q, dq):
+    def applied(self, V_b, V_f):
+        self.inner.applied(V_b, V_f)
+
+    def sample(self, t, q, dq, yd=None):
         t0 = self.clock()
-        F = self.inner.step(t, q, dq)
+        cmd = self.inner.sample(t, q, dq, yd)
         self.times.append(self.clock() - t0)
-        return F
+        return cmd
 
 
 class StampedRig:
@@ -105,35 +111,38 @@ def baseline(clock=time.perf_counter) -> list[float]:
 
     est = VelocityEstimator(rig.sample_time)
     est.reset(rig.config.rest_angles)
-    inv_kf = 1.0 / p.actuator.K_f
     times = []
     rig.start()
     n = int(round(plan.duration / rig.sample_time))
     for _ in range(n):
         t, q = rig.read()
         dq = est.update(q)[1]         # the controller needs rates: not counted as overhead
-        F_b, F_f = ctl.step(t, q, dq)
+        cmd = ctl.sample(t, q, dq)
         c2 = clock()
-        rig.write(F_b * inv_kf, F_f * inv_kf)
+        rig.write(cmd.V_b, cmd.V_f)
         c3 = clock()
         times.append(c3 - c2)
     rig.close()
     return times
 
 
-def full(tmp: Path, clock=time.perf_counter, controller: str = "flatness",
-         estimator: str = "differentiator"):
+def full(tmp: Path, clock=time.perf_counter, supervisor=True, controller=None, estimator=None):
+    """One loop run; ``controller``, ``estimator`` by name (:mod:`heli_lib.control.select`),
+    default the flatness controller and the loop's default estimator."""
     from heli_lib.control.select import make_controller, make_estimator
-    from heli_lib.rig.loop import ScalarRates
 
     p, rig, plan = make()
-    ctl = Timed(make_controller(controller, p, plan), clock)
-    est = make_estimator(estimator, p, rig.sample_time,
-                         noise_counts=getattr(rig, "noise_counts", 0.0))
-    if estimator == "differentiator":
-        est = ScalarRates(est)
-    log = RunLog(tmp / f"bench-{controller}-{estimator}.csv", extra_columns=LOG_COLUMNS)
-    loop = Loop(rig, ctl, plan, log=log, estimator=est, startup_samples=500, clock=clock)
+    act = p.actuator.on_rig(rig.config.motors)
+    inner = (FlatnessController(p, plan, actuator=act) if controller is None else
+             make_controller(controller, p, plan, actuator=act))
+    ctl = Timed(inner, clock)
+    extra = {} if supervisor else {"supervisor": None}
+    if estimator is not None:
+        extra["estimator"] = make_estimator(estimator, p, rig.sample_time,
+                                            noise_counts=getattr(rig, "noise_counts", 0.0),
+                                            actuator=act)
+    log = RunLog(tmp / "bench.csv", extra_columns=LOG_COLUMNS, overwrite=True)
+    loop = Loop(rig, ctl, plan, act, log=log, startup_samples=500, clock=clock, **extra)
     result = loop.run()
     assert result.status == "complete", result.reason
     # the start-up check's samples call no controller; align on the flight samples
@@ -150,8 +159,9 @@ def jitter(tmp: Path, seconds: float = 3.0):
     # about `seconds` of real time: a take-off of that length, 1 s hover, a short landing
     plan = FlightPlan(elevation_preset(), float(rig.config.rest_angles[1]), duration_preset=1.0,
                       takeoff_time=seconds, landing_time=1.0, rampdown_time=0.5)
-    ctl = FlatnessController(p, plan)
-    loop = Loop(stamped, ctl, plan, startup_samples=100)
+    act = p.actuator.on_rig(rig.config.motors)
+    ctl = FlatnessController(p, plan, actuator=act)
+    loop = Loop(stamped, ctl, plan, act, startup_samples=100)
     loop.run()
     s = np.asarray(stamped.stamps)
     period = np.diff(s)
@@ -168,32 +178,48 @@ def main() -> int:
     for name, clock in (("wall clock (perf_counter)", time.perf_counter),
                         ("CPU time of the loop's thread (thread_time)", time.thread_time)):
         base = baseline(clock)
-        overhead, compute, ctl_t, result = full(tmp, clock)
-        b, o = pct(base), pct(overhead)
-        print(f"\n-- {name}; {len(overhead)} samples, sim rig without waiting, "
-              "elevation preset 10 s")
-        print(f"baseline: write only (us)   {fmt(b)}")
-        print(f"loop overhead (us)          {fmt(o)}")
-        print(f"controller step (us)        {fmt(pct(ctl_t))}")
-        print(f"compute read->write (us)    {fmt(pct(compute))}")
-        print(f"ratio overhead / baseline   p50 {o['p50'] / b['p50']:.1f}  "
-              f"p99 {o['p99'] / b['p99']:.1f}")
-        print(f"deadline misses (> 1 ms): {result.deadline_misses} of {result.samples}")
-        print(f"goal: loop overhead p99 < {GOAL_P99_US:.0f} us: "
-              f"{'met' if o['p99'] < GOAL_P99_US else 'NOT met'} ({o['p99']:.1f} us)")
-    print("\n-- side by side: estimator x controller, wall clock, same 23 500 samples each;")
-    print("   loop overhead includes the estimator (everything but the controller's step)")
+        # alternate the two loop variants, twice each, and pool the samples of each
+        runs: dict[bool, list] = {False: [], True: []}
+        for _ in range(2):
+            for sup in (False, True):
+                runs[sup].append(full(tmp, clock, supervisor=sup))
+        b = pct(base)
+        print(f"\n-- {name}; sim rig without waiting, elevation preset 10 s, "
+              f"{len(runs[True][0][0])} samples per run, 2 runs per loop variant")
+        print(f"baseline: write only (us)            {fmt(b)}")
+        o = {}
+        for sup, label in ((False, "loop overhead, no supervisor (us)"),
+                           (True, "loop overhead, with supervisor (us)")):
+            overhead = np.concatenate([r[0] for r in runs[sup]])
+            o[sup] = pct(overhead)
+            print(f"{label:<37}{fmt(o[sup])}")
+        ctl_t = np.concatenate([r[2] for r in runs[True]])
+        compute = np.concatenate([r[1] for r in runs[True]])
+        print(f"controller sample (us)               {fmt(pct(ctl_t))}")
+        print(f"compute read->write, supervised (us) {fmt(pct(compute))}")
+        print(f"ratio with / without supervisor      p50 {o[True]['p50'] / o[False]['p50']:.2f}  "
+              f"p99 {o[True]['p99'] / o[False]['p99']:.2f}")
+        print(f"ratio overhead / baseline (supervised) p50 {o[True]['p50'] / b['p50']:.1f}  "
+              f"p99 {o[True]['p99'] / b['p99']:.1f}")
+        misses = sum(r[3].deadline_misses for r in runs[True])
+        samples = sum(r[3].samples for r in runs[True])
+        print(f"deadline misses (> 1 ms), supervised: {misses} of {samples}")
+        p99 = o[True]["p99"]
+        print(f"goal: loop overhead p99 < {GOAL_P99_US:.0f} us with the supervisor: "
+              f"{'met' if p99 < GOAL_P99_US else 'NOT met'} ({p99:.1f} us)")
+    print("\n-- side by side: estimator x controller, wall clock, supervised, same samples each;")
+    print("   loop overhead includes the estimator (everything but the controller's sample)")
     rows = []
     for est in ("differentiator", "observer"):
         for ctl in ("flatness", "lqr"):
-            overhead, compute, ctl_t, result = full(tmp, time.perf_counter, ctl, est)
+            overhead, compute, ctl_t, result = full(tmp, time.perf_counter, True, ctl, est)
             rows.append((est, ctl, pct(overhead), pct(ctl_t), pct(compute), result))
     ref = rows[0][2]
     print(f"{'estimator':>15} {'controller':>10}  overhead p50/p99 (us)  ratio p99  "
-          f"step p99 (us)  compute p99 (us)  misses  goal p99 < {GOAL_P99_US:.0f} us")
+          f"sample p99 (us)  compute p99 (us)  misses  goal p99 < {GOAL_P99_US:.0f} us")
     for est, ctl, o, c, comp, result in rows:
         print(f"{est:>15} {ctl:>10}  {o['p50']:8.1f} {o['p99']:8.1f}      {o['p99'] / ref['p99']:5.2f}"
-              f"  {c['p99']:12.1f}  {comp['p99']:15.1f}  {result.deadline_misses:6d}  "
+              f"  {c['p99']:14.1f}  {comp['p99']:15.1f}  {result.deadline_misses:6d}  "
               f"{'met' if o['p99'] < GOAL_P99_US else 'NOT met'}")
     print()
     period, late, loop = jitter(tmp)

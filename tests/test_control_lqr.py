@@ -99,7 +99,7 @@ def test_anti_windup_holds_the_integrators_while_saturated():
     ctl = LQRController(P, travel_preset())
     for k in range(5):
         ctl.step(k * 1e-3, [0, 2.0, 0], [0, 0, 0])        # far below: saturates
-    assert ctl.saturated and max(map(abs, ctl.last_voltages)) == P.actuator.v_max
+    assert ctl.saturated and max(map(abs, ctl.last_voltages)) == P.actuator.voltage_limit
     assert ctl.xi == [0.0, 0.0]                          # saturated from the first step on
     ctl.step(5e-3, [0, 0.01, 0], [0, 0, 0])              # back in range: the step after
     ctl.step(6e-3, [0, 0.01, 0], [0, 0, 0])              # integrates again

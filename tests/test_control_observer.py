@@ -184,11 +184,12 @@ def test_noisy_encoders_elevation_preset():
 
 
 def test_rig_loop_with_noisy_encoders_does_not_fault(tmp_path):
+    from heli_lib.rig import connect
     from heli_lib.rig.experiment import run_experiment
     from heli_lib.sim.compare import flight_of_log
 
-    result, path = run_experiment("sim", "elevation", duration=25.0, out=tmp_path / "r.csv",
-                                  speedup=math.inf, noise_counts=1.0)
+    rig = connect("sim", speedup=math.inf, noise_counts=1.0)
+    result, path = run_experiment(rig, "elevation", duration=25.0, out=tmp_path / "r.csv")
     assert result.status == "complete", result.reason
     flight = flight_of_log(path)
     assert flight.meta["estimator"]["tuning"]["noise_counts"] == 1.0

@@ -13,8 +13,9 @@ Usage::
 ``heli run`` takes off from rest, flies the preset and lands, with a live status line (time,
 phase, tracking errors, voltages, deadline misses) on stderr. Before the motors of the real
 rig spin it asks for confirmation, unless ``--yes`` is given. Exit status: 0 when the run
-completed, 1 when it ended by a fault or an error (the reason is printed and in the log),
-2 for bad arguments or configuration, 130 when interrupted.
+completed, 1 when it ended by a fault or an error (the reason is printed and in the log;
+a fault of the supervisor may have landed softly first), 2 for bad arguments or
+configuration (a plan the supervisor's plan check refuses included), 130 when interrupted.
 
 ``heli rig check`` is the pre-flight check of the lab rig with the amplifier disabled
 (:mod:`heli_lib.rig.preflight`): it prints PASS, FAIL or SKIP per item, shows the live
@@ -162,6 +163,7 @@ def _run(args) -> int:
     from ..params import ParameterError, Parameters
     from ..rig import RigConfigError, RigError, connect
     from ..rig.experiment import run_experiment
+    from ..rig.supervisor import PlanError
     from ..runlog import sidecar_path
 
     out = Path(args.out)
@@ -206,12 +208,14 @@ def _run(args) -> int:
         for fig in derived_figures(out):  # drawn of the log being replaced
             fig.unlink(missing_ok=True)
     try:
-        result, path = run_experiment(args.rig, args.scenario, duration=args.duration, out=out,
+        result, path = run_experiment(rig, args.scenario, duration=args.duration, out=out,
                                       params=params, overrun=args.overrun, status=status,
-                                      rig_object=rig, overwrite=args.overwrite,
-                                      controller=args.controller, estimator=args.estimator)
-    except OutputError as exc:  # the log appeared meanwhile
-        rig.close()
+                                      overwrite=args.overwrite, controller=args.controller,
+                                      estimator=args.estimator)
+    except PlanError as exc:   # the plan cannot be flown: refused before the rig started
+        _err(f"run: {exc}")
+        return 2
+    except OutputError as exc:  # the log appeared meanwhile (the rig is closed)
         _err(f"run: --out {out}: already exists; choose another --out or pass --overwrite")
         return 2
     except ValueError as exc:  # e.g. a --duration longer than the preset

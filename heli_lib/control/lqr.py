@@ -4,8 +4,8 @@ The manufacturer's courseware and most university labs on this rig design a line
 regulator on the equations of motion linearised at hover, with integrators on elevation
 and travel so that the unknown parts of gravity, friction and the motor constant are
 removed in steady state. :class:`LQRController` is that controller, behind the interface of
-:class:`~heli_lib.control.controller.FlatnessController` (``step``, ``reset``,
-``last_voltages``, ``saturated``, ``to_dict``), so the simulator, the batched Monte Carlo and
+:class:`~heli_lib.control.controller.FlatnessController` (``reset``, ``sample``,
+``applied``, ``step``, ``to_dict``), so the simulator, the batched Monte Carlo and
 the rig loop run either.
 
 Design (:func:`hover_linearization`, :func:`design`):
@@ -187,7 +187,8 @@ class LQRController:
     Parameters
     ----------
     params : Parameters
-        The rig the design uses (linearisation, K_f, v_max).
+        The rig the design uses (linearisation; K_f and the voltage limit unless
+        ``actuator`` is given).
     reference : Reference
         Desired outputs (``jets(t, 4)`` or precomputed ``yd``).
     weights : LQRWeights, optional
@@ -197,17 +198,25 @@ class LQRController:
     gravity_feedforward : bool
         Add the hover voltage at the reference elevation (else the constant hover voltage
         at q2 = 0, as the courseware does).
+    actuator : Actuator, optional
+        K_f and the voltage limit the commands go through; default ``params.actuator``
+        (on a rig: that with the rig file's limits).
+
+    The loop interface is that of :class:`~heli_lib.control.controller.FlatnessController`
+    (:class:`heli_lib.sampling.Controller`): ``reset()``, ``sample(t, q, dq, yd) ->
+    Command`` and ``applied(V_b, V_f)``; ``step`` returns the thrusts of ``sample``.
     """
 
     def __init__(self, params: Parameters, reference, weights: LQRWeights | None = None,
-                 anti_windup: bool = True, gravity_feedforward: bool = True):
+                 anti_windup: bool = True, gravity_feedforward: bool = True, actuator=None):
         self.params, self.reference = params, reference
         self.gains = design(params, weights)
         self.weights = self.gains.weights
         self.anti_windup = bool(anti_windup)
         self.gravity_feedforward = bool(gravity_feedforward)
-        self.K_f = float(params.actuator.K_f)
-        self.v_max = float(params.actuator.v_max)
+        self.actuator = params.actuator if actuator is None else actuator
+        self.K_f = float(self.actuator.K_f)
+        self.v_max = float(self.actuator.voltage_limit)
         self.coefficients = Coefficients.from_parameters(params, approximate=True)
         self._c = self.coefficients.as_tuple()
         # hover voltage at elevation r2 from (27b): V_h(r2) = V_h(0) * u1(r2)/u1(0), so the
@@ -225,6 +234,7 @@ class LQRController:
         self._hold = False
         self.last_voltages = (0.0, 0.0)
         self.saturated = False
+        self._cmd = None
 
     def hover_voltage(self, r2: float) -> float:
         """Feed-forward voltage of each motor at reference elevation ``r2``."""
@@ -235,12 +245,14 @@ class LQRController:
             self._ff = (r2, V_h * self.coefficients.hover_thrust(r2) / self._u1_0)
         return self._ff[1]
 
-    def step(self, t: float, q, dq, yd=None) -> tuple[float, float]:
-        """Thrusts (F_b, F_f) for the (estimated) q, dq at sample time ``t``."""
+    def sample(self, t: float, q, dq, yd=None):
+        """The :class:`~heli_lib.actuator.Command` for the (estimated) q, dq at sample time
+        ``t``; ``yd`` (shape (2, >= 2)): the reference jets at ``t`` if precomputed. Report
+        what reached the motors with :meth:`applied`."""
         if self._t_prev is not None:
             dt = t - self._t_prev
             if dt < 0:
-                raise ValueError(f"LQRController.step: time went back from {self._t_prev} to {t}")
+                raise ValueError(f"LQRController.sample: time went back from {self._t_prev} to {t}")
             if not (self.anti_windup and self._hold):
                 self.xi[0] += dt * self._e_prev[0]
                 self.xi[1] += dt * self._e_prev[1]
@@ -257,16 +269,25 @@ class LQRController:
         kb, kf = self._Krows
         V_b = V0 - sum(k * v for k, v in zip(kb, x))
         V_f = V0 - sum(k * v for k, v in zip(kf, x))
-        vm = self.v_max
-        sat = abs(V_b) > vm or abs(V_f) > vm
-        if sat:
-            V_b = vm if V_b > vm else (-vm if V_b < -vm else V_b)
-            V_f = vm if V_f > vm else (-vm if V_f < -vm else V_f)
+        cmd = self.actuator.command(self.K_f * V_b, self.K_f * V_f)
         self._t_prev = t
         self._e_prev = (e1, e2)
-        self._hold = self.saturated = sat
-        self.last_voltages = (V_b, V_f)
-        return self.K_f * V_b, self.K_f * V_f
+        self._hold = self.saturated = cmd.limited != 0
+        self.last_voltages = (cmd.V_b, cmd.V_f)
+        self._cmd = cmd
+        return cmd
+
+    def applied(self, V_b: float, V_f: float) -> None:
+        """Anti-windup feedback: the voltages that reached the motors this sample; when a
+        slew limit or a ramp changed them, the integrators hold at the next sample."""
+        c = self._cmd
+        if c is not None and (V_b != c.V_b or V_f != c.V_f):
+            self._hold = True
+
+    def step(self, t: float, q, dq, yd=None) -> tuple[float, float]:
+        """Thrusts ``(F_b, F_f)`` of :meth:`sample` (interactive use; loops use ``sample``)."""
+        c = self.sample(t, q, dq, yd)
+        return c.F_b, c.F_f
 
     def check_feasibility(self, dt: float = 0.01, **limits):
         """The reference against the rig's limits (:func:`~heli_lib.control.feasibility.check_reference`)."""
@@ -278,19 +299,21 @@ class LQRController:
         """Settings for a run log's sidecar."""
         return {"type": "LQRController", "gains": self.gains.to_dict(),
                 "anti_windup": self.anti_windup, "gravity_feedforward": self.gravity_feedforward,
-                "K_f": self.K_f, "v_max": self.v_max, "reference": self.reference.to_dict()}
+                "actuator": self.actuator.to_dict(), "reference": self.reference.to_dict()}
 
 
 class BatchLQRController:
     """:class:`LQRController` (same design, law, saturation, anti-windup) for ``n`` runs.
 
-    ``step(t, q, dq, yd)`` with arrays (3, n) returns thrusts (2, n). It never fails (there
-    is no singular configuration), so :attr:`failed` stays all False.
+    ``sample(t, q, dq, yd)`` with arrays (3, n) returns a
+    :class:`~heli_lib.actuator.Command` of arrays (n,); ``step`` its thrusts (2, n). It never
+    fails (there is no singular configuration), so :attr:`failed` stays all False.
     """
 
     def __init__(self, params: Parameters, reference, n: int, weights: LQRWeights | None = None,
-                 anti_windup: bool = True, gravity_feedforward: bool = True):
-        self.scalar = LQRController(params, reference, weights, anti_windup, gravity_feedforward)
+                 anti_windup: bool = True, gravity_feedforward: bool = True, actuator=None):
+        self.scalar = LQRController(params, reference, weights, anti_windup, gravity_feedforward,
+                                    actuator)
         self.reference, self.n = reference, int(n)
         self.reset()
 
@@ -304,6 +327,12 @@ class BatchLQRController:
         self.failed = np.zeros(self.n, dtype=bool)
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray, yd=None) -> np.ndarray:
+        """Thrusts (2, n) of :meth:`sample`."""
+        c = self.sample(t, q, dq, yd)
+        return np.stack([c.F_b, c.F_f])
+
+    def sample(self, t: float, q: np.ndarray, dq: np.ndarray, yd=None):
+        """The command (arrays (n,)) for states q, dq of shape (3, n) at time ``t``."""
         s = self.scalar
         if self._t_prev is not None:
             dt = t - self._t_prev
@@ -316,10 +345,9 @@ class BatchLQRController:
         e = np.stack([q[0] - r1[0], q[1] - r2[0]])
         x = np.vstack([e, q[2:3], dq[0:1] - r1[1], dq[1:2] - r2[1], dq[2:3], self.xi])
         V = s.hover_voltage(float(r2[0])) - s.gains.K @ x
-        sat = (np.abs(V) > s.v_max).any(axis=0)
-        V = np.clip(V, -s.v_max, s.v_max)
+        cmd = s.actuator.command_array(s.K_f * V[0], s.K_f * V[1])
         self._t_prev = t
         self._e_prev = e
-        self._hold = self.saturated = sat
-        self.last_voltages = V
-        return s.K_f * V
+        self._hold = self.saturated = cmd.limited != 0
+        self.last_voltages = np.stack([cmd.V_b, cmd.V_f])
+        return cmd

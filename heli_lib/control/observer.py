@@ -37,12 +37,13 @@ estimate at sample k already uses sample k).
 
 Examples
 --------
-A constant unknown torque (here: the model thinks the body weighs nothing, 0 V applied
-while the body rests on its stop) is learned as a disturbance; the estimate stays put:
+A constant unknown torque is learned as a disturbance. Here the observer starts believing
+the body hovers under the hover voltages, but the motors get 0 V while the body rests on
+its stop; the estimate stays put and the disturbance becomes the support of the stop:
 
 >>> from heli_lib import Parameters
 >>> obs = ModelObserver(Parameters.default())
->>> obs.reset([0.0, 0.3, 0.0])
+>>> obs.reset([0.0, 0.3, 0.0], voltages=(obs.v_hover, obs.v_hover))
 >>> for _ in range(3000):
 ...     q, dq = obs.update([0.0, 0.3, 0.0], (0.0, 0.0))
 >>> round(q[1], 4), abs(dq[1]) < 1e-4
@@ -160,7 +161,7 @@ class ModelObserver:
 
     def __init__(self, params: Parameters | None = None, dt: float = 1e-3,
                  tuning: ObserverTuning | None = None, counts_per_rev=ENCODER_COUNTS,
-                 approximate: bool = True):
+                 approximate: bool = True, actuator=None):
         params = Parameters.default() if params is None else params
         if not dt > 0:
             raise ValueError(f"ModelObserver: dt must be positive, got {dt!r}")
@@ -168,8 +169,9 @@ class ModelObserver:
         self.tuning = ObserverTuning() if tuning is None else tuning
         self.coefficients = Coefficients.from_parameters(params, approximate)
         self._c = self.coefficients.as_tuple()
-        self.K_f = float(params.actuator.K_f)
-        self.v_max = float(params.actuator.v_max)
+        self.actuator = params.actuator if actuator is None else actuator
+        self.K_f = float(self.actuator.K_f)
+        self.v_max = float(self.actuator.voltage_limit)
         self.v_hover = 0.5 * self.coefficients.hover_thrust() / self.K_f
         self.counts_per_rev = tuple(int(c) for c in counts_per_rev)
         self.L, self.A, self.P = _design(self._c, self.K_f, self.v_hover, self.dt, self.tuning,
@@ -186,32 +188,55 @@ class ModelObserver:
         return np.log(z.astype(complex)) / self.dt
 
     def reset(self, q0, dq0=None, voltages=None) -> None:
-        """Start at angles ``q0`` (rates ``dq0``, default 0) with the disturbances that hold
-        the model at rest there under ``voltages`` (default: hover voltages)."""
+        """Start at angles ``q0`` (rates ``dq0``, default 0).
+
+        With ``voltages`` the disturbances are those that hold the model at rest at ``q0``
+        under them. Without (what a loop does), the helicopter is taken to be at rest at
+        the start under whatever the first sample applies: the first :meth:`update` only
+        corrects with the angles, the second sets the disturbances that hold the model at
+        rest under the voltages applied over the first sample, then predicts. So a run
+        from hover and a rig lifting off its table both start without a transient.
+        """
         q0 = [float(v) for v in q0]
         if len(q0) != 3:
             raise ValueError(f"ModelObserver.reset: expected 3 angles, got {len(q0)}")
         dq0 = [0.0, 0.0, 0.0] if dq0 is None else [float(v) for v in dq0]
-        vb, vf = (self.v_hover, self.v_hover) if voltages is None else voltages
-        self._V0 = (float(vb), float(vf))
-        a = _g.simplified_rhs(q0, (self.K_f * (vb + vf), self.K_f * (vb - vf)), self._c)
-        self.x = q0 + dq0 + [-a[0], -a[1], -a[2]]
+        self.x = q0 + dq0 + [0.0, 0.0, 0.0]
+        self._start = 0 if voltages is None else 2     # samples until the start is settled
+        if voltages is not None:
+            self._settle(voltages)
+
+    def _settle(self, V) -> None:
+        """Disturbances that hold the model at rest at the current angles under ``V``."""
+        vb, vf = float(V[0]), float(V[1])
+        a = _g.simplified_rhs(self.x[0:3], (self.K_f * (vb + vf), self.K_f * (vb - vf)), self._c)
+        self.x[6:9] = [-a[0], -a[1], -a[2]]
 
     @property
     def disturbance(self) -> list[float]:
         """Estimated disturbance accelerations, rad/s²."""
         return self.x[6:9]
 
-    def update(self, q_meas, applied_V) -> tuple[list[float], list[float]]:
+    def update(self, q_meas, applied_V=None) -> tuple[list[float], list[float]]:
         """One sample: predict with the voltages ``applied_V = (V_b, V_f)`` held since the
         previous sample, correct with the angles ``q_meas``; returns (angles, rates).
 
-        ``applied_V = None`` (the first sample of a run) means the voltages of :meth:`reset`.
+        At the first sample after :meth:`reset` (without ``voltages``) ``applied_V`` is not
+        used (see :meth:`reset`).
         """
+        if self._start < 2:
+            if self._start == 0:       # the start: correct the angles only
+                self._start = 1
+                e = [q_meas[j] - self.x[j] for j in range(3)]
+                self.x = [x + l1 * e[0] + l2 * e[1] + l3 * e[2]
+                          for x, (l1, l2, l3) in zip(self.x, self._Lrows)]
+                self.x[3:9] = [0.0] * 6
+                return self.x[0:3], self.x[3:6]
+            self._start = 2
+            self._settle(self.actuator.clip(*applied_V))
         x = self.x
         vm, kf, T = self.v_max, self.K_f, self.dt
-        vb, vf = self._V0 if applied_V is None else applied_V
-        vb, vf = float(vb), float(vf)
+        vb, vf = float(applied_V[0]), float(applied_V[1])
         vb = vm if vb > vm else (-vm if vb < -vm else vb)
         vf = vm if vf > vm else (-vm if vf < -vm else vf)
         a1, a2, a3 = _g.simplified_rhs(x[0:3], (kf * (vb + vf), kf * (vb - vf)), self._c)
@@ -248,22 +273,35 @@ class BatchModelObserver:
         self.reset(np.zeros((3, self.n)))
 
     def reset(self, q0, dq0=None, voltages=None) -> None:
-        s = self.scalar
+        """As :meth:`ModelObserver.reset`, for angles (3, n) or (3,)."""
         q0 = np.broadcast_to(np.asarray(q0, float), (3, self.n)).copy()
         dq0 = np.zeros((3, self.n)) if dq0 is None else np.broadcast_to(
             np.asarray(dq0, float), (3, self.n)).copy()
-        vb, vf = (s.v_hover, s.v_hover) if voltages is None else voltages
-        self._V0 = np.broadcast_to(np.array([vb, vf], float).reshape(2, -1), (2, self.n))
-        a = np.broadcast_to(np.asarray(_gn.simplified_rhs(
-            q0, (s.K_f * (vb + vf), s.K_f * (vb - vf)), s._c), dtype=float), (3, self.n))
-        self.x = np.vstack([q0, dq0, -a])
+        self.x = np.vstack([q0, dq0, np.zeros((3, self.n))])
+        self._start = 0 if voltages is None else 2
+        if voltages is not None:
+            self._settle(np.broadcast_to(np.asarray(voltages, float).reshape(2, -1), (2, self.n)))
 
-    def update(self, q_meas: np.ndarray, applied_V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _settle(self, V) -> None:
+        s = self.scalar
+        u = (s.K_f * (V[0] + V[1]), s.K_f * (V[0] - V[1]))
+        a = np.asarray(_gn.simplified_rhs(self.x[0:3], u, s._c), dtype=float)
+        self.x[6:9] = -np.broadcast_to(a, (3, self.n))
+
+    def update(self, q_meas: np.ndarray, applied_V=None) -> tuple[np.ndarray, np.ndarray]:
         """As :meth:`ModelObserver.update` for arrays: ``q_meas`` (3, n), ``applied_V`` (2, n)."""
         s = self.scalar
+        if self._start == 0:
+            self._start = 1
+            x = self.x + self.L @ (np.asarray(q_meas, float) - self.x[0:3])
+            x[3:9] = 0.0
+            self.x = x
+            return self.x[0:3], self.x[3:6]
+        V = s.actuator.clip_array(np.asarray(applied_V, float))
+        if self._start == 1:
+            self._start = 2
+            self._settle(V)
         x, T = self.x, s.dt
-        V = np.clip(self._V0 if applied_V is None else np.asarray(applied_V, float),
-                    -s.v_max, s.v_max)
         u = (s.K_f * (V[0] + V[1]), s.K_f * (V[0] - V[1]))
         a = np.asarray(_gn.simplified_rhs(x[0:3], u, s._c), dtype=float)
         c = a + x[6:9]

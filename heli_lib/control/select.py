@@ -21,27 +21,30 @@ CONTROLLERS = ("flatness", "lqr")
 ESTIMATORS = ("observer", "differentiator")
 
 
-def make_controller(kind: str, params, reference, gains=None, lqr_weights=None):
-    """The controller ``kind`` ("flatness" or "lqr") for ``reference`` on ``params``."""
+def make_controller(kind: str, params, reference, gains=None, lqr_weights=None, actuator=None):
+    """The controller ``kind`` ("flatness" or "lqr") for ``reference`` on ``params``,
+    commanding through ``actuator`` (default ``params.actuator``)."""
     if kind == "flatness":
         from .controller import FlatnessController
 
-        return FlatnessController(params, reference, gains)
+        return FlatnessController(params, reference, gains, actuator=actuator)
     if kind == "lqr":
         from .lqr import LQRController
 
-        return LQRController(params, reference, lqr_weights)
+        return LQRController(params, reference, lqr_weights, actuator=actuator)
     raise ValueError(f"unknown controller {kind!r}: expected one of {', '.join(CONTROLLERS)}")
 
 
 def make_estimator(kind: str, params, Ts: float = 1e-3, noise_counts: float = 0.0,
-                   cutoff_hz: float = 10.0, counts_per_rev=None):
-    """The state estimator ``kind`` ("observer" or "differentiator") at sample time ``Ts``."""
+                   cutoff_hz: float = 10.0, counts_per_rev=None, actuator=None):
+    """The state estimator ``kind`` ("observer" or "differentiator") at sample time ``Ts``;
+    the observer's model uses ``actuator`` (default ``params.actuator``)."""
     if kind == "observer":
         from .observer import ENCODER_COUNTS, ModelObserver, ObserverTuning
 
         counts = ENCODER_COUNTS if counts_per_rev is None else tuple(int(c) for c in counts_per_rev)
-        return ModelObserver(params, Ts, ObserverTuning().with_noise(noise_counts), counts)
+        return ModelObserver(params, Ts, ObserverTuning().with_noise(noise_counts), counts,
+                             actuator=actuator)
     if kind == "differentiator":
         from .estimator import VelocityEstimator
 

@@ -79,10 +79,13 @@ class _StepTorque:
         self.plant.tau_ext = list(self._base)
         self.inner.reset(*a)
 
-    def step(self, t, q, dq, yd=None):
+    def sample(self, t, q, dq, yd=None):
         if t >= self.t_step:
             self.plant.tau_ext = [b + x for b, x in zip(self._base, self.tau)]
-        return self.inner.step(t, q, dq, yd)
+        return self.inner.sample(t, q, dq, yd)
+
+    def applied(self, V_b, V_f):
+        self.inner.applied(V_b, V_f)
 
 
 def with_step_torque(scenario, joint: int, torque: float, t_step: float = 2.0):
