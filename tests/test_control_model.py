@@ -9,7 +9,6 @@ import sympy as sp
 import heli_lib
 from heli_lib.symbolic import simplified as S
 from heli_lib.control.coefficients import Coefficients, SimplifiedModel
-from heli_lib.control.errors import ModelStructureError
 from heli_lib.symbolic import model as M
 
 
@@ -68,13 +67,15 @@ def test_equations_md_form_of_27():
         assert sp.expand(got - w) == 0
 
 
-def test_structure_violations_are_refused():
+def test_structure_violations_are_carried_unless_approximated():
+    # unequal motor offsets break the paper's (27); the extended (27) carries them as a_dy
     p = heli_lib.Parameters.default()
     asym = p.replace(a_y5=0.17)
-    with pytest.raises(ModelStructureError, match="a_y4 = a_y5"):
-        Coefficients.from_parameters(asym)
+    exact = Coefficients.from_parameters(asym)
+    assert not exact.is_symmetric and exact.a_dy == pytest.approx((0.178 - 0.17) / 2)
     c = Coefficients.from_parameters(asym, approximate=True)
-    assert c.a_y == pytest.approx((0.178 + 0.17) / 2)
+    assert c.is_symmetric and c.a_y == pytest.approx((0.178 + 0.17) / 2)
+    assert exact.as_tuple() == c.as_tuple()
 
 
 def test_generated_controller_code_is_fresh():

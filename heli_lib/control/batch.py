@@ -28,7 +28,7 @@ class BatchFlatnessController:
 
     Parameters
     ----------
-    params, reference, gains, anti_windup, singular_tol, approximate
+    params, reference, gains, anti_windup, singular_tol, approximate, friction_compensation
         As for :class:`FlatnessController` (the design is shared by all runs).
     n : int
         Number of runs.
@@ -40,11 +40,12 @@ class BatchFlatnessController:
 
     def __init__(self, params: Parameters, reference, n: int, gains: Gains | None = None,
                  anti_windup: bool = True, singular_tol: float = 1e-3, approximate: bool = False,
-                 on_singular: str = "raise"):
+                 on_singular: str = "raise", friction_compensation=None):
         if on_singular not in ("raise", "stop"):
             raise ValueError(f"on_singular must be 'raise' or 'stop', got {on_singular!r}")
         self.on_singular = on_singular
-        self.scalar = FlatnessController(params, reference, gains, anti_windup, singular_tol, approximate)
+        self.scalar = FlatnessController(params, reference, gains, anti_windup, singular_tol, approximate,
+                                         friction_compensation)
         self.reference, self.n = reference, int(n)
         self._kc = self.scalar._kc
         self.reset()
@@ -71,7 +72,11 @@ class BatchFlatnessController:
         yd = self.reference.evaluate(t) if yd is None else np.asarray(yd)
         r1, r2 = yd[0, :5].tolist(), yd[1, :5].tolist()
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            u1, u2, w, _, _, c2, c3 = _gn.control_law_fast(q, dq, self.xi, r1, r2, self._kc)
+            if s.extended:
+                u1, u2, w, _, _, c2, c3 = _gn.control_law_fast_ext(q, dq, self.xi, r1, r2,
+                                                                   s.torques(r1, r2, dq), self._kc)
+            else:
+                u1, u2, w, _, _, c2, c3 = _gn.control_law_fast(q, dq, self.xi, r1, r2, self._kc)
             checks = (
                 ("cos q3", c3, np.abs(c3) < s.singular_tol, f"|cos q3| >= {s.singular_tol:g}"),
                 ("cos q2", c2, np.abs(c2) < s.singular_tol, f"|cos q2| >= {s.singular_tol:g}"),

@@ -16,16 +16,39 @@ import numpy as np
 
 from ..generated import controller_math as _g
 from ..params import Parameters
-from .errors import ModelStructureError
 
-__all__ = ["Coefficients", "SimplifiedModel", "COEFFICIENT_NAMES"]
-
-_STRUCTURE_TOL = 1e-9  # relative: below this an asymmetry is rounding, not a rig property
+__all__ = ["Coefficients", "SimplifiedModel", "COEFFICIENT_NAMES", "ASYMMETRY_NAMES",
+           "EXTENDED_NAMES"]
 
 
 @dataclass(frozen=True)
 class Coefficients:
-    """a1, a2, a3 (N m), d11, d22, d33 (kg m²), a_x, a_y (m) of (27)."""
+    """The lumped parameters of the design model (27), extended for asymmetric rigs.
+
+    Each is a combination of the rig's parameters (:func:`heli_lib.symbolic.simplified.coefficient_definitions`):
+
+    ========  ==========================================  =====
+    name      definition                                  unit
+    ========  ==========================================  =====
+    a1        coefficient of sin q2 in U                  N m
+    a2        coefficient of cos q2 in U                  N m
+    a3        -g m3 z3 (U has -a3 cos q2 cos q3)          N m
+    d11..d33  diagonal of D(0)                            kg m²
+    a_x       arm length a_x3                             m
+    a_y       mean motor offset (a_y4 + a_y5)/2           m
+    a4        g m3 y3 (U has -a4 cos q2 sin q3)           N m
+    a_dy      half the motor offset difference            m
+              (a_y4 - a_y5)/2
+    ========  ==========================================  =====
+
+    The paper's (27) has ``a4 = a_dy = 0`` (:attr:`is_symmetric`); then the generated code
+    of (27) runs, else that of the extended (27) (:mod:`heli_lib.symbolic.simplified`).
+
+    >>> from heli_lib import Parameters
+    >>> c = Coefficients.from_parameters(Parameters.default())
+    >>> c.is_symmetric, len(c.as_tuple()), len(c.as_extended_tuple())
+    (True, 8, 10)
+    """
 
     a1: float
     a2: float
@@ -35,44 +58,58 @@ class Coefficients:
     d33: float
     a_x: float
     a_y: float
+    a4: float = 0.0
+    a_dy: float = 0.0
 
     @classmethod
     def from_parameters(cls, params: Parameters, approximate: bool = False) -> "Coefficients":
         """Coefficients of a rig, from the generated formulas of :mod:`.simplified`.
 
-        (27) assumes ``a_y4 = a_y5`` and ``y3 = 0``; a rig that differs is refused with
-        :class:`ModelStructureError`, unless ``approximate=True`` (then a_y is the mean
-        motor offset and the ``sin q3 cos q2`` potential term is dropped).
+        A lateral centre-of-mass offset of the body (``y3 != 0``) and unequal motor offsets
+        (``a_y4 != a_y5``) are carried exactly as ``a4`` and ``a_dy``. ``approximate=True``
+        drops them (the paper's (27) with the mean motor offset), for comparison.
         """
         p = [float(v) for v in params.vector()]
         c = [float(v) for v in _g.coefficients(p)]
-        y3_term, dy = (float(v) for v in _g.structure_residual(p))
-        if not approximate:
-            scale = max(abs(c[0]), abs(c[2]), 1e-12)
-            if abs(y3_term) > _STRUCTURE_TOL * scale:
-                raise ModelStructureError(
-                    f"simplified model (27): body 3 has a lateral centre-of-mass offset "
-                    f"(g m3 y3 = {y3_term:.3g} N m); (27) needs y3 = 0 (approximate=True drops it)")
-            if abs(dy) > _STRUCTURE_TOL * c[7]:
-                raise ModelStructureError(
-                    f"simplified model (27): motor offsets differ (a_y4 - a_y5 = {dy:.3g} m); "
-                    f"(27) needs a_y4 = a_y5 (approximate=True uses their mean)")
-        return cls(*c)
+        if approximate:
+            return cls(*c)
+        a4, a_dy = (float(v) for v in _g.asymmetry_coefficients(p))
+        return cls(*c, a4=a4, a_dy=a_dy)
+
+    @property
+    def is_symmetric(self) -> bool:
+        """True for the paper's (27): ``a4 = a_dy = 0`` exactly."""
+        return self.a4 == 0.0 and self.a_dy == 0.0
 
     def as_tuple(self) -> tuple[float, ...]:
-        """In the order the generated code takes (:data:`COEFFICIENT_NAMES`)."""
+        """The coefficients of the paper's (27), in :data:`COEFFICIENT_NAMES` order."""
+        return astuple(self)[:len(COEFFICIENT_NAMES)]
+
+    def as_extended_tuple(self) -> tuple[float, ...]:
+        """All coefficients, in :data:`EXTENDED_NAMES` order (the extended generated code)."""
         return astuple(self)
+
+    def accelerations(self, q, u, tau=None) -> list[float]:
+        """q'' of (27) at q = (q1, q2, q3), u = (u1, u2), with joint torques ``tau`` (3)."""
+        if tau is None and self.is_symmetric:
+            return _g.simplified_rhs(q, u, self.as_tuple())
+        return _g.simplified_rhs_ext(q, u, self.as_extended_tuple(),
+                                     (0.0, 0.0, 0.0) if tau is None else tau)
 
     def hover_thrust(self, q2: float = 0.0, q3: float = 0.0) -> float:
         """u1 that holds q2 at rest (from (27b) with q2'' = 0)."""
-        ddq = _g.simplified_rhs([0.0, q2, q3], [0.0, 0.0], self.as_tuple())
+        ddq = self.accelerations([0.0, q2, q3], [0.0, 0.0])
         # (27b) is affine in u1 with slope -a_x cos q3 / d22
         return float(ddq[1] * self.d22 / (self.a_x * np.cos(q3)))
 
 
-#: The coefficients' names in the order of the generated code: the fields of
-#: :class:`Coefficients`, which the symbolic derivation (:mod:`.simplified`) also uses.
-COEFFICIENT_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Coefficients))
+#: The names of the paper's coefficients of (27), in the order of its generated code;
+#: the symbolic derivation (:mod:`heli_lib.symbolic.simplified`) uses the same names.
+COEFFICIENT_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Coefficients))[:8]
+#: The two coefficients of an asymmetric rig (zero on the paper's rig).
+ASYMMETRY_NAMES: tuple[str, ...] = ("a4", "a_dy")
+#: All coefficients, in the order of the extended generated code.
+EXTENDED_NAMES: tuple[str, ...] = COEFFICIENT_NAMES + ASYMMETRY_NAMES
 
 
 class SimplifiedModel:
@@ -87,9 +124,11 @@ class SimplifiedModel:
         self.coefficients = coefficients
         self._c = coefficients.as_tuple()
 
-    def accelerations(self, q, u) -> list[float]:
-        """q'' for q = (q1, q2, q3) and u = (u1, u2)."""
-        return _g.simplified_rhs(q, u, self._c)
+    def accelerations(self, q, u, tau=None) -> list[float]:
+        """q'' for q = (q1, q2, q3) and u = (u1, u2) (and joint torques ``tau``, extended)."""
+        if tau is None and self.coefficients.is_symmetric:
+            return _g.simplified_rhs(q, u, self._c)
+        return self.coefficients.accelerations(q, u, tau)
 
     def rhs(self, t: float, x, u) -> np.ndarray:
         """State derivative for x = (q, dq) (length 6), as solve_ivp wants it."""

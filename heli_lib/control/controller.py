@@ -28,6 +28,7 @@ import numpy as np
 from ..generated import controller_math as _g
 from ..params import Parameters
 from .coefficients import Coefficients
+from .compensation import FrictionCompensation
 from .errors import SingularityError
 
 __all__ = ["Gains", "FlatnessController", "LawOutput"]
@@ -134,20 +135,37 @@ class FlatnessController:
         Refuse configurations with ``|cos q2|``, ``|cos q3|`` below it, or with
         ``|w| = |a_x u1 + a3 sin q2 sin² q3|`` below ``singular_tol`` times the hover value.
     approximate : bool
-        Passed to :meth:`Coefficients.from_parameters`.
+        Passed to :meth:`Coefficients.from_parameters`: drop the asymmetry of the rig
+        (``a4``, ``a_dy``), which is otherwise carried exactly.
+    friction_compensation : FrictionCompensation or bool, optional
+        Cancel this joint friction in the law (feed-forward at the reference velocity);
+        ``True``: the friction of ``params``, all three joints.
+
+    A symmetric rig without friction compensation runs the laws of the paper's (27), an
+    asymmetric rig or one with compensation those of the extended (27); both from
+    :mod:`heli_lib.symbolic.controller`.
     """
 
     def __init__(self, params: Parameters, reference, gains: Gains | None = None,
-                 anti_windup: bool = True, singular_tol: float = 1e-3, approximate: bool = False):
+                 anti_windup: bool = True, singular_tol: float = 1e-3, approximate: bool = False,
+                 friction_compensation: FrictionCompensation | bool | None = None):
         self.params = params
         self.reference = reference
         self.gains = Gains.default() if gains is None else gains
         self.coefficients = Coefficients.from_parameters(params, approximate)
         self.anti_windup = anti_windup
         self.singular_tol = float(singular_tol)
+        if friction_compensation is True:
+            friction_compensation = FrictionCompensation.from_parameters(params)
+        self.friction_compensation = friction_compensation or None
+        self.extended = self.friction_compensation is not None or not self.coefficients.is_symmetric
         self._c = self.coefficients.as_tuple()
         self._k = self.gains.as_tuple()
-        self._kc = tuple(float(v) for v in _g.control_constants(self._c, self._k))
+        if self.extended:
+            self._kc = tuple(float(v) for v in _g.control_constants_ext(
+                self.coefficients.as_extended_tuple(), self._k))
+        else:
+            self._kc = tuple(float(v) for v in _g.control_constants(self._c, self._k))
         self.K_f = float(params.actuator.K_f)
         self.v_max = float(params.actuator.v_max)
         self._w_min = self.singular_tol * abs(self.coefficients.a_x * self.coefficients.hover_thrust())
@@ -185,9 +203,18 @@ class FlatnessController:
             dq = dq.tolist()
         return q, dq, r1, r2
 
+    def torques(self, r1, r2, dq) -> tuple:
+        """The known joint torques (with derivatives) the extended law cancels (0 without
+        friction compensation)."""
+        fc = self.friction_compensation
+        return (0.0,) * 7 if fc is None else fc.torques(r1, r2, dq[2])
+
     def _raw(self, t, q, dq, xi, r1, r2):
         try:
-            out = _g.control_law_fast(q, dq, xi, r1, r2, self._kc)
+            if self.extended:
+                out = _g.control_law_fast_ext(q, dq, xi, r1, r2, self.torques(r1, r2, dq), self._kc)
+            else:
+                out = _g.control_law_fast(q, dq, xi, r1, r2, self._kc)
         except ZeroDivisionError:  # exactly singular: cos q3 = 0, cos q2 = 0 or w = 0
             self._check_angles(t, math.cos(q[1]), math.cos(q[2]))
             raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", 0.0, "w != 0",
@@ -284,7 +311,9 @@ class FlatnessController:
 
     def to_dict(self) -> dict:
         """Settings for a run log's sidecar."""
+        fc = self.friction_compensation
         return {"gains": self.gains.to_dict(), "anti_windup": self.anti_windup,
                 "singular_tol": self.singular_tol, "K_f": self.K_f, "v_max": self.v_max,
                 "coefficients": asdict(self.coefficients),
+                "friction_compensation": None if fc is None else fc.to_dict(),
                 "reference": self.reference.to_dict()}

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..generated import controller_numpy as _gn
 from ..params import Parameters
 from .coefficients import Coefficients
 from .errors import InfeasibleReferenceError, SingularityError
@@ -91,7 +92,10 @@ def check_reference(params: Parameters, reference, dt: float = 0.01,
     vm = float(params.actuator.v_max if v_max is None else v_max)
     V = traj.thrusts / K_f
     q2, q3 = traj.q[1], traj.q[2]
-    w = coeffs.a_x * traj.u1 + coeffs.a3 * np.sin(q2) * np.sin(q3) ** 2
+    qs, us = (traj.q[0], q2, q3), (traj.u1, traj.u2)
+    w = np.asarray(_gn.u2_factor(qs, us, coeffs.as_tuple()) if coeffs.is_symmetric
+                   else _gn.u2_factor_ext(qs, us, coeffs.as_extended_tuple()), dtype=float)
+    w = np.broadcast_to(w, q3.shape)
     w_min = min_w_ratio * abs(coeffs.a_x * coeffs.hover_thrust())
     pitch_lim = math.radians(pitch_limit_deg)
 

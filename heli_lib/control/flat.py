@@ -78,7 +78,14 @@ class FlatParametrization:
 
     def __init__(self, coefficients: Coefficients):
         self.coefficients = coefficients
-        self._c = coefficients.as_tuple()
+        if coefficients.is_symmetric:
+            self._c = coefficients.as_tuple()
+            self._residual, self._state = _g.flat_residual, _g.flat_state
+        else:  # the extended (27), without joint torques
+            self._c = coefficients.as_extended_tuple()
+            tau = (0.0,) * 7
+            self._residual = lambda q3, r1, r2, c: _g.flat_residual_ext(q3, r1, r2, c, tau)
+            self._state = lambda q3, r1, r2, c: _g.flat_state_ext(q3, r1, r2, c, tau)
 
     @classmethod
     def from_parameters(cls, params: Parameters, approximate: bool = False) -> "FlatParametrization":
@@ -97,7 +104,7 @@ class FlatParametrization:
         c = self._c
 
         def R(x):
-            return _g.flat_residual((x,), r1, r2, c)
+            return self._residual((x,), r1, r2, c)
 
         vals = [R(x) for x in _GRID]
         best = None
@@ -124,7 +131,7 @@ class FlatParametrization:
         """Everything at one instant from ``yjet`` of shape (2, K >= 5) (rows y1, y2)."""
         r1, r2 = self._jets(yjet)
         q3 = self.pitch(yjet, t)
-        dq3, ddq3, u1, u2, dR = _g.flat_state((q3,), r1, r2, self._c)
+        dq3, ddq3, u1, u2, dR = self._state((q3,), r1, r2, self._c)
         scale = abs(self.coefficients.d11 * r1[2]) + abs(self.coefficients.a1) + abs(self.coefficients.a3)
         if abs(dR) < _DR_TOL * scale or not math.isfinite(u2):
             raise SingularityError(t, "dR/dq3", dR, "a nonzero derivative of the pitch equation",

@@ -21,6 +21,12 @@ def coefficients(p):
     return [g*(m2*x2 + m3*x3), g*(-_c0 + m2*z2), -g*m3*z3, I1zz + I2zz + I3zz + _c1 + _c2 + m1*x1**2 + m1*y1**2 + m2*y2**2, I2yy + I3yy - 2*_c0*z3 + _c2 + _c3 + a_z3**2*m3 + m2*z2**2, I3xx + _c1 + _c3, a_x3, (1/2)*a_y4 + (1/2)*a_y5]
 
 
+def asymmetry_coefficients(p):
+    '''(a4, a_dy) = (g m3 y3, (a_y4 - a_y5)/2) of the extended (27) from p.'''
+    a_h, a_z3, a_x3, a_y4, a_y5, z_m4, z_m5, g, m1, x1, y1, z1, I1xx, I1xy, I1xz, I1yy, I1yz, I1zz, m2, x2, y2, z2, I2xx, I2xy, I2xz, I2yy, I2yz, I2zz, m3, x3, y3, z3, I3xx, I3xy, I3xz, I3yy, I3yz, I3zz = p
+    return [g*m3*y3, (1/2)*a_y4 - 1/2*a_y5]
+
+
 def structure_residual(p):
     '''Parameter combinations that must vanish for (27) (y3 term, a_y4 - a_y5).'''
     a_h, a_z3, a_x3, a_y4, a_y5, z_m4, z_m5, g, m1, x1, y1, z1, I1xx, I1xy, I1xz, I1yy, I1yz, I1zz, m2, x2, y2, z2, I2xx, I2xy, I2xz, I2yy, I2yz, I2zz, m3, x3, y3, z3, I3xx, I3xy, I3xz, I3yy, I3yz, I3zz = p
@@ -164,6 +170,177 @@ def flat_state(q3, r1, r2, c):
     return [_c24, _c37, (-_c19 - _c2 - _c34 + _c8*a2)/(_c4*a_x), (_c21*_c3 + _c37*d33)/a_y, _c12]
 
 
+def u2_factor(q, u, c):
+    '''w (factor of the u2 coefficient of (32)) at q, u = (u1, u2).'''
+    q1, q2, q3 = q
+    u1, u2 = u
+    a1, a2, a3, d11, d22, d33, a_x, a_y = c
+    return a3*sin(q2)*sin(q3)**2 + a_x*u1
+
+
+def simplified_rhs_ext(q, u, ce, tau):
+    '''Accelerations of the simplified model (27); u = (u1, u2). Extended (27): ce = EXTENDED_NAMES coefficients, tau the joint torques.'''
+    q1, q2, q3 = q
+    u1, u2 = u
+    a1, a2, a3, d11, d22, d33, a_x, a_y, a4, a_dy = ce
+    tau1_0, tau2_0, tau3_0 = tau
+    _c0 = 1/d11
+    _c1 = cos(q2)
+    _c2 = sin(q3)
+    _c3 = a_x*u1
+    _c4 = 1/d22
+    _c5 = sin(q2)
+    _c6 = cos(q3)
+    _c7 = _c4*_c5
+    _c8 = 1/d33
+    _c9 = _c1*_c8
+    return [-_c0*_c1*_c2*_c3 - _c0*tau1_0, -_c1*_c4*a1 - _c2*_c7*a4 - _c3*_c4*_c6 + _c4*_c5*a2 - _c4*tau2_0 - _c6*_c7*a3, -_c2*_c9*a3 + _c6*_c9*a4 + _c8*a_dy*u1 + _c8*a_y*u2 - _c8*tau3_0]
+
+
+def control_law_ext(q, dq, xi, r1, r2, ce, k, tau):
+    '''(u1, u2, w, e1dd, e1ddd, cos q2, cos q3) of the controller (29), (32): w = a_x u1 + a3 s2 s3^2, e1dd, e1ddd = 2nd, 3rd derivative of e1. Extended (27): ce = EXTENDED_NAMES coefficients, tau the joint torques.'''
+    q1, q2, q3 = q
+    dq1, dq2, dq3 = dq
+    e1I, e2I = xi
+    r1_0, r1_1, r1_2, r1_3, r1_4 = r1
+    r2_0, r2_1, r2_2, r2_3, r2_4 = r2
+    a1, a2, a3, d11, d22, d33, a_x, a_y, a4, a_dy = ce
+    k10, k11, k12, k13, k14, k20, k21, k22 = k
+    tau1_0, tau1_1, tau1_2, tau2_0, tau2_1, tau2_2, tau3_0 = tau
+    _c0 = 1/a_x
+    _c1 = cos(q3)
+    _c2 = 1/_c1
+    _c3 = q2 - r2_0
+    _c4 = -_c3*k21 - e2I*k20 - k22*(dq2 - r2_1) + r2_2
+    _c5 = cos(q2)
+    _c6 = sin(q2)
+    _c7 = _c1*_c6
+    _c8 = sin(q3)
+    _c9 = _c6*_c8
+    _c10 = _c9*a4
+    _c11 = _c10 + _c7*a3
+    _c12 = _c11 + _c5*a1 - _c6*a2
+    _c13 = -_c12 - _c4*d22 - tau2_0
+    _c14 = _c13*_c2
+    _c15 = _c0*_c14
+    _c16 = 1/d11
+    _c17 = _c13*_c16
+    _c18 = _c17*_c5
+    _c19 = 1/d33
+    _c20 = _c19*a_y
+    _c21 = -_c7*a4 + _c9*a3
+    _c22 = _c0*_c2
+    _c23 = _c0*_c13
+    _c24 = _c8/_c1**2
+    _c25 = _c21*_c22 + _c23*_c24
+    _c26 = _c5*_c8
+    _c27 = _c16*a_x
+    _c28 = _c14*_c16
+    _c29 = _c26*_c28
+    _c30 = -_c16*tau1_0 - _c29 - r1_2
+    _c31 = _c26*a3
+    _c32 = _c0*_c13*_c19*_c2*a_dy + _c1*_c19*_c5*a4 - _c19*_c31 - _c19*tau3_0
+    _c33 = _c1*_c5
+    _c34 = -_c26*a4 - _c33*a3 + _c5*a2 + _c6*a1
+    _c35 = _c22*dq2
+    _c36 = _c3*k20
+    _c37 = -_c36 - _c4*k22 - dq2*k21 + k21*r2_1 + k22*r2_2 + r2_3
+    _c38 = _c22*d22
+    _c39 = -_c22*tau2_1 + _c25*dq3 + _c34*_c35 - _c37*_c38
+    _c40 = _c17*_c6
+    _c41 = _c27*_c39
+    _c42 = _c13*_c16*_c2*_c6*_c8*dq2 - _c16*tau1_1 - _c18*dq3 - _c26*_c41 - r1_3
+    _c43 = _c0*_c24
+    _c44 = _c43*tau2_1
+    _c45 = _c37*_c43*d22
+    _c46 = k20 - k21*k22
+    _c47 = k21 - k22**2
+    _c48 = _c22*(_c31 - _c33*a4)
+    _c49 = _c34*_c43
+    _c50 = _c8**2
+    return [_c15, (_c13*_c16*_c32*_c5 + _c16*_c5*_c8*a_x*(_c22*_c34*_c4 - _c22*tau2_2 + _c25*_c32 - _c38*(_c36*k22 - _c4*_c47 - _c46*dq2 + _c46*r2_1 + _c47*r2_2 + r2_4) - _c44*dq3 - _c45*dq3 + dq2*(_c12*_c35 + dq3*(_c48 + _c49)) + dq3*(-_c44 - _c45 + _c48*dq2 + _c49*dq2 + dq3*(_c11*_c22 + _c15 + 2*_c21*_c43 + 2*_c23*_c50/_c1**3))) + _c16*tau1_2 - _c28*_c4*_c9 - _c30*k13 - _c39*(-_c27*_c33*dq3 + _c27*_c9*dq2) - _c42*k14 - dq2*(_c29*dq2 + _c40*dq3 + _c41*_c9) - dq3*(_c29*dq3 - _c33*_c41 + _c40*dq2) - e1I*k10 - k11*(q1 - r1_0) - k12*(dq1 - r1_1) + r1_4)/(-_c18*_c20 - _c20*_c25*_c26*_c27), -_c1*_c10 + _c14 + _c50*_c6*a3, _c30, _c42, _c5, _c1]
+
+
+def flat_residual_ext(q3, r1, r2, ce, tau):
+    '''R(q3; y) of the implicit pitch equation. Extended (27): ce = EXTENDED_NAMES coefficients, tau the joint torques.'''
+    q3, = q3
+    r1_0, r1_1, r1_2, r1_3, r1_4 = r1
+    r2_0, r2_1, r2_2, r2_3, r2_4 = r2
+    a1, a2, a3, d11, d22, d33, a_x, a_y, a4, a_dy = ce
+    tau1_0, tau1_1, tau1_2, tau2_0, tau2_1, tau2_2, tau3_0 = tau
+    _c0 = cos(q3)
+    _c1 = cos(r2_0)
+    _c2 = sin(q3)
+    _c3 = _c1*_c2
+    _c4 = sin(r2_0)
+    return -_c0*_c3*_c4*a3 + _c0*d11*r1_2 + _c0*tau1_0 - _c1**2*_c2*a1 - _c1*_c2**2*_c4*a4 + _c1*_c2*_c4*a2 - _c3*d22*r2_2 - _c3*tau2_0
+
+
+def flat_state_ext(q3, r1, r2, ce, tau):
+    '''(dq3, ddq3, u1, u2, dR/dq3) of the flat parametrization at a root q3. Extended (27): ce = EXTENDED_NAMES coefficients, tau the joint torques.'''
+    q3, = q3
+    r1_0, r1_1, r1_2, r1_3, r1_4 = r1
+    r2_0, r2_1, r2_2, r2_3, r2_4 = r2
+    a1, a2, a3, d11, d22, d33, a_x, a_y, a4, a_dy = ce
+    tau1_0, tau1_1, tau1_2, tau2_0, tau2_1, tau2_2, tau3_0 = tau
+    _c0 = sin(q3)
+    _c1 = _c0*d11
+    _c2 = cos(q3)
+    _c3 = cos(r2_0)
+    _c4 = _c3*tau2_0
+    _c5 = d22*r2_2
+    _c6 = _c2*_c3
+    _c7 = _c3**2
+    _c8 = _c2*_c7
+    _c9 = sin(r2_0)
+    _c10 = _c2**2
+    _c11 = _c10*a3
+    _c12 = _c3*_c9
+    _c13 = _c0**2
+    _c14 = _c0*_c9
+    _c15 = _c14*a4
+    _c16 = -_c0*tau1_0 - _c1*r1_2 - _c11*_c12 + _c13*_c3*_c9*a3 - 2*_c15*_c6 + _c2*_c3*_c9*a2 - _c2*_c4 - _c5*_c6 - _c8*a1
+    _c17 = 1/_c16
+    _c18 = _c2*d11
+    _c19 = _c0*a2
+    _c20 = _c9**2
+    _c21 = _c3*a1
+    _c22 = 2*_c21
+    _c23 = _c13*a4
+    _c24 = _c2*_c20
+    _c25 = _c0*a3
+    _c26 = _c14*_c22 + _c14*_c5 + _c14*tau2_0 - _c19*_c20 + _c19*_c7 + _c20*_c23 - _c23*_c7 + _c24*_c25 - _c25*_c8
+    _c27 = _c0*_c3*d22*r2_3 + _c0*_c3*tau2_1 - _c18*r1_3 - _c2*tau1_1 - _c26*r2_1
+    _c28 = _c17*_c27
+    _c29 = _c0*_c3
+    _c30 = _c17*_c29
+    _c31 = _c0*tau1_1
+    _c32 = _c16**(-2)
+    _c33 = _c27*_c32
+    _c34 = _c1*r1_3
+    _c35 = _c14*_c17*r2_1
+    _c36 = d22*r2_3
+    _c37 = _c0*a1
+    _c38 = _c37*_c7
+    _c39 = _c12*_c23
+    _c40 = _c0*_c4 + 4*_c14*_c6*a3 + _c29*_c5
+    _c41 = _c2*_c9
+    _c42 = -2*_c0*_c2*_c7*a4 + 2*_c0*_c24*a4 - _c10*_c7*a3 + _c11*_c20 - _c13*_c20*a3 + _c13*_c7*a3 - _c2*_c20*a2 + _c22*_c41 + _c41*_c5 + _c41*tau2_0 + _c8*a2
+    _c43 = -_c17*_c18*r1_4 - _c17*_c2*tau1_2 - _c17*_c26*r2_2 + _c28*(_c17*(_c2*_c3*tau2_1 + _c31 + _c34 + _c36*_c6 - _c42*r2_1) + _c33*(_c0*_c3*_c9*a2 + 2*_c10*_c3*_c9*a4 + _c2*d11*r1_2 + _c2*tau1_0 - _c38 - 2*_c39 - _c40)) + _c30*d22*r2_4 + _c30*tau2_2 + _c31*_c33 + _c33*_c34 + r2_1*(_c17*(-_c14*_c36 - _c14*tau2_1 - r2_1*(-2*_c20*_c37 - 4*_c29*_c9*a2 + 2*_c38 + 4*_c39 + _c40)) - _c33*_c42) + r2_3*(_c2*_c27*_c3*_c32*d22 - _c35*d22) + tau2_1*(_c2*_c27*_c3*_c32 - _c35)
+    _c44 = (-_c15 - _c21 - _c41*a3 - _c5 + _c9*a2 - tau2_0)/(_c2*a_x)
+    return [_c28, _c43, _c44, (_c25*_c3 + _c43*d33 - _c44*a_dy - _c6*a4 + tau3_0)/a_y, _c16]
+
+
+def u2_factor_ext(q, u, ce):
+    '''w (factor of the u2 coefficient of (32)) at q, u = (u1, u2). Extended (27): ce = EXTENDED_NAMES coefficients, tau the joint torques.'''
+    q1, q2, q3 = q
+    u1, u2 = u
+    a1, a2, a3, d11, d22, d33, a_x, a_y, a4, a_dy = ce
+    _c0 = sin(q2)
+    _c1 = sin(q3)
+    return _c0*_c1**2*a3 - _c0*_c1*a4*cos(q3) + a_x*u1
+
+
 def control_constants(c, k):
     '''Per-rig constants kc of control_law_fast from c and k; compute once.'''
     a1, a2, a3, d11, d22, d33, a_x, a_y = c
@@ -224,3 +401,66 @@ def control_law_fast(q, dq, xi, r1, r2, kc):
     _c41 = _c13**2
     _c42 = 2*_c41
     return [_c10, (-_c11*_c22*_c4**2*a3 + _c13*_c4*a_x*kc1*(_c1*_c28*_c3*kc0 - _c19*_c22*_c39 - _c32*(-_c3*kc5 + _c30*k22 - dq2*kc4 + kc4*r2_1 + kc5*r2_2 + r2_4) - _c38*dq3 + dq2*(_c27*_c7*dq2 + dq3*(_c18*_c28 + _c40)) + dq3*(_c18*_c29 - _c38 + _c40*dq2 + dq3*(_c10 + _c15*_c16*_c42 + _c15 + _c42*_c8*kc0/_c0**3))) - _c24*k13 - _c25*_c3*_c9 - _c33*(_c25*a_x*dq2 - _c26*_c4*a_x*dq3) - _c37*k14 - dq2*(_c23*dq2 + _c25*_c35 + _c34*dq3) - dq3*(_c23*dq3 - _c26*_c36 + _c34*dq2) - e1I*k10 - k11*(q1 - r1_0) - k12*(dq1 - r1_1) + r1_4)/(-_c12*kc3 - _c19*_c21*a_x*kc3), _c14*_c41 + _c9, _c24, _c37, _c4, _c0]
+
+
+def control_constants_ext(ce, k):
+    '''Per-rig constants kc of control_law_fast_ext from ce and k; compute once.'''
+    a1, a2, a3, d11, d22, d33, a_x, a_y, a4, a_dy = ce
+    k10, k11, k12, k13, k14, k20, k21, k22 = k
+    _c0 = 1/d11
+    _c1 = 1/d33
+    return [1/a_x, _c0, _c1, _c1*a_y, _c0*a_x, k20 - k21*k22, k21 - k22**2, a1, a2, a3, a4, a_dy, a_x, d22, k10, k11, k12, k13, k14, k20, k21, k22]
+
+
+def control_law_fast_ext(q, dq, xi, r1, r2, tau, kc):
+    '''(u1, u2, w, e1dd, e1ddd, cos q2, cos q3) of the controller (29), (32): w = a_x u1 + a3 s2 s3^2, e1dd, e1ddd = 2nd, 3rd derivative of e1. Extended (27): ce = EXTENDED_NAMES coefficients, tau the joint torques. Same as control_law_ext with kc = control_constants_ext(ce, k).'''
+    q1, q2, q3 = q
+    dq1, dq2, dq3 = dq
+    e1I, e2I = xi
+    r1_0, r1_1, r1_2, r1_3, r1_4 = r1
+    r2_0, r2_1, r2_2, r2_3, r2_4 = r2
+    tau1_0, tau1_1, tau1_2, tau2_0, tau2_1, tau2_2, tau3_0 = tau
+    kc0, kc1, kc2, kc3, kc4, kc5, kc6, a1, a2, a3, a4, a_dy, a_x, d22, k10, k11, k12, k13, k14, k20, k21, k22 = kc
+    _c0 = cos(q3)
+    _c1 = 1/_c0
+    _c2 = q2 - r2_0
+    _c3 = -_c2*k21 - e2I*k20 - k22*(dq2 - r2_1) + r2_2
+    _c4 = cos(q2)
+    _c5 = sin(q2)
+    _c6 = _c0*_c5
+    _c7 = sin(q3)
+    _c8 = _c5*_c7
+    _c9 = _c8*a4
+    _c10 = _c6*a3 + _c9
+    _c11 = _c10 + _c4*a1 - _c5*a2
+    _c12 = -_c11 - _c3*d22 - tau2_0
+    _c13 = _c1*_c12
+    _c14 = _c13*kc0
+    _c15 = _c12*kc1
+    _c16 = _c15*_c4
+    _c17 = -_c6*a4 + _c8*a3
+    _c18 = _c1*kc0
+    _c19 = _c12*kc0
+    _c20 = _c7/_c0**2
+    _c21 = _c17*_c18 + _c19*_c20
+    _c22 = _c4*_c7
+    _c23 = _c13*_c22*kc1
+    _c24 = -_c23 - kc1*tau1_0 - r1_2
+    _c25 = _c22*a3
+    _c26 = _c0*_c4*a4*kc2 + _c1*_c12*a_dy*kc0*kc2 - _c25*kc2 - kc2*tau3_0
+    _c27 = _c0*_c4
+    _c28 = -_c22*a4 - _c27*a3 + _c4*a2 + _c5*a1
+    _c29 = _c2*k20
+    _c30 = -_c29 - _c3*k22 - dq2*k21 + k21*r2_1 + k22*r2_2 + r2_3
+    _c31 = _c18*d22
+    _c32 = _c1*_c28*dq2*kc0 - _c18*tau2_1 + _c21*dq3 - _c30*_c31
+    _c33 = _c15*_c5
+    _c34 = _c32*kc4
+    _c35 = _c1*_c12*_c5*_c7*dq2*kc1 - _c16*dq3 - _c22*_c34 - kc1*tau1_1 - r1_3
+    _c36 = _c20*kc0
+    _c37 = _c36*tau2_1
+    _c38 = _c30*_c36*d22
+    _c39 = _c18*(_c25 - _c27*a4)
+    _c40 = _c28*_c36
+    _c41 = _c7**2
+    return [_c14, (_c12*_c26*_c4*kc1 - _c13*_c3*_c8*kc1 - _c24*k13 - _c32*(-_c27*dq3*kc4 + _c8*dq2*kc4) - _c35*k14 + _c4*_c7*a_x*kc1*(_c1*_c28*_c3*kc0 - _c18*tau2_2 + _c21*_c26 - _c31*(_c29*k22 - _c3*kc6 - dq2*kc5 + kc5*r2_1 + kc6*r2_2 + r2_4) - _c37*dq3 - _c38*dq3 + dq2*(_c11*_c18*dq2 + dq3*(_c39 + _c40)) + dq3*(-_c37 - _c38 + _c39*dq2 + _c40*dq2 + dq3*(_c10*_c18 + _c14 + 2*_c17*_c36 + 2*_c19*_c41/_c0**3))) - dq2*(_c23*dq2 + _c33*dq3 + _c34*_c8) - dq3*(_c23*dq3 - _c27*_c34 + _c33*dq2) - e1I*k10 - k11*(q1 - r1_0) - k12*(dq1 - r1_1) + kc1*tau1_2 + r1_4)/(-_c16*kc3 - _c21*_c22*kc3*kc4), -_c0*_c9 + _c13 + _c41*_c5*a3, _c24, _c35, _c4, _c0]

@@ -100,7 +100,8 @@ class Scenario:
 
 def make_scenario(name: str, plant: str = "full", params=None, friction: bool | None = None,
                   noise_counts: float = 0.0, seed: int = 0, method: str = "bs3", gains=None,
-                  cutoff_hz: float = 10.0, Ts: float = 1e-3) -> Scenario:
+                  cutoff_hz: float = 10.0, Ts: float = 1e-3, approximate: bool = False,
+                  friction_compensation=None) -> Scenario:
     """Build a scenario.
 
     Parameters
@@ -118,6 +119,8 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
     gains : heli_lib.control.controller.Gains, optional
     cutoff_hz : float
         Cut-off of the velocity estimator.
+    approximate, friction_compensation
+        Passed to :class:`~heli_lib.control.controller.FlatnessController`.
     """
     from .. import Parameters
     from ..control.controller import FlatnessController
@@ -126,7 +129,8 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
     params = Parameters.default() if params is None else params
     ref = reference_for(name)
     pl = make_plant(plant, params, friction, method=method)
-    ctl = FlatnessController(params, ref, gains)
+    ctl = FlatnessController(params, ref, gains, approximate=approximate,
+                             friction_compensation=friction_compensation)
     enc = Encoders(noise_counts=noise_counts, seed=seed)
     est = VelocityEstimator(Ts, cutoff_hz=cutoff_hz)
     return Scenario(name, params, pl, ctl, ref, enc, est, Ts)

@@ -12,6 +12,10 @@ Step by step, each a function:
 
 The laws keep the computed values ``u1`` and ``u1d`` (= u1') as symbols where they appear;
 the code generator evaluates them first, so the expressions stay small.
+
+Every step takes ``extended``: the same derivation on the extended (27) of
+:mod:`.simplified` (an asymmetric rig, ``a4``, ``a_dy``, and known joint torques whose jets
+``tau_i_k`` are signals of time, as the reference is).
 """
 from __future__ import annotations
 
@@ -22,7 +26,7 @@ import sympy as sp
 from . import model as M
 from .jets import (gain_symbols, integrator_symbols, reference_jets, reference_rates,
                    total_derivative)
-from .simplified import coefficient_symbols, input_symbols, simplified_dynamics
+from .simplified import input_symbols, simplified_dynamics, torque_rates
 
 __all__ = ["signal_symbols", "closed_loop_rates", "elevation_law", "travel_derivatives",
            "u1_derivatives", "travel_law", "u2_coefficient", "error_signals"]
@@ -40,14 +44,14 @@ def elevation_symbols() -> tuple[sp.Symbol, sp.Symbol, sp.Symbol]:
     return sp.symbols("v2 v2d v2dd", real=True)
 
 
-def closed_loop_rates() -> dict[sp.Symbol, sp.Expr]:
+def closed_loop_rates(extended: bool = False) -> dict[sp.Symbol, sp.Expr]:
     """Time derivatives of every symbol along (27) closed by (29), with u1, u1' as signals.
 
     (29) makes q2'' = v2 exactly, so q2'' is the symbol v2 (computed once) instead of
     (27b) with u1 substituted; q1'' and q3'' are (27a), (27c).
     """
     q, dq = M.coordinates()
-    f = simplified_dynamics()
+    f = simplified_dynamics(extended)
     (r1, r2), (e1I, e2I) = reference_jets(), integrator_symbols()
     u1, _ = input_symbols()
     u1d, u1dd = signal_symbols()
@@ -57,6 +61,8 @@ def closed_loop_rates() -> dict[sp.Symbol, sp.Expr]:
     rates.update({e1I: q[0] - r1[0], e2I: q[1] - r2[0], u1: u1d, u1d: u1dd,
                   v2: v2d, v2d: v2dd})
     rates.update(reference_rates())
+    if extended:
+        rates.update(torque_rates())
     return rates
 
 
@@ -84,7 +90,7 @@ def error_signals() -> dict[str, sp.Expr]:
 
 
 @cache
-def elevation_law() -> tuple[sp.Expr, sp.Expr]:
+def elevation_law(extended: bool = False) -> tuple[sp.Expr, sp.Expr]:
     """(v2, u1): the desired q2'' of (28) and the thrust sum (29) that achieves it.
 
     u1 is returned in terms of the symbol v2.
@@ -98,7 +104,7 @@ def elevation_law() -> tuple[sp.Expr, sp.Expr]:
     v2 = elevation_signals()[0]
     v2s = elevation_symbols()[0]
     u1, _ = input_symbols()
-    f2 = simplified_dynamics()[1]
+    f2 = simplified_dynamics(extended)[1]
     sol = sp.solve(sp.Eq(f2, v2s), u1, dict=True)
     if len(sol) != 1:  # pragma: no cover - (27b) is affine in u1
         raise RuntimeError("(27b) is not uniquely solvable for u1")
@@ -106,10 +112,10 @@ def elevation_law() -> tuple[sp.Expr, sp.Expr]:
 
 
 @cache
-def travel_derivatives() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+def travel_derivatives(extended: bool = False) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     """q1'', q1⁽³⁾, q1⁽⁴⁾ along (27), with u1, u1', u1'' as symbols (eq. 30)."""
-    rates = closed_loop_rates()
-    q1dd = simplified_dynamics()[0]
+    rates = closed_loop_rates(extended)
+    q1dd = simplified_dynamics(extended)[0]
     # no expand: the chain-rule structure keeps the generated code short after cse
     q1ddd = total_derivative(q1dd, rates)
     q1dddd = total_derivative(q1ddd, rates)
@@ -117,21 +123,21 @@ def travel_derivatives() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
 
 
 @cache
-def u1_derivatives() -> tuple[sp.Expr, sp.Expr]:
+def u1_derivatives(extended: bool = False) -> tuple[sp.Expr, sp.Expr]:
     """u1' and u1'' of the law (29) along the closed loop.
 
     u1' keeps u1 as a symbol (through q2'' = f2(u1)); u1'' keeps u1 and u1' and contains
     u2 (through q3'').
     """
-    rates = closed_loop_rates()
-    _, U1 = elevation_law()
+    rates = closed_loop_rates(extended)
+    _, U1 = elevation_law(extended)
     U1d = total_derivative(U1, rates)
     U1dd = total_derivative(U1d, rates)
     return U1d, U1dd
 
 
 @cache
-def travel_law() -> tuple[sp.Expr, sp.Expr]:
+def travel_law(extended: bool = False) -> tuple[sp.Expr, sp.Expr]:
     """(u2, coefficient): the law (32) from (30) = (31), and the coefficient of u2 in q1⁽⁴⁾.
 
     ``u2`` contains ``u1`` and ``u1d`` as symbols (their laws come first).
@@ -141,8 +147,8 @@ def travel_law() -> tuple[sp.Expr, sp.Expr]:
     u1, u2 = input_symbols()
     _, u1dd = signal_symbols()
     e = error_signals()
-    q1dd, q1ddd, q1dddd = travel_derivatives()
-    _, U1dd = u1_derivatives()
+    q1dd, q1ddd, q1dddd = travel_derivatives(extended)
+    _, U1dd = u1_derivatives(extended)
     q4 = q1dddd.xreplace({u1dd: U1dd})
     alpha = q4.diff(u2)
     if alpha.has(u2):  # pragma: no cover - guaranteed by the structure of (27)
@@ -154,17 +160,17 @@ def travel_law() -> tuple[sp.Expr, sp.Expr]:
 
 
 @cache
-def u2_coefficient() -> sp.Expr:
+def u2_coefficient(extended: bool = False) -> sp.Expr:
     """The factor of the coefficient of u2 in q1⁽⁴⁾ that can vanish away from c2, c3 = 0.
 
     >>> u2_coefficient()
     a3*sin(q2)*sin(q3)**2 + a_x*u1
     """
     u1, _ = input_symbols()
-    _, alpha = travel_law()
+    _, alpha = travel_law(extended)
     # express the integrator state through u1 (law (29)), so the factor comes out clean
     v2s = elevation_symbols()[0]
-    _, U1 = elevation_law()
+    _, U1 = elevation_law(extended)
     v2_of_u1 = sp.solve(sp.Eq(U1, u1), v2s)[0]
     alpha = sp.factor(M.reduce(sp.expand(alpha.subs(v2s, v2_of_u1))))
     factors = [f for f in sp.Mul.make_args(alpha) if f.has(u1)]

@@ -5,6 +5,13 @@ The generated functions take the named coefficients ``c = coefficients(p)`` of (
 (computed once per rig), so one controller evaluation is a few hundred float operations.
 The controller evaluates u1, then u1', then u2 in one function: u1 and u1' are substituted
 into the later laws and common subexpression elimination shares them.
+
+Every function of the paper's (27) has a twin with the suffix ``_ext`` for the extended
+(27) of :mod:`heli_lib.symbolic.simplified`: it takes ``ce`` (the ten coefficients
+:data:`~heli_lib.symbolic.simplified.EXTENDED_NAMES`) instead of ``c`` and the known joint
+torques ``tau = (tau1, tau1', tau1'', tau2, tau2', tau2'', tau3)`` (``simplified_rhs_ext``:
+``tau = (tau1, tau2, tau3)``). The paper's functions stay as they were, so a symmetric rig
+runs exactly the code it always ran.
 """
 from __future__ import annotations
 
@@ -28,24 +35,56 @@ def _args():
     c = list(S.coefficient_symbols().values())
     r1, r2 = reference_jets()
     k1, k2 = gain_symbols()
+    t1, t2, t3 = S.torque_jets()
     return {
         "q": ("q", list(q)), "dq": ("dq", list(dq)), "xi": ("xi", list(integrator_symbols())),
         "r1": ("r1", list(r1[:5])), "r2": ("r2", list(r2[:5])), "c": ("c", c),
+        "ce": ("ce", list(S.extended_coefficient_symbols().values())),
+        "tau": ("tau", [*t1[:3], *t2[:3], t3[0]]), "taus": ("tau", [t1[0], t2[0], t3[0]]),
         "k": ("k", list(k1) + list(k2)), "u": ("u", list(S.input_symbols())),
         "q3": ("q3", [q[2]]),
         "p": ("p", list(M.parameter_symbols().values())),
     }
 
 
+# torque arguments of the _ext twins, where not the full jets ``tau``
+_TORQUE_ARGS = {"simplified_rhs": ("taus",), "u2_factor": ()}
+
+
 def function_exprs() -> dict[str, tuple[tuple[str, ...], list, str]]:
     """name -> (argument names, expressions, docstring) of every generated function."""
+    defs = S.coefficient_definitions()
+    out = {
+        "coefficients": (("p",), [defs[n] for n in S.COEFFICIENT_NAMES],
+                         "Named coefficients (a1, a2, a3, d11, d22, d33, a_x, a_y) of (27) from p."),
+        "asymmetry_coefficients": (("p",), [defs[n] for n in S.ASYMMETRY_NAMES],
+                                   "(a4, a_dy) = (g m3 y3, (a_y4 - a_y5)/2) of the extended (27) from p."),
+        "structure_residual": (("p",), S.structure_coefficients(),
+                               "Parameter combinations that must vanish for (27) (y3 term, a_y4 - a_y5)."),
+    }
+    out.update(_law_exprs(extended=False))
+    out.update({f"{name}_ext": (tuple("ce" if a == "c" else a for a in an) + extra, e,
+                                d + " Extended (27): ce = EXTENDED_NAMES coefficients, tau the joint torques.")
+                for name, (an, e, d) in _law_exprs(extended=True).items()
+                for extra in [_TORQUE_ARGS.get(name, ("tau",))]})
+    args = _args()
+    for name, (an, e, _) in out.items():
+        known = {s for a in an for s in args[a][1]}
+        free = set().union(*(sp.sympify(x).free_symbols for x in (e if isinstance(e, list) else [e])))
+        if not free <= known:  # a symbol the function does not take: a derivation error
+            raise RuntimeError(f"generated {name} would need {sorted(map(str, free - known))}")
+    return out
+
+
+def _law_exprs(extended: bool) -> dict[str, tuple[tuple[str, ...], list, str]]:
+    """The laws of (27) (``extended``: of the extended (27)), by generated function name."""
     u1, _ = S.input_symbols()
     u1d, _ = SC.signal_symbols()
-    _, U1 = SC.elevation_law()
-    U1d, _ = SC.u1_derivatives()
-    U2, _ = SC.travel_law()
-    w = SC.u2_coefficient()
-    q1dd, q1ddd, _ = SC.travel_derivatives()
+    _, U1 = SC.elevation_law(extended)
+    U1d, _ = SC.u1_derivatives(extended)
+    U2, _ = SC.travel_law(extended)
+    w = SC.u2_coefficient(extended)
+    q1dd, q1ddd, _ = SC.travel_derivatives(extended)
     r1 = reference_jets()[0]
 
     v2s, v2ds, v2dds = SC.elevation_symbols()
@@ -55,20 +94,15 @@ def function_exprs() -> dict[str, tuple[tuple[str, ...], list, str]]:
         e = e.xreplace({u1d: U1d}).xreplace({u1: U1})
         return e.xreplace({v2dds: v2dd}).xreplace({v2ds: v2d}).xreplace({v2s: v2})
 
-    defs = S.coefficient_definitions()
     q3d = SF.pitch_rate_symbol()
-    q3d_e, q3dd_e = SF.pitch_derivatives()
+    q3d_e, q3dd_e = SF.pitch_derivatives(extended)
     q3dd = sp.Symbol("q3dd", real=True)
-    U1f = SF.flat_thrust_sum()
-    U2f = SF.flat_thrust_difference().xreplace({q3dd: q3dd_e}).xreplace({q3d: q3d_e})
-    R = SF.implicit_equation()
+    U1f = SF.flat_thrust_sum(extended)
+    U2f = SF.flat_thrust_difference(extended).xreplace({q3dd: q3dd_e}).xreplace({q3d: q3d_e})
+    R = SF.implicit_equation(extended)
     q, _ = M.coordinates()
-    return {
-        "coefficients": (("p",), [defs[n] for n in S.COEFFICIENT_NAMES],
-                         "Named coefficients (a1, a2, a3, d11, d22, d33, a_x, a_y) of (27) from p."),
-        "structure_residual": (("p",), S.structure_coefficients(),
-                               "Parameter combinations that must vanish for (27) (y3 term, a_y4 - a_y5)."),
-        "simplified_rhs": (("q", "u", "c"), list(S.simplified_dynamics()),
+    out = {
+        "simplified_rhs": (("q", "u", "c"), list(S.simplified_dynamics(extended)),
                            "Accelerations of the simplified model (27); u = (u1, u2)."),
         "control_law": (("q", "dq", "xi", "r1", "r2", "c", "k"),
                         [closed(U1), closed(U2), closed(w), closed(q1dd - r1[2]),
@@ -79,6 +113,9 @@ def function_exprs() -> dict[str, tuple[tuple[str, ...], list, str]]:
                        [q3d_e, q3dd_e.xreplace({q3d: q3d_e}), U1f, U2f, R.diff(q[2])],
                        "(dq3, ddq3, u1, u2, dR/dq3) of the flat parametrization at a root q3."),
     }
+    # the factor w of the u2 coefficient (the singularity), for the feasibility check
+    out["u2_factor"] = (("q", "u", "c"), w, "w (factor of the u2 coefficient of (32)) at q, u = (u1, u2).")
+    return out
 
 
 def hoist_constants(exprs: list, constants: set) -> tuple[list, list, list]:
@@ -117,15 +154,19 @@ def hoist_constants(exprs: list, constants: set) -> tuple[list, list, list]:
     return names + used, values + used, rest
 
 
-def _fast_control(kind: str) -> list[str]:
+def _fast_control(kind: str, suffix: str = "") -> list[str]:
     args = _args()
-    an, exprs, doc = function_exprs()["control_law"]
-    consts = set(args["c"][1]) | set(args["k"][1])
+    an, exprs, doc = function_exprs()["control_law" + suffix]
+    c = "ce" if suffix else "c"
+    consts = set(args[c][1]) | set(args["k"][1])
     names, values, rest = hoist_constants(exprs, consts)
-    head = function_source("control_constants", [args["c"], args["k"]], values,
-                           "Per-rig constants kc of control_law_fast from c and k; compute once.", kind)
-    body = function_source("control_law_fast", [args[a] for a in an[:5]] + [("kc", names)], rest,
-                           doc + " Same as control_law with kc = control_constants(c, k).", kind)
+    head = function_source(f"control_constants{suffix}", [args[c], args["k"]], values,
+                           f"Per-rig constants kc of control_law_fast{suffix} from {c} and k; compute once.",
+                           kind)
+    state = [args[a] for a in an[:5]] + ([args["tau"]] if suffix else [])
+    body = function_source(f"control_law_fast{suffix}", state + [("kc", names)], rest,
+                           doc + f" Same as control_law{suffix} with kc = control_constants{suffix}({c}, k).",
+                           kind)
     return [head, body]
 
 
@@ -133,7 +174,7 @@ def _module(kind: str) -> str:
     args = _args()
     funcs = [function_source(name, [args[a] for a in an], exprs, doc, kind)
              for name, (an, exprs, doc) in function_exprs().items()]
-    funcs += _fast_control(kind)
+    funcs += _fast_control(kind) + _fast_control(kind, "_ext")
     doc = (f"Flatness-based controller and flat parametrization of (27) ({kind}).\n\n"
            "c = coefficients(p) (p in PARAM_NAMES order); r1, r2 are the jets (y, y', ..., y⁽⁴⁾);\n"
            "k = (k10, ..., k14, k20, k21, k22); xi = (e1I, e2I).")

@@ -8,6 +8,8 @@ With y = (q1, q2) given as jets ``r1_k``, ``r2_k`` (k-th derivatives):
 * (27c) gives u2.
 
 The numeric side (:mod:`heli_lib.control.flat`) finds the root of R by bracketing.
+Each function takes ``extended``: the same steps on the extended (27) of
+:mod:`.simplified` (asymmetric rig, known joint torques as jets ``tau_i_k``).
 
 >>> R = implicit_equation()        # d11 y1'' c3 - s3 cos y2 (d22 y2'' + a1 cos y2 - ...)
 >>> R
@@ -21,7 +23,7 @@ import sympy as sp
 
 from . import model as M
 from .jets import reference_jets, reference_rates, total_derivative
-from .simplified import input_symbols, simplified_dynamics
+from .simplified import input_symbols, simplified_dynamics, torque_rates
 
 __all__ = ["pitch_rate_symbol", "flat_thrust_sum", "implicit_equation", "pitch_derivatives",
            "flat_thrust_difference"]
@@ -40,47 +42,54 @@ def _on_outputs(expr):
 
 
 @cache
-def flat_thrust_sum() -> sp.Expr:
+def flat_thrust_sum(extended: bool = False) -> sp.Expr:
     """u1(q3, y2, y2'') from (27b)."""
     u1, _ = input_symbols()
     r2 = reference_jets()[1]
-    f2 = _on_outputs(simplified_dynamics()[1])
+    f2 = _on_outputs(simplified_dynamics(extended)[1])
     return sp.solve(sp.Eq(f2, r2[2]), u1)[0]
 
 
 @cache
-def implicit_equation() -> sp.Expr:
+def implicit_equation(extended: bool = False) -> sp.Expr:
     """R(q3, y) = 0: (27a) with u1 of (27b), cleared of denominators (d11 cos q3 d22)."""
     u1, _ = input_symbols()
     r1 = reference_jets()[0]
-    f1 = _on_outputs(simplified_dynamics()[0]).subs(u1, flat_thrust_sum())
+    f1 = _on_outputs(simplified_dynamics(extended)[0]).subs(u1, flat_thrust_sum(extended))
     num, _ = sp.fraction(sp.together(r1[2] - f1))
     return sp.expand(num)
 
 
-def _rates():
+def _rates(extended: bool = False):
     q, _ = M.coordinates()
     rates = dict(reference_rates())
+    if extended:
+        rates.update(torque_rates())
     rates[q[2]] = pitch_rate_symbol()
     return rates
 
 
 @cache
-def pitch_derivatives() -> tuple[sp.Expr, sp.Expr]:
+def pitch_derivatives(extended: bool = False) -> tuple[sp.Expr, sp.Expr]:
     """(q3', q3'') by implicit differentiation of R; q3'' keeps q3' as the symbol ``q3d``."""
     q, _ = M.coordinates()
     q3d = pitch_rate_symbol()
-    R = implicit_equation()
-    dR = total_derivative(R, _rates())
+    R = implicit_equation(extended)
+    dR = total_derivative(R, _rates(extended))
     # dR is affine in q3d: q3d = -(dR at q3d = 0) / (dR/dq3d) = -R_t / R_q3
     q3d_expr = -dR.subs(q3d, 0) / R.diff(q[2])
-    q3dd_expr = total_derivative(q3d_expr, _rates())
+    q3dd_expr = total_derivative(q3d_expr, _rates(extended))
     return q3d_expr, q3dd_expr
 
 
 @cache
-def flat_thrust_difference() -> sp.Expr:
-    """u2(q3, q3'') from (27c), with q3'' as the symbol ``q3dd``."""
-    _, u2 = input_symbols()
-    f3 = _on_outputs(simplified_dynamics()[2])
-    return sp.solve(sp.Eq(f3, sp.Symbol("q3dd", real=True)), u2)[0]
+def flat_thrust_difference(extended: bool = False) -> sp.Expr:
+    """u2(q3, q3'', u1) from (27c), with q3'' as the symbol ``q3dd``.
+
+    In the paper's (27) u1 does not enter (27c); in the extended one (``a_dy != 0``) u1 is
+    the flat thrust sum of (27b), substituted here.
+    """
+    u1, u2 = input_symbols()
+    f3 = _on_outputs(simplified_dynamics(extended)[2])
+    sol = sp.solve(sp.Eq(f3, sp.Symbol("q3dd", real=True)), u2)[0]
+    return sol.subs(u1, flat_thrust_sum(extended)) if extended else sol
