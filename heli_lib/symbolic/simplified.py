@@ -21,14 +21,15 @@ flatness rests, so ``extended=True`` carries them exactly: two more coefficients
 * ``a_dy = (a_y4 - a_y5)/2`` (m), which lets ``u1`` enter (27c) as ``a_dy u1``,
 
 and known joint torques ``tau_i`` opposing the motion (identified friction, evaluated by
-the controller), given with their time derivatives as jets ``tau1_k``, ``tau2_k``, ``tau3_k``:
+the controller), given with their time derivatives as jets ``tau1_k``, ``tau2_k``, ``tau3_k``::
 
     d11 q1'' = -a_x c2 s3 u1 - tau1
     d22 q2'' = -a1 c2 + a2 s2 - a3 s2 c3 - a4 s2 s3 - a_x c3 u1 - tau2
     d33 q3'' = -c2 (a3 s3 - a4 c3) + a_y u2 + a_dy u1 - tau3
 
 With ``a4 = a_dy = tau = 0`` this is the paper's (27) (a test checks it), and the
-derivations downstream (:mod:`.flat`, :mod:`.controller`) take the same ``extended`` flag.
+derivations downstream (:mod:`heli_lib.symbolic.flat`, :mod:`heli_lib.symbolic.controller`)
+take the same ``extended`` flag.
 
 >>> f = simplified_dynamics()
 >>> f[0]
