@@ -25,6 +25,19 @@ def test_heli_sim_simplified_without_plot(tmp_path):
     assert read_run(out)[1]["plant"] == "simplified"
 
 
+def test_heli_sim_compensate_friction_is_recorded(tmp_path):
+    out = tmp_path / "c.csv"
+    rc = main(["sim", "--scenario", "travel", "--duration", "0.5", "--compensate-friction",
+               "--out", str(out), "--no-plot", "--quiet"])
+    assert rc == 0
+    fc = read_run(out)[1]["controller"]["friction_compensation"]
+    assert fc["joints"] == ["travel", "elevation", "pitch"] and fc["coulomb"] == [0.02, 0.02, 0.002]
+    plain = tmp_path / "p.csv"
+    assert main(["sim", "--scenario", "travel", "--duration", "0.5", "--out", str(plain),
+                 "--no-plot", "--quiet"]) == 0
+    assert read_run(plain)[1]["controller"]["friction_compensation"] is None
+
+
 @pytest.mark.parametrize("args,msg", [
     (["--duration", "-2", "--out", "x.csv"], "--duration"),
     (["--out", "x.txt"], "expected a file name ending in .csv"),

@@ -1,7 +1,8 @@
 """``heli sim``: simulate one of the paper's manoeuvres, write the run log and its figure.
 
     heli sim --scenario travel|elevation [--plant full|simplified] [--duration S]
-             [--noise COUNTS] [--seed N] [--params params.toml] [--no-plot] --out run.csv
+             [--noise COUNTS] [--seed N] [--params params.toml] [--compensate-friction]
+             [--no-plot] --out run.csv
 
 writes ``run.csv`` (the run-log columns plus ``q1_meas..q3_meas`` and the velocity
 estimates), ``run.json`` (parameters, gains, trajectory, software version) and ``run.png``
@@ -35,6 +36,9 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the encoder noise")
     p.add_argument("--params", default=None, metavar="params.toml",
                    help="model parameter file (default: heli_lib's default parameters)")
+    p.add_argument("--compensate-friction", action="store_true",
+                   help="cancel the parameter file's viscous and Coulomb friction in the "
+                        "controller's feed-forward (travel, elevation, pitch)")
     p.add_argument("--no-plot", action="store_true", help="do not draw the PNG")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_run)
@@ -78,7 +82,8 @@ def _run(args) -> int:
         res, files = run_scenario(args.scenario, out=out, plant=args.plant,
                                   duration=args.duration, plot=not args.no_plot,
                                   progress=not args.quiet, params=params,
-                                  noise_counts=args.noise, seed=args.seed)
+                                  noise_counts=args.noise, seed=args.seed,
+                                  friction_compensation=True if args.compensate_friction else None)
     except (ValueError, ArithmeticError, RunLogError, OSError) as exc:
         # e.g. an infeasible reference, a singular configuration, a full disk
         _failed(out, exc, before)
