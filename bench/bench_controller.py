@@ -4,6 +4,8 @@ Both evaluate the same laws (29), (32) on the same inputs, side by side in one r
 script prints the medians per call and their ratio, and checks that both agree. It also
 times the whole ``FlatnessController.step`` (reference evaluation, saturation, integrators)
 during a transition and in a hold. Goal: median of the generated law at most 5 µs.
+Last, the extended law (asymmetric rig, friction compensation) against the paper's, as a
+ratio measured in the same run.
 
 Run: ``python bench/bench_controller.py``.
 """
@@ -79,6 +81,17 @@ def main() -> int:
     DQ = np.tile(np.array(dq)[:, None], (1, N))
     t_batch = median_us(lambda: batch.step(t, Q, DQ, yd), calls=200)
 
+    # the extended (27): a rig with its body 5 mm off the pitch axis, friction compensated
+    import dataclasses
+    b1, b2, b3 = p.bodies
+    p_asym = p.replace(bodies=(b1, b2, dataclasses.replace(b3, com=b3.com + np.array([0.0, 0.005, 0.0]))))
+    ctl_ext = FlatnessController(p_asym, ref, friction_compensation=True)
+    kce = gen.control_constants_ext(ctl_ext.coefficients.as_extended_tuple(), k)
+    tau = ctl_ext.torques(r1, r2, dq)
+    t_ext = median_us(lambda: gen.control_law_fast_ext(q, dq, xi, r1, r2, tau, kce))
+    ctl_ext.reset()
+    t_ext_step = median_us(lambda: ctl_ext.step(t, q, dq, yd))
+
     def row(label, v):
         print(f"  {label:<36s} {v[0]:8.2f} µs wall   {v[1]:8.2f} µs CPU")
 
@@ -95,6 +108,13 @@ def main() -> int:
     print(f"BatchFlatnessController.step, {N} runs at once (numpy):")
     row(f"per call ({N} runs)", t_batch)
     row("per run", (t_batch[0] / N, t_batch[1] / N))
+    print("extended law (asymmetric rig, friction compensated) against the paper's:")
+    row("generated extended law", t_ext)
+    row("step, reference precomputed", t_ext_step)
+    print(f"  ratio extended / paper's law         {t_ext[0] / t_gen[0]:8.2f} x wall"
+          f"   {t_ext[1] / t_gen[1]:8.2f} x CPU")
+    print(f"  ratio extended / paper's step        {t_ext_step[0] / t_pre[0]:8.2f} x wall"
+          f"   {t_ext_step[1] / t_pre[1]:8.2f} x CPU")
     return 0
 
 
