@@ -2,7 +2,8 @@
 
 Runtime modules (no SymPy): :mod:`.gevrey` (Gevrey transitions), :mod:`.reference`
 (references and the presets of Figs. 3 and 4), :mod:`.coefficients` (the simplified model
-(27) numerically), :mod:`.flat` (flat parametrization), :mod:`.feasibility`,
+(27) numerically, extended for asymmetric rigs), :mod:`.compensation` (friction in the
+feed-forward), :mod:`.flat` (flat parametrization), :mod:`.feasibility`,
 :mod:`.controller` (:class:`FlatnessController`), :mod:`.batch` (N runs at once),
 :mod:`.estimator` (velocity estimation), :mod:`.errors`.
 
@@ -24,10 +25,11 @@ from .estimator import VelocityEstimator
 from .feasibility import check_reference
 from .flat import FlatParametrization
 from .coefficients import Coefficients, SimplifiedModel
+from .compensation import FrictionCompensation
 from .gevrey import Transition
 from .reference import Reference, Signal, elevation_preset, travel_preset
 
 __all__ = ["FlatnessController", "Gains", "ControlError", "InfeasibleReferenceError",
            "ModelStructureError", "NoPitchSolutionError", "SingularityError", "VelocityEstimator",
-           "check_reference", "FlatParametrization", "Coefficients", "SimplifiedModel",
+           "check_reference", "FlatParametrization", "Coefficients", "SimplifiedModel", "FrictionCompensation",
            "Transition", "Reference", "Signal", "elevation_preset", "travel_preset"]
