@@ -2,7 +2,7 @@
 
 The flat parametrization (:mod:`heli_lib.control.flat`) gives q3, u1, u2 at every point of a
 time grid; :func:`check_reference` refuses a reference that needs a motor voltage beyond
-``±v_max``, a pitch beyond the rig's ±32°, or comes near a singularity of the controller
+``±voltage_limit``, a pitch beyond the rig's ±32°, or comes near a singularity of the controller
 (cos q3 = 0, cos q2 = 0, or a vanishing coefficient ``w = a_x u1 + a3 sin q2 sin² q3`` of u2).
 The error names the first time and the limit.
 
@@ -21,13 +21,14 @@ import numpy as np
 
 from ..generated import controller_numpy as _gn
 from ..params import Parameters
+from ..stand import PITCH_STOP_DEG
 from .coefficients import Coefficients
 from .errors import InfeasibleReferenceError, SingularityError
 from .flat import FlatParametrization, FlatTrajectory
 
 __all__ = ["FeasibilityReport", "check_reference", "PITCH_LIMIT_DEG"]
 
-PITCH_LIMIT_DEG = 32.0   # the rig's mechanical pitch range (MODEL.md)
+PITCH_LIMIT_DEG = PITCH_STOP_DEG   # the rig's mechanical pitch range (heli_lib.stand)
 
 
 @dataclass(frozen=True)
@@ -37,7 +38,7 @@ class FeasibilityReport:
     flat: FlatTrajectory
     voltages: np.ndarray       # (2, N): V_b, V_f
     w: np.ndarray              # coefficient factor of u2
-    v_max: float
+    voltage_limit: float
 
     @property
     def max_abs_voltage(self) -> float:
@@ -53,7 +54,7 @@ class FeasibilityReport:
 def check_reference(params: Parameters, reference, dt: float = 0.01,
                     pitch_limit_deg: float = PITCH_LIMIT_DEG, min_cos_elevation: float = 0.1,
                     min_cos_pitch: float = 0.1,
-                    min_w_ratio: float = 0.2, v_max: float | None = None,
+                    min_w_ratio: float = 0.2, voltage_limit: float | None = None,
                     approximate: bool = False) -> FeasibilityReport:
     """Check ``reference`` on a grid of step ``dt`` over ``[0, reference.duration]``.
 
@@ -71,8 +72,8 @@ def check_reference(params: Parameters, reference, dt: float = 0.01,
         Smallest allowed ``|cos q3|`` (matters only with a pitch limit near 90°).
     min_w_ratio : float
         Smallest allowed ``|w|`` relative to its hover value a_x u1(hover).
-    v_max : float, optional
-        Voltage limit; default ``params.actuator.v_max``.
+    voltage_limit : float, optional
+        Voltage limit; default ``params.actuator.voltage_limit``.
 
     Raises
     ------
@@ -89,7 +90,7 @@ def check_reference(params: Parameters, reference, dt: float = 0.01,
     t = np.linspace(0.0, reference.duration, n)
     traj = flat.along(reference, t)
     K_f = float(params.actuator.K_f)
-    vm = float(params.actuator.v_max if v_max is None else v_max)
+    vm = float(params.actuator.voltage_limit if voltage_limit is None else voltage_limit)
     V = traj.thrusts / K_f
     q2, q3 = traj.q[1], traj.q[2]
     qs, us = (traj.q[0], q2, q3), (traj.u1, traj.u2)
