@@ -249,3 +249,19 @@ def test_friction_compensation_validates_its_input():
         FrictionCompensation((0, 0, 0), (0, 0, 0), v_smooth=0.0)
     comp = FlatnessController(P, travel_preset(), friction_compensation=True).friction_compensation
     assert comp.viscous == tuple(P.friction.viscous) and comp.joints == ("travel", "elevation", "pitch")
+
+
+@pytest.mark.parametrize("rig", list(RIGS))
+def test_presets_are_feasible_on_an_asymmetric_rig_with_its_own_singular_factor(rig):
+    from heli_lib.control.feasibility import check_reference
+    p = RIGS[rig]
+    c = Coefficients.from_parameters(p)
+    for ref in (travel_preset(), elevation_preset()):
+        rep = check_reference(p, ref, dt=0.5)
+        q2, q3 = rep.flat.q[1], rep.flat.q[2]
+        # the factor of u2 in (32) for the extended (27), written out independently
+        w = c.a_x * rep.flat.u1 + np.sin(q2) * np.sin(q3) * (c.a3 * np.sin(q3) - c.a4 * np.cos(q3))
+        np.testing.assert_allclose(rep.w, w, rtol=1e-12)
+        assert rep.max_abs_voltage < 24
+        # the thrust difference that holds the pitch level in hover: a4 + a_dy u1 + a_y u2 = 0
+        assert rep.flat.u2[0] == pytest.approx(-(c.a4 + c.a_dy * rep.flat.u1[0]) / c.a_y, rel=1e-9)

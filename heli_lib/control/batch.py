@@ -86,7 +86,7 @@ class BatchFlatnessController:
             checks = (
                 ("cos q3", c3, np.abs(c3) < s.singular_tol, f"|cos q3| >= {s.singular_tol:g}"),
                 ("cos q2", c2, np.abs(c2) < s.singular_tol, f"|cos q2| >= {s.singular_tol:g}"),
-                ("w = a_x u1 + a3 sin q2 sin² q3", w, ~(np.abs(w) >= s._w_min) | ~np.isfinite(u2),
+                (s._w_name, w, ~(np.abs(w) >= s._w_min) | ~np.isfinite(u2),
                  f"|w| >= {s._w_min:.3g} N m"),
             )
         for name, v, bad, limit in checks:

@@ -103,11 +103,12 @@ class Coefficients:
         return float(ddq[1] * self.d22 / (self.a_x * np.cos(q3)))
 
 
-#: The names of the paper's coefficients of (27), in the order of its generated code;
-#: the symbolic derivation (:mod:`heli_lib.symbolic.simplified`) uses the same names.
-COEFFICIENT_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Coefficients))[:8]
 #: The two coefficients of an asymmetric rig (zero on the paper's rig).
 ASYMMETRY_NAMES: tuple[str, ...] = ("a4", "a_dy")
+#: The names of the paper's coefficients of (27), in the order of its generated code;
+#: the symbolic derivation (:mod:`heli_lib.symbolic.simplified`) uses the same names.
+COEFFICIENT_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Coefficients)
+                                           if f.name not in ASYMMETRY_NAMES)
 #: All coefficients, in the order of the extended generated code.
 EXTENDED_NAMES: tuple[str, ...] = COEFFICIENT_NAMES + ASYMMETRY_NAMES
 

@@ -187,6 +187,8 @@ class FlatnessController:
         else:
             self._kc = tuple(float(v) for v in _g.control_constants(self._c, self._k))
         self.actuator = params.actuator if actuator is None else actuator
+        self._w_name = ("w = a_x u1 + sin q2 sin q3 (a3 sin q3 - a4 cos q3)" if self.extended
+                        else "w = a_x u1 + a3 sin q2 sin² q3")
         self._w_min = self.singular_tol * abs(self.coefficients.a_x * self.coefficients.hover_thrust())
         self.reset()
 
@@ -236,12 +238,12 @@ class FlatnessController:
                 out = _g.control_law_fast(q, dq, xi, r1, r2, self._kc)
         except ZeroDivisionError:  # exactly singular: cos q3 = 0, cos q2 = 0 or w = 0
             self._check_angles(t, math.cos(q[1]), math.cos(q[2]))
-            raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", 0.0, "w != 0",
+            raise SingularityError(t, self._w_name, 0.0, "w != 0",
                                    "the coefficient of u2 in q1⁽⁴⁾ vanishes") from None
         u1, u2, w, e1dd, e1ddd, c2, c3 = out       # _g.CONTROL_OUTPUTS, checked at import
         self._check_angles(t, c2, c3)
         if not abs(w) >= self._w_min or not math.isfinite(u2):
-            raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", w,
+            raise SingularityError(t, self._w_name, w,
                                    f"|w| >= {self._w_min:.3g} N m",
                                    "the coefficient of u2 in q1⁽⁴⁾ vanishes")
         return out

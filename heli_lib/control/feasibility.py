@@ -97,6 +97,8 @@ def check_reference(params: Parameters, reference, dt: float = 0.01,
     w = np.asarray(_gn.u2_factor(qs, us, coeffs.as_tuple()) if coeffs.is_symmetric
                    else _gn.u2_factor_ext(qs, us, coeffs.as_extended_tuple()), dtype=float)
     w = np.broadcast_to(w, q3.shape)
+    w_name = ("w = a_x u1 + a3 sin q2 sin² q3" if coeffs.is_symmetric
+              else "w = a_x u1 + sin q2 sin q3 (a3 sin q3 - a4 cos q3)")
     w_min = min_w_ratio * abs(coeffs.a_x * coeffs.hover_thrust())
     pitch_lim = math.radians(pitch_limit_deg)
 
@@ -109,7 +111,7 @@ def check_reference(params: Parameters, reference, dt: float = 0.01,
             t[j], "cos q2", math.cos(q2[j]), f"|cos q2| >= {min_cos_elevation:g}",
             "elevation near ±90°")),
         (np.abs(w) < w_min, lambda j: SingularityError(
-            t[j], "w = a_x u1 + a3 sin q2 sin² q3", w[j], f"|w| >= {w_min:.3g} N m",
+            t[j], w_name, w[j], f"|w| >= {w_min:.3g} N m",
             "the coefficient of u2 vanishes")),
         (np.abs(q3) > pitch_lim, lambda j: InfeasibleReferenceError(
             t[j], "pitch q3 [deg]", math.degrees(q3[j]), f"|q3| <= {pitch_limit_deg:g}°")),
