@@ -265,3 +265,22 @@ def test_presets_are_feasible_on_an_asymmetric_rig_with_its_own_singular_factor(
         assert rep.max_abs_voltage < 24
         # the thrust difference that holds the pitch level in hover: a4 + a_dy u1 + a_y u2 = 0
         assert rep.flat.u2[0] == pytest.approx(-(c.a4 + c.a_dy * rep.flat.u1[0]) / c.a_y, rel=1e-9)
+
+
+def test_batch_controller_runs_the_extended_law_like_the_scalar_one():
+    from heli_lib.control.batch import BatchFlatnessController
+    p = RIGS["y3 = 5 mm, a_y5 = 0.17 m"]
+    ref = travel_preset()
+    batch = BatchFlatnessController(p, ref, n=3, friction_compensation=True)
+    rng = np.random.default_rng(5)
+    y = ref.evaluate(20.0)                          # near the reference: no saturation
+    Q = np.array([y[0, 0], y[1, 0], 0.0])[:, None] + rng.uniform(-0.01, 0.01, (3, 3))
+    DQ = np.array([y[0, 1], y[1, 1], 0.0])[:, None] + rng.uniform(-0.01, 0.01, (3, 3))
+    F = batch.step(20.0, Q, DQ)
+    assert not batch.saturated.any()
+    for j in range(3):
+        ctl = FlatnessController(p, ref, friction_compensation=True)
+        np.testing.assert_allclose(F[:, j], ctl.step(20.0, Q[:, j], DQ[:, j]), rtol=1e-12, atol=1e-14)
+    # the compensation acted: the paper's law gives other thrusts
+    plain = FlatnessController(p, ref).step(20.0, Q[:, 0], DQ[:, 0])
+    assert abs(plain[0] - F[0, 0]) > 1e-3
