@@ -119,9 +119,11 @@ def test_paper_map_links_to_the_api(built_book):
 
 
 @pytest.mark.book
-def test_chapters_link_to_the_api(built_book, notebook_page):
-    if not notebook_page.startswith("chapters/") or "/exercises/" in notebook_page:
-        pytest.skip("not a chapter")
-    html = _html(built_book, f"{notebook_page}.html")
-    assert re.search(r'class="api-link reference internal" href="(\.\./)+book/api/', html), \
-        f"{notebook_page}: no link to the API reference"
+def test_chapters_link_to_the_api(built_book):
+    """Every chapter links to the API reference (at least its closing "heli_lib on this page")."""
+    toc = _load("book_notebooks", ROOT / "book" / "notebooks.py").toc_docnames()
+    chapters = [d for d in toc if d.startswith("chapters/") and "/exercises/" not in d]
+    assert len(chapters) >= 11
+    unlinked = [d for d in chapters if not re.search(
+        r'class="api-link reference internal" href="(\.\./)+book/api/', _html(built_book, f"{d}.html"))]
+    assert not unlinked, f"chapters without a link to the API reference: {unlinked}"
