@@ -145,6 +145,17 @@ def test_typical_mistake_fails_with_its_hint(ex, index):
                          re.I), fb.message
 
 
+def test_scaled_annihilator_fails_with_the_scaling_hint():
+    """The hint of geometry.annihilator names the scaling ζ¹ = 1: a rescaled ζ, by a number
+    or by a function of q, still annihilates the thrusts but must not pass."""
+    (hint,) = get("geometry.annihilator").hints
+    zeta = to_matrix(get("geometry.annihilator").spec().expected)
+    q2 = sp.Symbol("q2", real=True)
+    for scaled in (2 * zeta, sp.cos(q2) * zeta):
+        fb = check("geometry.annihilator", scaled)
+        assert not fb.ok and _flat(hint) in _flat(fb.message), fb.message
+
+
 def test_dac_checker_reaches_the_dac_limit():
     """The DAC exercise asks for more than the board's range, so a missing clip shows."""
     from heli_lib.exercises import lab_rig
