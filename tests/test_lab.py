@@ -59,6 +59,9 @@ def lab(tmp_path_factory):
         "--ServerApp.port_retries=0", f"--IdentityProvider.token={token}",
         f"--LabApp.workspaces_dir={tmp / 'workspaces'}",
         f"--LabApp.user_settings_dir={tmp / 'user-settings'}",
+        # opening a file checkpoints it; keep those out of the repository's chapters/
+        f"--AsyncFileCheckpoints.checkpoint_dir={tmp / 'checkpoints'}",
+        f"--FileCheckpoints.checkpoint_dir={tmp / 'checkpoints'}",
     ])
     env = dict(os.environ, JUPYTER_RUNTIME_DIR=str(tmp / "runtime"),
                PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
