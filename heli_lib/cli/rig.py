@@ -343,6 +343,7 @@ def _plot(args) -> int:
             cols, meta = read_run(log)
         if cols["t"].size == 0:
             raise RunLogError(f"{log}: no samples (only the header); nothing to plot")
+        meta = {**meta, "file": log.name}          # the title names the log
         _write_figure(lambda png: plot_run((cols, meta), png), out)
     except (OutputError, RunLogError) as exc:
         _err(f"plot: {exc}")
@@ -350,8 +351,23 @@ def _plot(args) -> int:
     except (ValueError, OSError) as exc:
         _err(f"plot: {_with_path(log, exc)}")
         return 2
+    print(_tracking_line(cols, meta))
     print(f"wrote {out}")
     return 0
+
+
+def _tracking_line(cols, meta) -> str:
+    """Largest tracking errors, of the flight apart from take-off and landing when known."""
+    from ..plots import tracking_summary
+
+    s = tracking_summary(cols, meta)
+    if "travel_flight_max_deg" in s:
+        return (f"max |error| in flight: travel {s['travel_flight_max_deg']:.3f} deg, elevation "
+                f"{s['elevation_flight_max_deg']:.3f} deg; take-off and landing: travel "
+                f"{s['travel_transition_max_deg']:.3f} deg, elevation "
+                f"{s['elevation_transition_max_deg']:.3f} deg")
+    return (f"max |error|: travel {s['travel_max_deg']:.3f} deg, "
+            f"elevation {s['elevation_max_deg']:.3f} deg")
 
 
 def _replay(args) -> int:
