@@ -150,3 +150,29 @@ def test_chapter_opens_with_rendered_theorems(lab):
     assert n_theorems >= 1
     assert "{prf:theorem}" not in text and "kernelspec:" not in text, "raw MyST left in the page"
     assert not errors, errors[:5]
+
+
+@pytest.mark.parametrize("page", ["chapters/exercises/ex01_rig.md", "chapters/11_lab_rig.md"])
+def test_saving_from_jupyterlab_keeps_the_committed_source(tmp_path, page):
+    """Open and save a page as JupyterLab does (jupytext's contents manager, the repository's
+    chapters/jupytext.toml): the MyST source stays as committed, outputs go to the .ipynb."""
+    import shutil
+
+    from jupyter_server.services.contents.filemanager import FileContentsManager
+    from jupytext.sync_contentsmanager import build_sync_jupytext_contents_manager_class
+
+    src = ROOT / page
+    shutil.copy(ROOT / "chapters" / "jupytext.toml", tmp_path / "jupytext.toml")
+    (tmp_path / src.name).write_text(src.read_text(encoding="utf-8"), encoding="utf-8")
+    cm = build_sync_jupytext_contents_manager_class(FileContentsManager)(root_dir=str(tmp_path))
+    model = cm.get(src.name, content=True, type="notebook")
+    model["content"]["metadata"]["language_info"] = {"name": "python"}   # a kernel adds this
+    code = next(c for c in model["content"]["cells"] if c["cell_type"] == "code")
+    code["outputs"] = [{"output_type": "stream", "name": "stdout", "text": "output-marker-7f3\n"}]
+    cm.save({"type": "notebook", "format": "json", "content": model["content"]}, src.name)
+    saved = (tmp_path / src.name).read_text(encoding="utf-8")
+    assert saved.split("\n---", 1)[0] == src.read_text(encoding="utf-8").split("\n---", 1)[0], \
+        "saving rewrote the front matter"
+    assert "output-marker-7f3" not in saved, "outputs must not go into the MyST source"
+    paired = json.loads((tmp_path / src.with_suffix(".ipynb").name).read_text())
+    assert any(c.get("outputs") for c in paired["cells"] if c["cell_type"] == "code")
