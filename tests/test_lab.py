@@ -69,7 +69,7 @@ def lab(tmp_path_factory):
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
     base = f"http://127.0.0.1:{port}/"
     try:
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + 180   # generous: CI builds the book alongside
         while True:
             try:
                 with urllib.request.urlopen(f"{base}api/status?token={token}", timeout=5) as r:
@@ -128,10 +128,11 @@ def test_chapter_opens_with_rendered_theorems(lab):
             page = browser.new_page(viewport={"width": 1280, "height": 900})
             errors: list[str] = []
             page.on("pageerror", lambda e: errors.append(str(e)))
-            page.goto(f"{base}lab/tree/{CHAPTER}?token={token}", wait_until="load")
-            page.wait_for_selector(".jp-NotebookPanel .jp-MarkdownCell .myst", timeout=90_000)
+            page.goto(f"{base}lab/tree/{CHAPTER}?token={token}", wait_until="load",
+                      timeout=120_000)
+            page.wait_for_selector(".jp-NotebookPanel .jp-MarkdownCell .myst", timeout=180_000)
             title = page.wait_for_selector(f"aside.myst-proof .myst-proof-title >> text={THEOREM}",
-                                           state="attached", timeout=60_000)
+                                           state="attached", timeout=120_000)
             box = title.evaluate("e => e.closest('aside.myst-proof').textContent")
             katex = title.evaluate(
                 "e => e.closest('aside.myst-proof').querySelectorAll('.katex').length")
