@@ -4,6 +4,7 @@ import pytest
 
 from heli_lib.plots import plot_run, run_data, tracking_summary
 from heli_lib.runlog import BASE_COLUMNS, RunLog
+from heli_lib.sim.closed_loop import COLUMNS
 from heli_lib.sim.scenarios import make_scenario
 
 
@@ -14,8 +15,8 @@ def sim():
 
 def test_every_input_form_gives_the_same_figure_content(sim, tmp_path):
     path = tmp_path / "run.csv"
-    with RunLog(path, extra_columns=("q1_meas", "q2_meas", "q3_meas", "dq1_est", "dq2_est",
-                                     "dq3_est"), meta={"kind": "simulation"}) as log:
+    with RunLog(path, extra_columns=COLUMNS[len(BASE_COLUMNS):],
+                meta={"kind": "simulation"}) as log:
         for row in zip(*sim.columns().values()):
             log.write(row)
     forms = [path, str(path), run_data(path), sim.columns(), sim]
