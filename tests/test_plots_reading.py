@@ -104,3 +104,17 @@ def test_replay_has_a_residual_panel(tmp_path):
     assert fig._suptitle.get_text().splitlines()[1] == "simulated rig · r.csv"
     assert [t.get_text() for t in fig.axes[0].texts][:3] == ["take-off", "flight", "landing"]
     assert (tmp_path / "r-replay.png").stat().st_size > 20000
+
+
+def test_heli_plot_reports_the_flight_error_apart(rig_log, tmp_path, capsys, monkeypatch):
+    from heli_lib import cli, plots
+
+    titles = []
+    real = plots.plot_run
+    monkeypatch.setattr(plots, "plot_run", lambda src, png: titles.append(
+        real(src, png)._suptitle.get_text()))
+    assert cli.main(["plot", str(rig_log), "--out", str(tmp_path / "f.png")]) == 0
+    out = capsys.readouterr().out
+    assert "max |error| in flight: travel 0.115 deg, elevation 0.115 deg" in out, out
+    assert "take-off and landing: travel 2.865 deg, elevation 2.865 deg" in out, out
+    assert titles and titles[0].endswith("· flight-07.csv"), titles
