@@ -1,8 +1,9 @@
 """``heli sim``: simulate one of the paper's manoeuvres, write the run log and its figure.
 
     heli sim --scenario travel|elevation [--plant full|simplified] [--duration S]
-             [--noise COUNTS] [--seed N] [--params params.toml] [--no-plot]
-             [--controller flatness|lqr] [--estimator observer|differentiator] --out run.csv
+             [--noise COUNTS] [--seed N] [--params params.toml] [--compensate-friction]
+             [--no-plot] [--controller flatness|lqr] [--estimator observer|differentiator]
+             --out run.csv
 
 writes ``run.csv`` (the run-log columns plus ``q1_meas..q3_meas`` and the velocity
 estimates), ``run.json`` (parameters, gains, trajectory, software version) and ``run.png``
@@ -36,6 +37,9 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the encoder noise")
     p.add_argument("--params", default=None, metavar="params.toml",
                    help="model parameter file (default: heli_lib's default parameters)")
+    p.add_argument("--compensate-friction", action="store_true",
+                   help="cancel the parameter file's viscous and Coulomb friction in the "
+                        "controller's feed-forward (travel, elevation, pitch)")
     p.add_argument("--no-plot", action="store_true", help="do not draw the PNG")
     p.add_argument("--controller", default="flatness", choices=("flatness", "lqr"),
                    help="flatness: the paper's controller (default); lqr: LQR with integral "
@@ -86,6 +90,7 @@ def _run(args) -> int:
                                   duration=args.duration, plot=not args.no_plot,
                                   progress=not args.quiet, params=params,
                                   noise_counts=args.noise, seed=args.seed,
+                                  friction_compensation=True if args.compensate_friction else None,
                                   controller=args.controller, estimator=args.estimator)
     except (ValueError, ArithmeticError, RunLogError, OSError) as exc:
         # e.g. an infeasible reference, a singular configuration, a full disk

@@ -21,14 +21,21 @@ CONTROLLERS = ("flatness", "lqr")
 ESTIMATORS = ("observer", "differentiator")
 
 
-def make_controller(kind: str, params, reference, gains=None, lqr_weights=None, actuator=None):
+def make_controller(kind: str, params, reference, gains=None, lqr_weights=None, actuator=None,
+                    approximate: bool = False, friction_compensation=None):
     """The controller ``kind`` ("flatness" or "lqr") for ``reference`` on ``params``,
-    commanding through ``actuator`` (default ``params.actuator``)."""
+    commanding through ``actuator`` (default ``params.actuator``). ``gains``,
+    ``approximate`` and ``friction_compensation`` are the flatness controller's,
+    ``lqr_weights`` the LQR's."""
     if kind == "flatness":
         from .controller import FlatnessController
 
-        return FlatnessController(params, reference, gains, actuator=actuator)
+        return FlatnessController(params, reference, gains, approximate=approximate,
+                                  actuator=actuator, friction_compensation=friction_compensation)
     if kind == "lqr":
+        if friction_compensation:
+            raise ValueError("friction compensation is a feature of the flatness controller's "
+                             "feed-forward; the LQR has none")
         from .lqr import LQRController
 
         return LQRController(params, reference, lqr_weights, actuator=actuator)

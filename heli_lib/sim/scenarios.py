@@ -104,7 +104,8 @@ class Scenario:
 
 def make_scenario(name: str, plant: str = "full", params=None, friction: bool | None = None,
                   noise_counts: float = 0.0, seed: int = 0, method: str = "bs3", gains=None,
-                  cutoff_hz: float = 10.0, Ts: float = 1e-3, controller: str = "flatness",
+                  cutoff_hz: float = 10.0, Ts: float = 1e-3, approximate: bool = False,
+                  friction_compensation=None, controller: str = "flatness",
                   estimator: str = "observer", lqr_weights=None) -> Scenario:
     """Build a scenario.
 
@@ -123,8 +124,11 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
     gains : heli_lib.control.controller.Gains, optional
     cutoff_hz : float
         Cut-off of the velocity estimator (``estimator="differentiator"``).
+    approximate, friction_compensation
+        Passed to :class:`~heli_lib.control.controller.FlatnessController`.
     controller : {"flatness", "lqr"}
-        :class:`~heli_lib.control.controller.FlatnessController` (with ``gains``) or
+        :class:`~heli_lib.control.controller.FlatnessController` (with ``gains``,
+        ``approximate``, ``friction_compensation``) or
         :class:`~heli_lib.control.lqr.LQRController` (with ``lqr_weights``).
     estimator : {"observer", "differentiator"}
         :class:`~heli_lib.control.observer.ModelObserver` (designed for the encoders'
@@ -136,7 +140,8 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
     params = Parameters.default() if params is None else params
     ref = reference_for(name)
     pl = make_plant(plant, params, friction, method=method)
-    ctl = make_controller(controller, params, ref, gains=gains, lqr_weights=lqr_weights)
+    ctl = make_controller(controller, params, ref, gains=gains, lqr_weights=lqr_weights,
+                          approximate=approximate, friction_compensation=friction_compensation)
     enc = Encoders(noise_counts=noise_counts, seed=seed)
     est = make_estimator(estimator, params, Ts, noise_counts=noise_counts, cutoff_hz=cutoff_hz,
                          counts_per_rev=enc.counts_per_rev)
