@@ -65,7 +65,9 @@ def _bryson() -> Spec:
 @exercise("lqr_observer.observer_step", CH, "One step of the observer by hand", kind="numeric")
 def _step() -> Spec:
     obs = _observer()
-    obs.x = list(OBSERVER_STATE)
+    x0 = list(OBSERVER_STATE)
+    obs.reset(x0[:3], x0[3:6], voltages=VOLTAGES)   # running (not the start of a run)
+    obs.x = x0                                       # with the exercise's disturbances
     obs.update(MEASURED, VOLTAGES)
     new = np.array(obs.x)
     # the typical mistakes, from the same pieces
