@@ -31,7 +31,8 @@ import pytest
 pytestmark = pytest.mark.browser
 
 ROOT = Path(__file__).resolve().parent.parent
-CHROMIUM = "/usr/bin/chromium"
+# Debian's and Fedora's package name the program chromium, Ubuntu's chromium-browser
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or "/usr/bin/chromium"
 SHOTS = ROOT / "book" / "_build" / "screenshots"
 LAUNCH_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                "--disable-background-networking", "--disable-component-update", "--disable-sync"]
@@ -114,8 +115,8 @@ def server(built_book):
 @pytest.fixture(scope="module")
 def browser():
     """One headless Chromium for the module (Debian's package, driven by Playwright)."""
-    if not Path(CHROMIUM).exists() and shutil.which("chromium") is None:
-        pytest.fail("Chromium is missing: `make browser` installs Debian's chromium package")
+    if not Path(CHROMIUM).exists():
+        pytest.fail("Chromium is missing: `make browser` installs it or says how")
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:

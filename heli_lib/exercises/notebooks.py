@@ -8,6 +8,10 @@ in a ``{solution}`` dropdown for the rendered book. The student copies written h
 them), in a git-ignored build folder; the exercise boxes become plain headings, which
 Jupyter renders.
 
+In a source checkout the pages are read from ``chapters/exercises``; an installed package
+(``pip install .``) carries a copy of them in ``heli_lib/exercises/pages`` and writes the
+notebooks to ``./heli-exercises`` unless ``--out`` says otherwise.
+
 Examples
 --------
 >>> text = "Intro\\n\\n````{solution} chk-a\\n:class: dropdown\\n\\n```python\\nanswer = 1\\n```\\n````\\nAfter"
@@ -23,12 +27,29 @@ import re
 import sys
 from pathlib import Path
 
-__all__ = ["ROOT", "SOURCE", "OUTPUT", "exercise_pages", "read_page", "strip_solutions", "plain_markdown",
+__all__ = ["ROOT", "SOURCE", "OUTPUT", "PACKAGED", "exercise_pages", "read_page", "strip_solutions", "plain_markdown",
            "solution_code", "checked_ids", "student_notebook", "write_notebooks", "main"]
 
-ROOT = Path(__file__).resolve().parents[2]
-SOURCE = ROOT / "chapters" / "exercises"
-OUTPUT = ROOT / "book" / "_build" / "exercises"
+
+
+def _checkout() -> Path | None:
+    """The source checkout this module runs from, or None for an installed copy.
+
+    In a checkout the package sits beside ``chapters/`` and ``pyproject.toml``; installed
+    (``pip install .``), it sits in ``site-packages`` and carries the pages itself.
+    """
+    top = Path(__file__).resolve().parents[2]
+    if (top / "chapters" / "exercises").is_dir() and (top / "pyproject.toml").is_file():
+        return top
+    return None
+
+
+#: The exercise pages shipped inside an installed package (copied there at build time).
+PACKAGED = Path(__file__).resolve().parent / "pages"
+#: The checkout, when running from one; None when installed.
+ROOT = _checkout()
+SOURCE = ROOT / "chapters" / "exercises" if ROOT is not None else PACKAGED
+OUTPUT = ROOT / "book" / "_build" / "exercises" if ROOT is not None else Path("heli-exercises")
 
 # A solution directive fenced by four (or more) backticks or colons, up to its closing fence.
 _SOLUTION = re.compile(r"^(?P<fence>`{4,}|:{3,})\{solution\}[^\n]*\n.*?^(?P=fence)[ \t]*(?:\n|$)",
