@@ -1,6 +1,6 @@
 """Run historian: one CSV row per sample, written as it happens, plus a JSON sidecar.
 
-Simulated and rig runs share this format (MODEL.md): a header row with at least
+Simulated and rig runs share this format (book/notation.md, "Run logs"): a header row with at least
 ``t,q1,q2,q3,dq1,dq2,dq3,q1_ref,q2_ref,F_b,F_f,V_b,V_f`` (s, rad, rad/s, N, V) followed by any
 extra columns, and ``<name>.json`` beside ``<name>.csv`` holding the parameters, gains,
 trajectory and software version. Rows are flushed to the operating system every

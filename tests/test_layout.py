@@ -33,3 +33,16 @@ def test_only_the_codegen_driver_writes_generated_files():
     writers = sorted(str(p.relative_to(root)) for p in root.rglob("*.py")
                      if "write_text(" in p.read_text() and "GENERATED_DIR" in p.read_text())
     assert writers == ["symbolic/codegen.py"]
+
+
+def test_conventions_are_cited_from_the_repository_itself():
+    """Docstrings cite the book's notation page, not a specification outside the repository."""
+    root = Path(heli_lib.__file__).resolve().parents[1]
+    files = [p for d in ("heli_lib", "tests", "chapters", "book", "bench") for p in
+             (root / d).rglob("*") if p.suffix in (".py", ".md", ".toml") and "_build" not in p.parts]
+    citing = sorted(str(p.relative_to(root)) for p in files if "MODEL" + ".md" in p.read_text())
+    assert citing == []
+    notation = (root / "book" / "notation.md").read_text()
+    for label in ("(notation-motors)=", "(notation-actuators)=", "(notation-rig)=",
+                  "(notation-runlog)="):
+        assert label in notation

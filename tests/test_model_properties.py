@@ -119,7 +119,7 @@ def test_hover_thrust_matches_the_specification():
     g = model.gravity_vector([0, 0, 0])
     B = model.input_matrix([0, 0, 0])
     u1 = g[1] / B[1, 0]
-    assert u1 == pytest.approx(0.97, abs=0.01)           # MODEL.md: about 0.97 N
+    assert u1 == pytest.approx(0.97, abs=0.01)           # book/notation.md: about 0.97 N
     assert u1 / 2 / P.actuator.K_f == pytest.approx(4.1, abs=0.05)  # about 4.1 V per motor
 
 

@@ -26,7 +26,7 @@ from .flat import FlatParametrization, FlatTrajectory
 
 __all__ = ["FeasibilityReport", "check_reference", "PITCH_LIMIT_DEG"]
 
-PITCH_LIMIT_DEG = 32.0   # the rig's mechanical pitch range (MODEL.md)
+PITCH_LIMIT_DEG = 32.0   # the rig's mechanical pitch range (book/notation.md)
 
 
 @dataclass(frozen=True)

@@ -51,7 +51,7 @@ class Actuator:
 class Parameters:
     """All parameters of a rig.
 
-    Attributes hold the geometry of MODEL.md (``a_h``, ``a_z3``, ``a_x3``, ``a_y4``, ``a_y5``,
+    Attributes hold the geometry of book/notation.md (``a_h``, ``a_z3``, ``a_x3``, ``a_y4``, ``a_y5``,
     ``z_m4``, ``z_m5``), gravity ``g``, the three composed ``bodies``, ``friction``,
     ``actuator`` and the ``parts`` they were made of.
 

@@ -38,7 +38,7 @@ class Part:
 
 @dataclass(frozen=True)
 class RigidBody:
-    """A body of the model: mass, centre-of-mass offset (MODEL.md convention), inertia about it."""
+    """A body of the model: mass, centre-of-mass offset (book/notation.md convention), inertia about it."""
 
     mass: float
     com: np.ndarray

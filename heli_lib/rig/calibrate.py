@@ -2,7 +2,7 @@
 
 With the motors off, lab staff move one axis in a known direction while :func:`record`
 reads the angles; :func:`check_move` then says whether the model angle moved the way the
-model's conventions say it must (MODEL.md):
+model's conventions say it must (book/notation.md, "The lab rig"):
 
 =========  ===================================  =====================
 axis       hand motion                          model angle must

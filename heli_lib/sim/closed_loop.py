@@ -8,7 +8,7 @@ Every sample time ``Ts`` (1 ms, as on the paper's rig) the loop
 4. holds the voltages constant while the plant is integrated to the next sample.
 
 The log keeps the plant's true state in ``q1..dq3`` and what the encoders gave in
-``q1_meas..q3_meas`` (MODEL.md).
+``q1_meas..q3_meas`` (book/notation.md, "Run logs").
 
 Examples
 --------
@@ -98,7 +98,7 @@ class SimResult:
         return float(np.degrees(e[0])), float(np.degrees(e[1]))
 
     def columns(self) -> dict[str, np.ndarray]:
-        """The run-log columns (MODEL.md) plus the simulator's extra columns."""
+        """The run-log columns (book/notation.md) plus the simulator's extra columns."""
         rows = np.vstack([self.t[None], self.q, self.dq, self.q_ref, self.F, self.V,
                           self.q_meas, self.dq_est])
         return dict(zip(BASE_COLUMNS + EXTRA_COLUMNS, rows))
@@ -177,7 +177,7 @@ def simulate(plant: Plant, controller, reference=None, duration: float | None = 
         has them (its own thrust-to-voltage map), else ``F / K_f`` with the plant's K_f.
         The plant saturates at ``v_max``.
     log : heli_lib.runlog.RunLog, optional
-        Receives every sample (columns of MODEL.md plus :data:`EXTRA_COLUMNS`).
+        Receives every sample (the run-log columns of book/notation.md plus :data:`EXTRA_COLUMNS`).
     progress : bool
         Show a tqdm progress bar.
 

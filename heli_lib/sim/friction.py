@@ -1,4 +1,4 @@
-"""Stick-slip joint friction (MODEL.md): viscous, Coulomb, and a static breakaway torque.
+"""Stick-slip joint friction (book/notation.md): viscous, Coulomb, and a static breakaway torque.
 
 Each joint is either *slipping*, with friction ``-b v - c s`` (``s`` the direction of motion,
 fixed while the joint slips), or *stuck*: its velocity is exactly zero, its acceleration is

@@ -1,7 +1,7 @@
 """Simulated plants: the full model with stick-slip friction, and the simplified model (27).
 
 Both plants take motor voltages, saturate them at ``±v_max`` and produce thrusts
-``F = K_f V`` (MODEL.md; motor dynamics neglected), and integrate
+``F = K_f V`` (book/notation.md; motor dynamics neglected), and integrate
 
     D(q) q'' = B(q) F - h(q, q') + f + tau_ext,   h = C(q, q') q' + g(q),
 

@@ -1,6 +1,6 @@
 """Simulated quadrature encoders: angles to counts and back, with optional noise.
 
-The rig measures angles only (MODEL.md): travel 8192 counts per revolution, pitch and
+The rig measures angles only (book/notation.md, "The lab rig"): travel 8192 counts per revolution, pitch and
 elevation 4096, all zeroed at the start position. An encoder reports
 ``round(angle / resolution)`` counts; the controller sees ``counts * resolution``, so the
 error of a noise-free encoder is at most half a count (0.022 deg for travel, 0.044 deg for

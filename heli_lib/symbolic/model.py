@@ -73,7 +73,7 @@ def _p(*names):
 
 @cache
 def joint_axes() -> tuple[tuple[sp.Matrix, sp.Matrix], ...]:
-    """(w_i, a_i) of the three revolute joints in K0 at q = 0 (MODEL.md, eq. 10).
+    """(w_i, a_i) of the three revolute joints in K0 at q = 0 (book/notation.md, eq. 10).
 
     >>> [list(w) for w, a in joint_axes()]
     [[0, 0, 1], [0, -1, 0], [-1, 0, 0]]
@@ -110,7 +110,7 @@ def _pitch_point():
 def reference_configurations() -> tuple[sp.Matrix, ...]:
     """g_i(0): the centre-of-mass frames of the yoke, the arm and the helicopter body at q = 0.
 
-    Axes parallel to K0; positions per MODEL.md (body 1 absolute, body 2 relative to the
+    Axes parallel to K0; positions per book/notation.md (body 1 absolute, body 2 relative to the
     elevation pivot, body 3 relative to the pitch-axis point).
 
     >>> list(reference_configurations()[1][:3, 3])

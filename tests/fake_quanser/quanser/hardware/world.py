@@ -4,7 +4,7 @@ The plant is made by ``FAKE.plant_factory()`` when a card opens; it must offer `
 angles, rad), ``t`` and ``step(v_b, v_f, dt)`` (motor voltages, V). The default is the
 full-plant simulator of :mod:`heli_lib.rig.sim_rig` starting at rest.
 
-The angles reach the encoders in Quanser's conventions (MODEL.md): travel, elevation and
+The angles reach the encoders in Quanser's conventions (book/notation.md): travel, elevation and
 pitch are -q1, -q2, -q3, with gains K_EC_T = 2 pi/8192, K_EC_P = 2 pi/4096 and
 K_EC_E = -2 pi/4096 rad/count. These are written here independently of any rig file, so
 that a test run through the backend checks the signs of the example configuration.
