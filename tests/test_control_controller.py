@@ -163,3 +163,17 @@ def test_batch_controller_stops_singular_runs_only_when_asked():
     np.testing.assert_allclose(F[:, 0], FlatnessController(P, ref).step(1.0, q[:, 0], dq[:, 0]))
     q[2, 1] = 0.0
     assert batch.step(1.001, q, dq)[:, 1].tolist() == [0.0, 0.0]   # stays stopped
+
+
+def test_placed_gains_give_the_error_systems_the_chosen_poles():
+    travel = [-1.0 + 0.5j, -1.0 - 0.5j, -1.5, -2.0, -3.0]
+    g = Gains.from_poles(travel, [-2.0, -2.5, -3.0])
+    for ks, poles in ((g.k1, travel), (g.k2, [-2.0, -2.5, -3.0])):
+        # the companion matrix of the chain of integrators closed by -k
+        n = len(ks)
+        A = np.diag(np.ones(n - 1), 1)
+        A[-1, :] = -np.asarray(ks)
+        assert np.sort_complex(np.linalg.eigvals(A)) == pytest.approx(np.sort_complex(poles),
+                                                                       abs=1e-9)
+    with pytest.raises(ValueError, match="conjugate pairs"):
+        Gains.from_poles([-1 + 1j, -1, -2, -3, -4], [-2] * 3)

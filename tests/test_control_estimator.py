@@ -55,3 +55,15 @@ def test_reset_means_no_startup_transient_and_bad_input():
         VelocityEstimator(DT, cutoff_hz=600.0)
     with pytest.raises(ValueError, match="3 angles"):
         est.reset([0.0, 0.0])
+
+
+def test_filter_array_is_the_sample_by_sample_filter():
+    rng = np.random.default_rng(1)
+    q = np.cumsum(rng.normal(0, 1e-3, (3, 3000)), axis=1) + np.array([[0.1], [-0.2], [0.3]])
+    est = VelocityEstimator(DT, cutoff_hz=15.0)
+    qf, dqf = est.filter_array(q)
+    est.reset(q[:, 0])
+    loop = np.array([np.concatenate(est.update(q[:, k])) for k in range(q.shape[1])]).T
+    np.testing.assert_allclose(qf, loop[:3], rtol=0, atol=1e-11)
+    np.testing.assert_allclose(dqf, loop[3:], rtol=0, atol=1e-9)
+    assert np.abs(dqf).max() > 0.1                     # a signal that moves, not zeros

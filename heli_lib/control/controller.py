@@ -34,15 +34,19 @@ __all__ = ["Gains", "FlatnessController", "LawOutput"]
 
 
 def _place(poles) -> tuple[float, ...]:
-    """Gains (k_0, ..., k_{n-1}) of e⁽ⁿ⁾ = -Σ k_j e⁽ʲ⁻¹⁾ with ∫e as first state (Ackermann)."""
-    import control  # python-control; Ackermann allows repeated poles (place() does not)
+    """Gains (k_0, ..., k_{n-1}) of e⁽ⁿ⁾ = -Σ k_j e⁽ʲ⁻¹⁾ with ∫e as first state.
 
-    n = len(poles)
-    A = np.diag(np.ones(n - 1), 1)   # chain of integrators: (∫e, e, e', ..., e⁽ⁿ⁻²⁾)
-    B = np.zeros((n, 1))
-    B[-1, 0] = 1.0
-    K = np.asarray(control.acker(A, B, list(poles)), dtype=float).ravel()
-    return tuple(float(k) for k in K)
+    The error system is a chain of integrators, so its characteristic polynomial is
+    sⁿ + k_{n-1} sⁿ⁻¹ + ... + k_0: the gains are the coefficients of Π (s - p_i)
+    (:func:`numpy.poly`), lowest power first.
+
+    >>> _place([-2.5] * 3)                  # (s + 2.5)³ = s³ + 7.5 s² + 18.75 s + 15.625
+    (15.625, 18.75, 7.5)
+    """
+    c = np.poly(np.asarray(poles, dtype=complex))
+    if np.abs(c.imag).max() > 1e-9 * max(1.0, np.abs(c).max()):
+        raise ValueError(f"Gains: complex poles {list(poles)} must come in conjugate pairs")
+    return tuple(float(k) for k in c.real[:0:-1])
 
 
 @dataclass(frozen=True)
@@ -68,7 +72,7 @@ class Gains:
 
     @classmethod
     def from_poles(cls, travel=(-1.5,) * 5, elevation=(-2.5,) * 3) -> "Gains":
-        """Pole placement of both error systems (python-control, Ackermann's formula)."""
+        """Pole placement of both error systems: the gains are the coefficients of Π (s - p)."""
         for name, poles, n in (("travel", travel, 5), ("elevation", elevation, 3)):
             if len(poles) != n:
                 raise ValueError(f"Gains: the {name} error system has order {n}, got {len(poles)} poles")

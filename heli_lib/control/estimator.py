@@ -143,10 +143,30 @@ class VelocityEstimator:
         return update
 
     def filter_array(self, q_meas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Run over samples of shape (n, N) from the first sample at rest; returns two (n, N)."""
+        """Run over samples of shape (n, N) from the first sample at rest; returns two (n, N).
+
+        The same discrete filter as :meth:`update`, as transfer functions run by
+        :func:`scipy.signal.lfilter` from the steady state at the first sample. The
+        estimator's own state (:meth:`update`) is left as it was.
+
+        >>> est = VelocityEstimator(1e-3, n=1)
+        >>> q = np.array([[0.0005 * k for k in range(3000)]])     # 0.5 rad/s
+        >>> _, dq = est.filter_array(q)
+        >>> round(float(dq[0, -1]), 6)
+        0.5
+        """
+        from scipy.signal import lfilter, lfilter_zi, ss2tf
+
         q_meas = np.asarray(q_meas, dtype=float)
-        self.reset(q_meas[:, 0])
-        qf, dqf = np.empty_like(q_meas), np.empty_like(q_meas)
-        for k in range(q_meas.shape[1]):
-            qf[:, k], dqf[:, k] = self.update(q_meas[:, k])
-        return qf, dqf
+        if q_meas.ndim != 2 or q_meas.shape[0] != self.n or q_meas.shape[1] == 0:
+            raise ValueError(f"VelocityEstimator.filter_array: expected shape ({self.n}, N), "
+                             f"got {q_meas.shape}")
+        q0 = q_meas[:, 0]
+        outs = []
+        for row in range(2):                      # filtered angle, rate estimate
+            b, a = ss2tf(self.Ad, self.Bd[:, None], self.Cd[row:row + 1],
+                         self.Dd[row:row + 1, None])
+            b = b[0]
+            zi = np.outer(q0, lfilter_zi(b, a))
+            outs.append(lfilter(b, a, q_meas, axis=1, zi=zi)[0])
+        return outs[0], outs[1]

@@ -22,7 +22,7 @@ import sympy as sp
 from .analysis import analyze
 from .report import FlatnessReport
 
-__all__ = ["diagonal_metric", "analyze_helicopter", "CASES", "analyze_all_cases"]
+__all__ = ["diagonal_metric", "analyze_helicopter", "CASES"]
 
 #: (label, modified forces, full metric) of the four cases, in the order of the book.
 CASES = (("original forces, diagonal D", False, False),
@@ -52,12 +52,3 @@ def analyze_helicopter(modified: bool, full_metric: bool, *, seed: int = 0) -> F
     return analyze(D, model.input_codistribution(modified), q, model.potential_energy(),
                    seed=seed)
 
-
-def analyze_all_cases(*, seed: int = 0, progress: bool = False) -> dict[str, FlatnessReport]:
-    """All four cases, keyed by their labels in :data:`CASES`."""
-    items = CASES
-    if progress:
-        from tqdm import tqdm
-
-        items = tqdm(CASES, desc="flatness cases")
-    return {label: analyze_helicopter(mod, full, seed=seed) for label, mod, full in items}

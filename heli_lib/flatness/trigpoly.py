@@ -132,11 +132,6 @@ class TrigAlgebra:
         """Readable, exactly equal form of a trig expression (no heuristic simplify)."""
         return self.from_poly(self.simplify_poly(self.to_poly(expr)))
 
-    def depends_on(self, expr_poly, qi: sp.Symbol) -> bool:
-        """Whether an expression in poly form involves q_i (bare or through s_i, c_i)."""
-        i = self.q.index(qi)
-        return bool(sp.sympify(expr_poly).free_symbols & {qi, self.s[i], self.c[i]})
-
     def diff_poly(self, expr_poly, qi: sp.Symbol) -> sp.Expr:
         """d/dq_i of an expression in poly form: ds_i = c_i dq_i, dc_i = -s_i dq_i."""
         i = self.q.index(qi)

@@ -34,7 +34,7 @@ __all__ = [
     "body_jacobians", "motor_body_jacobians", "spatial_inertias", "mass_matrix",
     "kinetic_energy", "christoffel_first_kind", "christoffel_symbols", "coriolis_matrix",
     "potential_energy", "gravity_vector", "input_matrix", "input_codistribution",
-    "reduce", "body_twists",
+    "reduce",
 ]
 
 
@@ -137,11 +137,6 @@ def motor_reference_configurations() -> tuple[sp.Matrix, sp.Matrix]:
             se3.transform(sp.eye(3), o + sp.Matrix([-a_x3, a_y5, z_m5])))
 
 
-def _moving_joints(i: int) -> int:
-    """Body i (1-based) moves with joints 1..i; the motors (4, 5) ride on body 3."""
-    return min(i, 3)
-
-
 @cache
 def configurations() -> tuple[sp.Matrix, ...]:
     """g_i(q) = exp(ξ1 q1) ⋯ exp(ξi qi) g_i(0), i = 1, 2, 3 (product of exponentials).
@@ -185,12 +180,6 @@ def motor_body_jacobians() -> tuple[sp.Matrix, sp.Matrix]:
     q, _ = coordinates()
     xi = joint_twists()
     return tuple(reduce(se3.body_jacobian(xi, q, g0)) for g0 in motor_reference_configurations())
-
-
-def body_twists() -> tuple[sp.Matrix, ...]:
-    """Body twists V_i^b = J_i^b(q) q' of the three bodies."""
-    _, dq = coordinates()
-    return tuple(J * sp.Matrix(dq) for J in body_jacobians())
 
 
 @cache
