@@ -77,7 +77,7 @@ class HelicopterModel:
     """
 
     def __init__(self, params: Parameters | None = None, modified_forces: bool = False):
-        if params is not None and not isinstance(params, Parameters):
+        if params is not None and not callable(getattr(params, "vector", None)):
             raise TypeError(f"HelicopterModel: params must be a Parameters (e.g. "
                             f"Parameters.default() or Parameters.from_toml(path)), got "
                             f"{type(params).__name__} {params!r}")

@@ -1,10 +1,10 @@
 """Paper-style figures of a run (simulated or from the rig), like Figs. 3 and 4 of the paper.
 
 :func:`plot_run` draws, over time, the desired and the actual travel and elevation in
-degrees with their tracking errors, the pitch angle and the motor voltages. It takes a run
-log (CSV path), the ``(columns, meta)`` pair of :func:`heli_lib.runlog.read_run`, a dict of
-columns or a :class:`heli_lib.sim.closed_loop.SimResult`. Matplotlib runs with the
-non-interactive Agg backend, so it works without a display.
+degrees with their tracking errors, the pitch angle and the motor voltages, from the run's
+columns (a mapping of name to array: ``read_run(path)[0]`` or ``SimResult.columns()``) and,
+optionally, its sidecar ``meta``. :func:`plot_log` does the same for a log file. The figures
+are bare Matplotlib figures, so this works without a display.
 
 Examples
 --------
@@ -14,8 +14,8 @@ Examples
 ...         "q2_ref": 0 * t, "V_b": 4 + 0 * t, "V_f": 4 + 0 * t}
 >>> png = pathlib.Path(tempfile.mkdtemp()) / "run.png"
 >>> fig = plot_run(cols, png)
->>> png.stat().st_size > 10000, len(fig.axes)      # 4 panels, 2 error axes
-(True, 6)
+>>> len(fig.axes), [round(float(y), 3) for y in fig.axes[0].lines[0].get_ydata()[-1:]]
+(6, [5.73])
 """
 from __future__ import annotations
 
@@ -24,25 +24,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ["plot_run", "run_data", "tracking_summary"]
-
-_GROUPS = ("q1", "q2", "q3", "q1_ref", "q2_ref", "V_b", "V_f")
-
-
-def run_data(src) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """Columns and meta from any of the inputs :func:`plot_run` accepts."""
-    from .runlog import read_run
-
-    if isinstance(src, (str, Path)):
-        return read_run(src)
-    if isinstance(src, tuple) and len(src) == 2 and isinstance(src[0], Mapping):
-        return dict(src[0]), dict(src[1])
-    if hasattr(src, "columns") and callable(src.columns):
-        return src.columns(), dict(getattr(src, "meta", {}))
-    if isinstance(src, Mapping):
-        return dict(src), {}
-    raise TypeError(f"plot_run: expected a CSV path, (columns, meta), a dict of columns or a "
-                    f"SimResult, got {type(src).__name__}")
+__all__ = ["plot_run", "plot_log", "tracking_summary"]
 
 
 def tracking_summary(cols: Mapping[str, np.ndarray]) -> dict[str, float]:
@@ -59,36 +41,47 @@ def tracking_summary(cols: Mapping[str, np.ndarray]) -> dict[str, float]:
     return out
 
 
-def plot_run(src, out_png: str | Path | None = None, title: str | None = None,
+def plot_run(columns: Mapping[str, Any], out_png: str | Path | None = None, *,
+             meta: Mapping[str, Any] | None = None, title: str | None = None,
              label: str | None = None):
     """Draw a run like the paper's Figs. 3 and 4 and save it as PNG.
 
     Parameters
     ----------
-    src : path, (columns, meta), dict or SimResult
-        The run. Needs ``t, q1, q2, q1_ref, q2_ref``; ``q3``, ``V_b``, ``V_f`` are drawn
-        when present, the encoder readings ``q*_meas`` of a simulated run too.
+    columns : mapping of str to array
+        The run's columns (``read_run(path)[0]``, ``SimResult.columns()``). Needs
+        ``t, q1, q2, q1_ref, q2_ref``; ``q3``, ``V_b``, ``V_f`` are drawn when present, the
+        encoder readings ``q*_meas`` of a simulated run too.
     out_png : path, optional
         Where to save the figure (folders are created).
+    meta : mapping, optional
+        The run's sidecar: its ``kind``, ``scenario`` or ``trajectory`` name the run.
     title : str, optional
-        Figure title; by default the scenario or reference name from the sidecar.
+        Figure title; by default the scenario or reference name from ``meta``.
     label : str, optional
         Legend label of the actual angles: default ``"simulated"`` for simulated runs
-        (sidecar ``kind = "simulation"``), else ``"measured"``.
+        (``meta["kind"] == "simulation"``, or encoder columns without a sidecar), else
+        ``"measured"``.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
+    if not isinstance(columns, Mapping):
+        raise TypeError(f"plot_run: expected a mapping of columns (read_run(path)[0] or "
+                        f"SimResult.columns()), got {type(columns).__name__}; for a log file "
+                        "use plot_log(path)")
+    cols, meta = columns, dict(meta or {})
     # a bare Figure, not pyplot: saving needs no backend switch, so a notebook's inline
     # plots keep working after a call
     from matplotlib.figure import Figure
 
-    cols, meta = run_data(src)
     missing = [c for c in ("t", "q1", "q2", "q1_ref", "q2_ref") if c not in cols]
     if missing:
         raise ValueError(f"plot_run: the run lacks columns {missing}")
     t = np.asarray(cols["t"], float)
+    if t.size == 0:
+        raise ValueError("plot_run: the run has no samples")
     deg = np.degrees
     kind = meta.get("kind", "simulation" if "q1_meas" in cols else "")
     label = label or ("simulated" if kind == "simulation" else "measured")
@@ -130,6 +123,15 @@ def plot_run(src, out_png: str | Path | None = None, title: str | None = None,
     axes[3].grid(alpha=0.3)
     fig.suptitle(title)
     return finish_figure(fig, out_png)
+
+
+def plot_log(path: str | Path, out_png: str | Path | None = None, *,
+             title: str | None = None, label: str | None = None):
+    """:func:`plot_run` of a run log file (CSV and its sidecar, :func:`~heli_lib.runlog.read_run`)."""
+    from .runlog import read_run
+
+    cols, meta = read_run(path)
+    return plot_run(cols, out_png, meta=meta, title=title, label=label)
 
 
 def finish_figure(fig, out_png: str | Path | None = None):

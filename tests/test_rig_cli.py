@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
+from figure_check import assert_png_is_figure  # noqa: E402
 from rig_support import FAKE_PATH, use_fake_quanser  # noqa: E402
 
 from heli_lib.cli import main  # noqa: E402
@@ -34,10 +35,13 @@ def test_run_plot_replay_on_the_sim_rig(tmp_path, capsys):
     assert {"compute_us", "deadline_misses", "phase", "F_b_cmd"} <= set(cols)
 
     assert main(["plot", str(out)]) == 0
-    assert (tmp_path / "run.png").stat().st_size > 20000
+    from heli_lib.plots import plot_log
+    from heli_lib.rig.experiment import replay
+
+    assert_png_is_figure(tmp_path / "run.png", plot_log(out))
     assert main(["replay", str(out)]) == 0
     printed = capsys.readouterr().out
-    assert (tmp_path / "run-replay.png").stat().st_size > 20000
+    assert_png_is_figure(tmp_path / "run-replay.png", replay(out).plot())
     # model and simulated measurement differ only by encoder steps and noise
     d = [float(x) for x in printed.split("elevation ")[1].split(" deg")[0].split()]
     assert d[0] < 0.5

@@ -30,15 +30,38 @@ def test_each_batched_run_equals_the_scalar_simulation():
     assert np.ptp(res.q[1, :, -1]) > 1e-5
 
 
-def test_monte_carlo_batch_of_100_runs():
+def test_monte_carlo_errors_follow_the_hover_torque_mismatch():
+    """100 perturbed rigs: the elevation error comes from the torque the nominal thrust leaves.
+
+    Until the manoeuvre starts (5 s) each rig hovers on the controller's nominal thrust; the
+    elevation error is what the integrator must remove: the elevation torque left at q = 0 by
+    that thrust on the perturbed rig (its K_f, masses, centres). Rigs whose residual torque
+    stays below the joint's breakaway torque do not move at all.
+    """
+    from scipy.stats import spearmanr
+
     ref = elevation_preset()
     batch = ParameterBatch.perturbed(P, 100, seed=0)
     res = simulate_batch(batch, ref, duration=6.0)
     print(f"\n100 runs x 6 s: throughput {res.throughput:.1f} simulated s per wall s, "
           f"elevation error median {np.median(res.max_error_deg[1]):.3f} deg, "
           f"max {res.max_error_deg[1].max():.3f} deg, failed {int(res.failed.sum())}")
-    assert res.q.shape == (3, 100, 600) and np.isfinite(res.q).all()
-    assert (res.max_error_deg[1] > 0).all()
+    assert not res.failed.any() and np.isfinite(res.q).all()
+    q0 = [0.0, 0.0, 0.0]
+    nominal = heli_lib.HelicopterModel(P)
+    F0 = np.linalg.lstsq(nominal.input_matrix(q0)[1:], nominal.gravity_vector(q0)[1:],
+                         rcond=None)[0]                     # hover thrusts of the nominal rig
+    residual, breakaway = [], []
+    for i in range(batch.n):
+        rp = batch.run_params(i)
+        m = heli_lib.HelicopterModel(rp)
+        tau = m.input_matrix(q0) @ (F0 * rp.actuator.K_f / P.actuator.K_f) - m.gravity_vector(q0)
+        residual.append(abs(tau[1]))
+        breakaway.append(float(np.asarray(rp.friction.static)[1]))
+    rho = spearmanr(residual, res.max_error_deg[1]).statistic
+    assert rho > 0.9, rho
+    stuck = np.array(residual) < 0.5 * np.array(breakaway)   # well inside the stiction band
+    assert stuck.any() and (res.max_error_deg[1][stuck] < 1e-3).all()
     assert res.max_error_deg[1, 0] == pytest.approx(
         simulate(FullPlant(P), FlatnessController(P, ref), ref, duration=6.0,
                  estimator=VelocityEstimator(1e-3)).max_errors_deg()[1], abs=1e-7)

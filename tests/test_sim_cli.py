@@ -1,8 +1,15 @@
 """``heli sim``: writes the log, sidecar and figure; refuses bad arguments clearly."""
+import sys
+from pathlib import Path
+
 import pytest
 
-from heli_lib.cli import main
-from heli_lib.runlog import read_run
+sys.path.insert(0, str(Path(__file__).parent))
+from figure_check import assert_png_is_figure  # noqa: E402
+
+from heli_lib.cli import main  # noqa: E402
+from heli_lib.plots import plot_log  # noqa: E402
+from heli_lib.runlog import read_run  # noqa: E402
 
 
 def test_heli_sim_writes_log_and_png(tmp_path, capsys):
@@ -14,7 +21,7 @@ def test_heli_sim_writes_log_and_png(tmp_path, capsys):
     cols, meta = read_run(out)
     assert len(cols["t"]) == 1500 and {"q1_meas", "q2_meas", "q3_meas"} <= set(cols)
     assert meta["plant"] == "full" and meta["scenario"] == "travel"
-    assert out.with_suffix(".png").stat().st_size > 20000
+    assert_png_is_figure(out.with_suffix(".png"), plot_log(out))
 
 
 def test_heli_sim_simplified_without_plot(tmp_path):

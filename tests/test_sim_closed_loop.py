@@ -2,12 +2,18 @@
 estimation and the flatness controller sampled at 1 ms with zero-order hold, through both
 of the paper's 70 s manoeuvres."""
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from heli_lib.runlog import read_run
-from heli_lib.sim.scenarios import make_scenario, run_scenario
+sys.path.insert(0, str(Path(__file__).parent))
+from figure_check import assert_png_is_figure  # noqa: E402
+
+from heli_lib.plots import plot_log  # noqa: E402
+from heli_lib.runlog import read_run  # noqa: E402
+from heli_lib.sim.scenarios import make_scenario, run_scenario  # noqa: E402
 
 LIMITS_DEG = {"travel": 2.0, "elevation": 0.5}
 
@@ -64,7 +70,8 @@ def test_friction_held_the_unmoved_output(preset_run):
 def test_run_writes_log_sidecar_and_figure(tmp_path):
     out = tmp_path / "run.csv"
     res, files = run_scenario("elevation", out=out, duration=2.0)
-    assert set(files) == {"csv", "json", "png"} and files["png"].stat().st_size > 20000
+    assert set(files) == {"csv", "json", "png"}
+    assert_png_is_figure(files["png"], plot_log(out))
     cols, meta = read_run(out)
     for i in (1, 2, 3):
         np.testing.assert_allclose(cols[f"q{i}"], res.q[i - 1], rtol=1e-9, atol=1e-12)

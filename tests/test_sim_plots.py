@@ -1,10 +1,16 @@
-"""Paper-style figures from a log file, a (columns, meta) pair, a dict or a SimResult."""
+"""Paper-style figures from a log file or a SimResult's columns."""
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from heli_lib.plots import plot_run, run_data, tracking_summary
-from heli_lib.runlog import BASE_COLUMNS, RunLog
-from heli_lib.sim.scenarios import make_scenario
+sys.path.insert(0, str(Path(__file__).parent))
+from figure_check import assert_png_is_figure  # noqa: E402
+
+from heli_lib.plots import plot_log, plot_run, tracking_summary  # noqa: E402
+from heli_lib.runlog import BASE_COLUMNS, RunLog, read_run  # noqa: E402
+from heli_lib.sim.scenarios import make_scenario  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -12,22 +18,22 @@ def sim():
     return make_scenario("elevation").run(duration=1.0)
 
 
-def test_every_input_form_gives_the_same_figure_content(sim, tmp_path):
+def test_log_file_and_columns_give_the_same_figure(sim, tmp_path):
     path = tmp_path / "run.csv"
     with RunLog(path, extra_columns=("q1_meas", "q2_meas", "q3_meas", "dq1_est", "dq2_est",
                                      "dq3_est"), meta={"kind": "simulation"}) as log:
         for row in zip(*sim.columns().values()):
             log.write(row)
-    forms = [path, str(path), run_data(path), sim.columns(), sim]
-    summaries = [tracking_summary(run_data(f)[0]) for f in forms]
-    assert all(s == summaries[0] for s in summaries)
-    for i, f in enumerate(forms):
-        fig = plot_run(f, tmp_path / f"fig{i}.png")
-        ax = fig.axes[0]
-        # desired and simulated travel drawn in degrees
-        ydata = ax.lines[0].get_ydata()
-        np.testing.assert_allclose(ydata, np.degrees(sim.q_ref[0]))
-        assert (tmp_path / f"fig{i}.png").stat().st_size > 20000
+    assert tracking_summary(read_run(path)[0]) == tracking_summary(sim.columns())
+    figs = [plot_log(path, tmp_path / "log.png"),
+            plot_run(sim.columns(), tmp_path / "cols.png", meta={"kind": "simulation"})]
+    for fig, png in zip(figs, ("log.png", "cols.png")):
+        # desired travel, then the simulated one and the encoder readings, in degrees
+        lines = fig.axes[0].lines
+        np.testing.assert_allclose(lines[0].get_ydata(), np.degrees(sim.q_ref[0]), atol=1e-8)
+        np.testing.assert_allclose(lines[1].get_ydata(), np.degrees(sim.q[0]), atol=1e-8)
+        assert [ln.get_label() for ln in lines] == ["desired", "simulated", "encoder"]
+        assert_png_is_figure(tmp_path / png, fig)
 
 
 def test_rig_log_is_labelled_measured(tmp_path):
@@ -35,13 +41,16 @@ def test_rig_log_is_labelled_measured(tmp_path):
     with RunLog(path, meta={"kind": "rig"}) as log:
         for k in range(50):
             log.write([k * 1e-3] + [0.0] * (len(BASE_COLUMNS) - 1))
-    fig = plot_run(path, tmp_path / "rig.png", title="lab run")
+    fig = plot_log(path, tmp_path / "rig.png", title="lab run")
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert labels == ["desired", "measured"] and fig._suptitle.get_text() == "lab run"
 
 
-def test_missing_columns_and_bad_input():
+def test_missing_columns_no_samples_and_bad_input():
     with pytest.raises(ValueError, match="lacks columns"):
         plot_run({"t": np.zeros(3), "q1": np.zeros(3)})
-    with pytest.raises(TypeError, match="expected a CSV path"):
-        plot_run(42)
+    empty = {c: np.zeros(0) for c in ("t", "q1", "q2", "q1_ref", "q2_ref")}
+    with pytest.raises(ValueError, match="no samples"):
+        plot_run(empty)
+    with pytest.raises(TypeError, match="expected a mapping of columns .* use plot_log"):
+        plot_run("run.csv")

@@ -241,7 +241,7 @@ def _plot(args) -> int:
             cols, meta = read_run(log)
         if cols["t"].size == 0:
             raise RunLogError(f"{log}: no samples (only the header); nothing to plot")
-        _write_figure(lambda png: plot_run((cols, meta), png), out)
+        _write_figure(lambda png: plot_run(cols, png, meta=meta), out)
     except (OutputError, RunLogError) as exc:
         _err(f"plot: {exc}")
         return 2

@@ -35,7 +35,9 @@ class Signal:
     transitions: tuple[Transition, ...] = ()
 
     def __post_init__(self):
-        object.__setattr__(self, "transitions", tuple(self.transitions))
+        if not isinstance(self.transitions, tuple):  # a frozen value: no list to mutate
+            raise TypeError(f"Signal: transitions must be a tuple of Transition, got "
+                            f"{type(self.transitions).__name__}")
         value, t_end = float(self.initial), -math.inf
         for i, tr in enumerate(self.transitions):
             if tr.t0 < t_end:

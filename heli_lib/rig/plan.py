@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -77,25 +78,43 @@ class FlightPlan:
         for name in ("takeoff_time", "landing_time", "rampdown_time"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"FlightPlan: {name} must be positive, got {getattr(self, name)}")
-        cut = self.preset.duration if self.duration_preset is None else self.duration_preset
+        cut = self.cut
         if not 0 < cut <= self.preset.duration:
             raise ValueError(f"FlightPlan: duration must lie in (0, {self.preset.duration}] s, "
                              f"got {cut}")
-        object.__setattr__(self, "cut", float(cut))
-        y_cut = self.preset.evaluate(cut, 0)[:, 0]
-        object.__setattr__(self, "_y_cut", y_cut)
-        object.__setattr__(self, "_takeoff", Transition(
-            0.0, self.takeoff_time, self.rest_elevation, self.preset.y2.initial))
-        object.__setattr__(self, "_landing", Transition(
-            self.takeoff_time + cut, self.landing_time, float(y_cut[1]),
-            self.rest_elevation - self.land_margin))
+        self._table  # tabulate now, not at the loop's first sample
+
+    # -- derived once (cached_property keeps the dataclass frozen: it fills __dict__ only) ---
+    @cached_property
+    def cut(self) -> float:
+        """Seconds of the preset flown."""
+        return float(self.preset.duration if self.duration_preset is None
+                     else self.duration_preset)
+
+    @cached_property
+    def _y_cut(self) -> np.ndarray:
+        return self.preset.evaluate(self.cut, 0)[:, 0]
+
+    @cached_property
+    def _takeoff(self) -> Transition:
+        return Transition(0.0, self.takeoff_time, self.rest_elevation, self.preset.y2.initial)
+
+    @cached_property
+    def _landing(self) -> Transition:
+        return Transition(self.takeoff_time + self.cut, self.landing_time, float(self._y_cut[1]),
+                          self.rest_elevation - self.land_margin)
+
+    @cached_property
+    def _table(self) -> np.ndarray:
         # The Gevrey series cost about half a millisecond per evaluation, too much for a
         # 1 ms loop: tabulate the whole run once at the sample times (vectorised, fast) and
         # look samples up; times off the grid are computed exactly.
         n = int(math.floor(self.duration / self.sample_time)) + 2
-        grid = np.arange(n) * self.sample_time
-        object.__setattr__(self, "_table", self._compute(grid, self.order))
-        object.__setattr__(self, "_inv_dt", 1.0 / self.sample_time)
+        return self._compute(np.arange(n) * self.sample_time, self.order)
+
+    @cached_property
+    def _inv_dt(self) -> float:
+        return 1.0 / self.sample_time
 
     # -- Reference interface (what the controller asks) -------------------------------------
     @property

@@ -159,9 +159,9 @@ def run_scenario(name: str, out: str | Path | None = None, plant: str = "full",
     try:
         res = scn.run(duration=duration, log_path=outputs.staged("csv"), progress=progress)
         if plot:
-            from ..plots import plot_run
+            from ..plots import plot_log
 
-            plot_run(outputs.staged("csv"), outputs.staged("png"))
+            plot_log(outputs.staged("csv"), outputs.staged("png"))
     except BaseException:
         outputs.keep_failed()
         raise
