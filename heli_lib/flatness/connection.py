@@ -37,8 +37,13 @@ def christoffel_first_kind(D: sp.Matrix, q: Sequence[sp.Symbol]) -> list:
               for j in range(n)] for i in range(n)] for k in range(n)]
 
 
-def christoffel_second_kind(D: sp.Matrix, q: Sequence[sp.Symbol]) -> list:
-    """Christoffel symbols of the second kind, ``G[k][i][j] = Γ^k_ij`` (uses D⁻¹).
+def christoffel_second_kind(D: sp.Matrix, q: Sequence[sp.Symbol], G1: list | None = None,
+                            simplify: bool = True) -> list:
+    """Christoffel symbols of the second kind, ``G[k][i][j] = Γ^k_ij = (D⁻¹)_kl Γ_lij``.
+
+    D⁻¹ is written as adj(D) / det D with the cofactors multiplied out but not expanded, so
+    a large symbolic metric (the helicopter's D(q) with every inertia a symbol) stays
+    tractable; ``simplify`` cancels each entry to a canonical fraction (for small metrics).
 
     >>> import sympy as sp
     >>> r, th = sp.symbols("r theta", positive=True)
@@ -46,11 +51,31 @@ def christoffel_second_kind(D: sp.Matrix, q: Sequence[sp.Symbol]) -> list:
     >>> G[0][1][1], G[1][0][1]
     (-r, 1/r)
     """
+    D = sp.Matrix(D)
     n = len(q)
-    G1 = christoffel_first_kind(D, q)
-    Dinv = sp.Matrix(D).inv()
-    return [[[sp.cancel(sum(Dinv[k, l] * G1[l][i][j] for l in range(n)))
+    G1 = G1 if G1 is not None else christoffel_first_kind(D, q)
+    det = _det(D)
+    adj = [[(-1) ** (k + l) * _det(D.minor_submatrix(l, k)) for l in range(n)]
+           for k in range(n)]
+    tidy = sp.cancel if simplify else (lambda e: e)
+    return [[[tidy(sum(adj[k][l] * G1[l][i][j] for l in range(n)) / det)
               for j in range(n)] for i in range(n)] for k in range(n)]
+
+
+def _det(M: sp.Matrix) -> sp.Expr:
+    """Determinant by cofactors along the first row, products not expanded.
+
+    >>> a, b, c, d = sp.symbols("a b c d")
+    >>> _det(sp.Matrix([[a + b, c], [d, 1]]))
+    a + b - c*d
+    """
+    n = M.rows
+    if n == 1:
+        return M[0, 0]
+    if n == 2:
+        return M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+    return sum((-1) ** j * M[0, j] * _det(M.minor_submatrix(0, j))
+               for j in range(n) if M[0, j] != 0)
 
 
 def lowered_covariant_derivative(D: sp.Matrix, q: Sequence[sp.Symbol], X, i: int,

@@ -223,16 +223,16 @@ def kinetic_energy() -> sp.Expr:
 
 @cache
 def christoffel_first_kind() -> tuple[tuple[tuple[sp.Expr, ...], ...], ...]:
-    """Γ_ijk = ½(∂_k D_ij + ∂_j D_ik - ∂_i D_jk), indexed [i][j][k] (0-based)."""
+    """Γ_ijk = ½(∂_k D_ij + ∂_j D_ik - ∂_i D_jk) of D(q), indexed [i][j][k] (0-based).
+
+    The connection of the generic :func:`heli_lib.flatness.christoffel_first_kind` (one
+    derivation for every metric), each entry reduced to the canonical trig form.
+    """
+    from ..flatness.connection import christoffel_first_kind as first_kind
+
     q, _ = coordinates()
-    D = mass_matrix()
-    dD = [D.diff(x) for x in q]
-    n = 3
-    return tuple(
-        tuple(tuple(reduce(sp.expand((dD[k][i, j] + dD[j][i, k] - dD[i][j, k]) / 2))
-                    for k in range(n)) for j in range(n))
-        for i in range(n)
-    )
+    return tuple(tuple(tuple(reduce(sp.expand(e)) for e in row) for row in plane)
+                 for plane in first_kind(mass_matrix(), q))
 
 
 @cache
@@ -240,27 +240,17 @@ def christoffel_symbols() -> tuple[tuple[tuple[sp.Expr, ...], ...], ...]:
     """Christoffel symbols of the second kind Γ^i_jk = g^il Γ_ljk (eq. 4), indexed [i][j][k].
 
     With every inertia a symbol the entries are rational functions of considerable size.
-    They are returned *unexpanded*, as (adjugate row · Γ_ljk) / det D with the 3x3 cofactors
-    written out: expanding them costs minutes and gains nothing for evaluation. Use
-    :func:`reduce` on an entry (after substituting numbers for some parameters) when a
-    canonical form is wanted.
+    They are returned *unexpanded*, as (adjugate row · Γ_ljk) / det D
+    (:func:`heli_lib.flatness.christoffel_second_kind` without simplification): expanding
+    them costs minutes and gains nothing for evaluation. Use :func:`reduce` on an entry
+    (after substituting numbers for some parameters) when a canonical form is wanted.
     """
-    D = mass_matrix()
+    from ..flatness.connection import christoffel_second_kind as second_kind
 
-    def cof(i, j):
-        r = [x for x in range(3) if x != i]
-        c = [x for x in range(3) if x != j]
-        return (-1) ** (i + j) * (D[r[0], c[0]] * D[r[1], c[1]] - D[r[0], c[1]] * D[r[1], c[0]])
-
-    adj = [[cof(j, i) for j in range(3)] for i in range(3)]  # adjugate = cofactor matrix transposed
-    det = sum(D[0, j] * cof(0, j) for j in range(3))
-    G1 = christoffel_first_kind()
-    n = 3
-    return tuple(
-        tuple(tuple(sum(adj[i][l] * G1[l][j][k] for l in range(n)) / det
-                    for k in range(n)) for j in range(n))
-        for i in range(n)
-    )
+    q, _ = coordinates()
+    G1 = [[list(row) for row in plane] for plane in christoffel_first_kind()]
+    return tuple(tuple(tuple(row) for row in plane)
+                 for plane in second_kind(mass_matrix(), q, G1, simplify=False))
 
 
 @cache
