@@ -64,8 +64,8 @@ def check_regularity(D, q, zeta, eta, outputs, k, U=None, *, G1=None, seed=0,
     >>> r = check_regularity(sp.diag(*d), q, zeta, [0, 0, 1], [q[0], q[1]], 2)
     >>> r.holds, r.witness
     (True, '<zeta,d/dy2>/<zeta,d/dy1>')
-    >>> r.derivative
-    -d2*cos(q2)/(d1*cos(q3)**2)
+    >>> r.derivative                      # -d2 cos q2 / (d1 cos² q3), cos² written 1 - sin²
+    d2*cos(q2)/(d1*(sin(q3)**2 - 1))
     """
     q = tuple(q)
     n = len(q)

@@ -14,44 +14,50 @@ def mass_matrix(q, p):
     _c0 = m3*y3**2
     _c1 = sin(q2)
     _c2 = _c1**2
-    _c3 = -I3zz
-    _c4 = m2*x2**2
-    _c5 = m3*x3**2
-    _c6 = m3*z3**2
-    _c7 = I3xx + _c6
-    _c8 = a_z3**2*m3 + m2*z2**2
-    _c9 = sin(q3)
-    _c10 = _c9**2
-    _c11 = I3yy + _c6
-    _c12 = -_c0 + _c11 + _c3
-    _c13 = -_c10*_c12
-    _c14 = 2*I3yz - 2*m3*y3*z3
-    _c15 = cos(q3)
-    _c16 = _c15*_c9
-    _c17 = m3*x3
-    _c18 = 2*a_z3
-    _c19 = cos(q2)
-    _c20 = _c1*_c19
-    _c21 = _c14*_c16
-    _c22 = m3*z3
-    _c23 = _c15*_c18*_c22
-    _c24 = m3*y3
-    _c25 = _c18*_c24*_c9
-    _c26 = _c4 + _c5
-    _c27 = _c15*_c19
-    _c28 = _c24*a_z3
-    _c29 = _c19*_c9
-    _c30 = _c22*a_z3
-    _c31 = I3xy - m3*x3*y3
-    _c32 = _c1*_c15
-    _c33 = I3xz - m3*x3*z3
-    _c34 = -_c33
-    _c35 = _c1*_c9
-    _c36 = _c1*(-I2xy + m2*x2*y2) + _c10*_c14*_c19 + _c12*_c16*_c19 + _c19*(-I2yz - I3yz + m2*y2*z2 + m3*y3*z3) - _c27*_c28 - _c29*_c30 - _c31*_c32 + _c34*_c35
-    _c37 = _c0 + _c7
-    _c38 = -_c1*_c37 + _c27*_c34 - _c28*_c35 + _c29*_c31 + _c30*_c32
-    _c39 = _c15*_c31 + _c33*_c9
-    return [[I1zz + I2zz + I3zz + _c0 + _c10*_c12 + _c13*_c2 - _c14*_c16 + _c15*_c20*(2*I3xz - 2*_c17*z3) + _c2*_c21 - _c2*_c23 + _c2*_c25 + _c2*(I2xx - I2zz + _c3 - _c4 - _c5 + _c7 + _c8) + _c20*_c9*(-2*I3xy + 2*m3*x3*y3) + _c20*(2*I2xz + _c17*_c18 - 2*m2*x2*z2) + _c26 + m1*x1**2 + m1*y1**2 + m2*y2**2, _c36, _c38], [_c36, I2yy + _c11 + _c13 + _c21 - _c23 + _c25 + _c26 + _c8, _c39], [_c38, _c39, _c37]]
+    _c3 = sin(q3)
+    _c4 = _c3**2
+    _c5 = I3yy*_c4
+    _c6 = I3zz*_c2
+    _c7 = I3zz*_c4
+    _c8 = m2*z2**2
+    _c9 = a_z3**2*m3
+    _c10 = z3**2
+    _c11 = _c10*m3
+    _c12 = _c11*_c2
+    _c13 = _c11*_c4
+    _c14 = m2*x2**2
+    _c15 = m3*x3**2
+    _c16 = _c0*_c4
+    _c17 = cos(q3)
+    _c18 = 2*_c17
+    _c19 = _c18*_c3
+    _c20 = I3yz*_c19
+    _c21 = cos(q2)
+    _c22 = 2*_c1
+    _c23 = _c21*_c22
+    _c24 = _c21*_c3
+    _c25 = _c17*_c21
+    _c26 = I3xz*_c25
+    _c27 = m3*z3
+    _c28 = _c27*a_z3
+    _c29 = _c18*_c28
+    _c30 = m3*y3
+    _c31 = _c30*a_z3
+    _c32 = _c3*_c31
+    _c33 = 2*_c32
+    _c34 = _c30*z3
+    _c35 = _c19*_c34
+    _c36 = _c27*x3
+    _c37 = _c30*x3
+    _c38 = _c24*_c37
+    _c39 = _c14 + _c15
+    _c40 = I3xy*_c17
+    _c41 = I3xz*_c3
+    _c42 = _c17*_c24
+    _c43 = -I2xy*_c1 - I2yz*_c21 + I3yy*_c17*_c21*_c3 + 2*I3yz*_c21*_c4 - I3yz*_c21 - I3zz*_c42 - _c0*_c42 + _c1*_c17*m3*x3*y3 + _c1*_c3*m3*x3*z3 - _c1*_c40 - _c1*_c41 + _c1*m2*x2*y2 + _c10*_c17*_c21*_c3*m3 - 2*_c21*_c34*_c4 + _c21*m2*y2*z2 + _c21*m3*y3*z3 - _c24*_c28 - _c25*_c31
+    _c44 = -I3xx*_c1 + I3xy*_c21*_c3 - _c0*_c1 - _c1*_c11 + _c1*_c17*a_z3*m3*z3 - _c1*_c32 + _c17*_c21*m3*x3*z3 - _c26 - _c38
+    _c45 = -_c17*_c37 - _c3*_c36 + _c40 + _c41
+    return [[I1zz + I2xx*_c2 + I2xz*_c23 - I2zz*_c2 + I2zz + I3xx*_c2 - I3xy*_c22*_c24 + I3zz + _c0 - _c12*_c4 + _c12 + _c13 - _c14*_c2 - _c15*_c2 + _c16*_c2 - _c16 + _c2*_c20 - _c2*_c29 + _c2*_c33 - _c2*_c35 - _c2*_c5 + _c2*_c8 + _c2*_c9 - _c20 - _c22*_c25*_c36 + _c22*_c26 + _c22*_c38 + _c23*a_z3*m3*x3 - _c23*m2*x2*z2 + _c35 + _c39 + _c4*_c6 + _c5 - _c6 - _c7 + m1*x1**2 + m1*y1**2 + m2*y2**2, _c43, _c44], [_c43, I2yy + I3yy + _c11 - _c13 + _c16 + _c20 - _c29 + _c33 - _c35 + _c39 - _c5 + _c7 + _c8 + _c9, _c45], [_c44, _c45, I3xx + _c0 + _c11]]
 
 
 def coriolis_matrix(q, dq, p):
@@ -245,15 +251,15 @@ def gravity_vector(q, p):
     '''g(q) = dU/dq.'''
     q1, q2, q3 = q
     a_h, a_z3, a_x3, a_y4, a_y5, z_m4, z_m5, g, m1, x1, y1, z1, I1xx, I1xy, I1xz, I1yy, I1yz, I1zz, m2, x2, y2, z2, I2xx, I2xy, I2xz, I2yy, I2yz, I2zz, m3, x3, y3, z3, I3xx, I3xy, I3xz, I3yy, I3yz, I3zz = p
-    _c0 = sin(q3)
-    _c1 = sin(q2)
-    _c2 = g*m3
-    _c3 = _c1*_c2
-    _c4 = cos(q3)
-    _c5 = cos(q2)
-    _c6 = g*m2
-    _c7 = _c2*_c5
-    return [0, _c0*_c3*y3 + _c1*(_c2*a_z3 - _c6*z2) - _c3*_c4*z3 + _c5*(_c2*x3 + _c6*x2), -_c0*_c7*z3 - _c4*_c7*y3]
+    _c0 = sin(q2)
+    _c1 = g*m3
+    _c2 = _c0*_c1
+    _c3 = cos(q2)
+    _c4 = g*m2
+    _c5 = _c1*_c3
+    _c6 = sin(q3)
+    _c7 = cos(q3)
+    return [0, -_c0*_c4*z2 + _c2*_c6*y3 - _c2*_c7*z3 + _c2*a_z3 + _c3*_c4*x2 + _c5*x3, -_c5*_c6*z3 - _c5*_c7*y3]
 
 
 def bias_forces(q, dq, p):
@@ -425,8 +431,10 @@ def potential_energy(q, p):
     '''U(q).'''
     q1, q2, q3 = q
     a_h, a_z3, a_x3, a_y4, a_y5, z_m4, z_m5, g, m1, x1, y1, z1, I1xx, I1xy, I1xz, I1yy, I1yz, I1zz, m2, x2, y2, z2, I2xx, I2xy, I2xz, I2yy, I2yz, I2zz, m3, x3, y3, z3, I3xx, I3xy, I3xz, I3yy, I3yz, I3zz = p
-    _c0 = g*m2
-    _c1 = g*m3
-    _c2 = cos(q2)
-    _c3 = _c1*_c2
-    return _c0*a_h + _c1*a_h + _c2*(-_c1*a_z3 + g*m2*z2) - _c3*y3*sin(q3) + _c3*z3*cos(q3) + g*m1*z1 + (_c0*x2 + _c1*x3)*sin(q2)
+    _c0 = a_h*g
+    _c1 = sin(q2)
+    _c2 = g*m2
+    _c3 = cos(q2)
+    _c4 = g*m3
+    _c5 = _c3*_c4
+    return _c0*m2 + _c0*m3 + _c1*_c2*x2 + _c1*_c4*x3 + _c2*_c3*z2 - _c5*a_z3 - _c5*y3*sin(q3) + _c5*z3*cos(q3) + g*m1*z1

@@ -11,6 +11,8 @@ from typing import Sequence
 
 import sympy as sp
 
+from .trig import TrigAlgebra
+
 
 class Lumper:
     """Collects the distinct coefficients of many expressions as symbols k0, k1, ...
@@ -25,8 +27,8 @@ class Lumper:
 
     def __init__(self, angles: Sequence[sp.Symbol], rates: Sequence[sp.Symbol], prefix: str = "k"):
         self.angles, self.rates = list(angles), list(rates)
-        self.s = [sp.Dummy(f"s{i}") for i in range(len(angles))]
-        self.c = [sp.Dummy(f"c{i}") for i in range(len(angles))]
+        self.algebra = TrigAlgebra(self.angles)   # the one sin/cos <-> s/c mapping
+        self.s, self.c = list(self.algebra.s), list(self.algebra.c)
         self.prefix = prefix
         self.coefficients: list[sp.Expr] = []
         self.symbols: list[sp.Symbol] = []
@@ -47,20 +49,14 @@ class Lumper:
 
     def rewrite(self, expr: sp.Expr) -> sp.Expr:
         """``expr`` with every parameter coefficient replaced by its lumped symbol."""
-        rep = {}
-        for q, s, c in zip(self.angles, self.s, self.c):
-            rep[sp.sin(q)] = s
-            rep[sp.cos(q)] = c
-        e = sp.expand(sp.sympify(expr).xreplace(rep))
+        e = sp.expand(self.algebra.to_poly(expr))
         gens = self.s + self.c + self.rates
         if e == 0:
             return sp.Integer(0)
         poly = sp.Poly(e, *gens)
-        back = {**{s: sp.sin(q) for q, s in zip(self.angles, self.s)},
-                **{c: sp.cos(q) for q, c in zip(self.angles, self.c)}}
         out = sp.Integer(0)
         for monom, coeff in poly.terms():
-            m = sp.Mul(*[g**k for g, k in zip(gens, monom)]).xreplace(back)
+            m = self.algebra.from_poly(sp.Mul(*[g**k for g, k in zip(gens, monom)]))
             out += self._symbol_for(sp.expand(coeff)) * m
         return out
 
