@@ -5,14 +5,14 @@
 (the test suite runs the same comparison). Each entry of :data:`GENERATORS` names a module
 with ``generate() -> dict[filename, source]``.
 
-The functions are made by :func:`sympy.lambdify` with common-subexpression elimination;
-the generated files import only ``math`` or ``numpy``, so the runtime never loads SymPy.
+The functions are printed by SymPy's Python code printers after common-subexpression
+elimination; the generated files import only ``math`` or ``numpy``, so the runtime never
+loads SymPy.
 """
 from __future__ import annotations
 
 import argparse
 import importlib
-import inspect
 import sys
 from pathlib import Path
 from typing import Sequence
@@ -48,7 +48,7 @@ def _nest(flat: list, shape: list):
 def cse_nested(expr):
     """Common subexpressions of a scalar, a list, or a list of lists (rows kept).
 
-    lambdify's own cse leaves nested lists alone; here every entry of a matrix shares one
+    A list of lists is flattened first, so that every entry of a matrix shares one
     set of subexpressions. Temporaries are named ``_c0, _c1, ...`` so they can never
     shadow a model symbol (the parameters include x1, x2, x3).
     """
@@ -63,13 +63,33 @@ def cse_nested(expr):
     return repl, red[0]
 
 
+def _printer(module: str):
+    """SymPy's Python code printer for ``module``: plain names (``sin``), as imported above."""
+    from sympy.printing.numpy import NumPyPrinter
+    from sympy.printing.pycode import PythonCodePrinter
+
+    cls = {"math": PythonCodePrinter, "numpy": NumPyPrinter}[module]
+    return cls({"fully_qualified_modules": False, "inline": True,
+                "allow_unknown_functions": True})
+
+
+def _code(printer, expr) -> str:
+    """Python source of an expression, or of a (nested) list of them."""
+    if isinstance(expr, (list, tuple)):
+        return "[" + ", ".join(_code(printer, e) for e in expr) + "]"
+    return printer.doprint(expr)
+
+
 def function_source(name: str, args: Sequence[tuple[str, Sequence[sp.Symbol]]], expr,
                     doc: str = "", module: str = "math") -> str:
-    """Python source of ``def name(arg1, arg2, ...)`` computing ``expr`` (lambdify, cse).
+    """Python source of ``def name(arg1, arg2, ...)`` computing ``expr`` (cse, SymPy's printer).
 
     ``args`` pairs each argument name with the symbols it unpacks into, so the function
     takes sequences (``q``, ``p``) rather than dozens of scalars. Matrices come back as
-    nested lists (numpy arrays are made by the caller where wanted).
+    nested lists (numpy arrays are made by the caller where wanted). The common
+    subexpressions (:func:`cse_nested`) become local variables; each expression is printed
+    by :class:`sympy.printing.pycode.PythonCodePrinter` (``math``) or
+    :class:`sympy.printing.numpy.NumPyPrinter` (``numpy``).
 
     >>> x, y = sp.symbols("x y")
     >>> print(function_source("f", [("v", [x, y])], [sp.sin(x) * y, y**2], "Example."))
@@ -81,18 +101,15 @@ def function_source(name: str, args: Sequence[tuple[str, Sequence[sp.Symbol]]], 
     """
     if isinstance(expr, sp.MatrixBase):
         expr = expr.tolist()
-    flat = [s for _, syms in args for s in syms]
-    fn = sp.lambdify(flat, expr, modules=module, cse=cse_nested, docstring_limit=0)
-    body = inspect.getsource(fn).split("\n", 1)[1].rstrip("\n")
-    lines = [f"def {name}({', '.join(a for a, _ in args)}):", f"    '''{doc}'''"]
+    printer = _printer(module)
+    repl, reduced = cse_nested(expr)
+    quote = "'" * 3
+    lines = [f"def {name}({', '.join(a for a, _ in args)}):", f"    {quote}{doc}{quote}"]
     for a, syms in args:
-        lines.append(f"    {', '.join(str(s) for s in syms)}, = {a}" if len(syms) == 1
-                     else f"    {', '.join(str(s) for s in syms)} = {a}")
-    # lambdify's docstring is disabled; keep only the computation
-    body_lines = [ln for ln in body.split("\n") if ln.strip()]
-    if body_lines and body_lines[0].strip().startswith('"""'):
-        raise RuntimeError("unexpected lambdify docstring")  # pragma: no cover
-    lines.extend(body_lines)
+        names = ", ".join(str(s) for s in syms)
+        lines.append(f"    {names}, = {a}" if len(syms) == 1 else f"    {names} = {a}")
+    lines.extend(f"    {printer.doprint(sym)} = {printer.doprint(e)}" for sym, e in repl)
+    lines.append(f"    return {_code(printer, reduced)}")
     return "\n".join(lines) + "\n"
 
 
