@@ -19,7 +19,7 @@ from heli_lib import Parameters
 from heli_lib.symbolic.controller_codegen import _args, function_exprs
 from heli_lib.control.controller import FlatnessController
 from heli_lib.control.reference import travel_preset
-from heli_lib.generated import controller_math as gen
+from heli_lib.generated import controller_math
 
 GOAL_US = 5.0
 
@@ -57,12 +57,12 @@ def main() -> int:
     base = sp.lambdify(flat_syms, exprs, modules="numpy", cse=False)
     flat_vals = [*q, *dq, *xi, *r1, *r2, *c, *k]
 
-    kc = gen.control_constants(c, k)
-    got = gen.control_law_fast(q, dq, xi, r1, r2, kc)
+    kc = controller_math.control_constants(c, k)
+    got = controller_math.control_law_fast(q, dq, xi, r1, r2, kc)
     want = base(*flat_vals)
     np.testing.assert_allclose(got, [float(v) for v in want], rtol=1e-10)
 
-    t_gen = median_us(lambda: gen.control_law_fast(q, dq, xi, r1, r2, kc))
+    t_gen = median_us(lambda: controller_math.control_law_fast(q, dq, xi, r1, r2, kc))
     t_base = median_us(lambda: base(*flat_vals), calls=500)
     ctl.reset()
     t_step = median_us(lambda: ctl.step(t, q, dq))

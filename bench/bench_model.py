@@ -28,7 +28,7 @@ def main() -> None:
     import sympy as sp
 
     from heli_lib import HelicopterModel, Parameters
-    from heli_lib.generated import model_math as gen
+    from heli_lib.generated import model_math
     from heli_lib.symbolic import model as M
 
     cold = cold_derivation()
@@ -49,10 +49,10 @@ def main() -> None:
     }
     print(f"(plain lambdify set-up {time.perf_counter() - t0:.2f} s)")
     cases = {
-        "D": (lambda: gen.mass_matrix(q, k), lambda: plain["D"](q, p)),
-        "C": (lambda: gen.coriolis_matrix(q, dq, k), lambda: plain["C"](q, dq, p)),
-        "g": (lambda: gen.gravity_vector(q, k), lambda: plain["g"](q, p)),
-        "B": (lambda: gen.input_matrix(q, k), lambda: plain["B"](q, p)),
+        "D": (lambda: model_math.mass_matrix(q, k), lambda: plain["D"](q, p)),
+        "C": (lambda: model_math.coriolis_matrix(q, dq, k), lambda: plain["C"](q, dq, p)),
+        "g": (lambda: model_math.gravity_vector(q, k), lambda: plain["g"](q, p)),
+        "B": (lambda: model_math.input_matrix(q, k), lambda: plain["B"](q, p)),
     }
     print(f"{'term':<6}{'generated (µs)':>16}{'plain lambdify (µs)':>22}{'speed-up':>10}")
     tot_g = tot_p = 0.0

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .generated import model_math as _gen
+from .generated import model_math
 from .params import Parameters
 
 __all__ = ["HelicopterModel", "as_configuration"]
@@ -84,21 +84,21 @@ class HelicopterModel:
         self.params = Parameters.default() if params is None else params
         self.p = tuple(float(v) for v in self.params.vector())
         # lumped coefficients: every parameter product the model needs, computed once
-        self.k = tuple(float(v) for v in _gen.lumped_parameters(self.p))
+        self.k = tuple(float(v) for v in model_math.lumped_parameters(self.p))
         self.modified_forces = modified_forces
-        self._B = _gen.input_matrix_modified if modified_forces else _gen.input_matrix
+        self._B = model_math.input_matrix_modified if modified_forces else model_math.input_matrix
 
     def mass_matrix(self, q) -> np.ndarray:
         """D(q), shape (3, 3), eq. (12)."""
-        return np.array(_gen.mass_matrix(as_configuration(q), self.k))
+        return np.array(model_math.mass_matrix(as_configuration(q), self.k))
 
     def coriolis_matrix(self, q, dq) -> np.ndarray:
         """C(q, q'), shape (3, 3), from the Christoffel symbols; dD/dt - 2C is skew-symmetric."""
-        return np.array(_gen.coriolis_matrix(as_configuration(q), as_configuration(dq, "dq"), self.k))
+        return np.array(model_math.coriolis_matrix(as_configuration(q), as_configuration(dq, "dq"), self.k))
 
     def gravity_vector(self, q) -> np.ndarray:
         """g(q) = ∂U/∂q, shape (3,)."""
-        return np.array(_gen.gravity_vector(as_configuration(q), self.k))
+        return np.array(model_math.gravity_vector(as_configuration(q), self.k))
 
     def input_matrix(self, q) -> np.ndarray:
         """B(q), shape (3, 2): generalized forces Q = B(q) [F_b, F_f]."""
@@ -106,7 +106,7 @@ class HelicopterModel:
 
     def potential_energy(self, q) -> float:
         """U(q), J."""
-        return float(_gen.potential_energy(as_configuration(q), self.k))
+        return float(model_math.potential_energy(as_configuration(q), self.k))
 
     def kinetic_energy(self, q, dq) -> float:
         """T = ½ q'ᵀ D(q) q', J."""
@@ -136,7 +136,7 @@ class HelicopterModel:
         """
         q = as_configuration(q)
         dq = as_configuration(dq, "dq")
-        rhs = self.generalized_forces(q, F) - np.array(_gen.bias_forces(q, dq, self.k))
+        rhs = self.generalized_forces(q, F) - np.array(model_math.bias_forces(q, dq, self.k))
         if tau is not None:
             rhs = rhs + as_configuration(tau, "tau")
         return np.linalg.solve(self.mass_matrix(q), rhs)
@@ -148,8 +148,8 @@ class HelicopterModel:
         positive definite), which beats ``numpy.linalg.solve`` on such small systems.
         """
         k = self.k
-        D = _gen.mass_matrix(q, k)
-        h = _gen.bias_forces(q, dq, k)
+        D = model_math.mass_matrix(q, k)
+        h = model_math.bias_forces(q, dq, k)
         B = self._B(q, k)
         Fb, Ff = F
         r = [B[i][0] * Fb + B[i][1] * Ff + tau[i] - h[i] for i in range(3)]

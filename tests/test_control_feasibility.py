@@ -84,7 +84,7 @@ def test_no_pitch_root_is_a_clear_error():
 
 def test_pitch_root_nearest_level_is_chosen_among_several():
     from heli_lib.control.coefficients import Coefficients
-    from heli_lib.generated import controller_math as g
+    from heli_lib.generated import controller_math
     base = FlatParametrization.from_parameters(P).coefficients
     # a strong pendulum term a3 gives R(q3) extra roots near ±70° at this elevation
     c = Coefficients(**{**base.__dict__, "a3": 5.0})
@@ -92,12 +92,12 @@ def test_pitch_root_nearest_level_is_chosen_among_several():
     y = np.zeros((2, 6))
     y[0, 2], y[1, 0] = 0.01, 0.3
     grid = np.linspace(-1.55, 1.55, 400)
-    R = np.array([g.flat_residual((x,), y[0, :5].tolist(), y[1, :5].tolist(), c.as_tuple())
+    R = np.array([controller_math.flat_residual((x,), y[0, :5].tolist(), y[1, :5].tolist(), c.as_tuple())
                   for x in grid])
     assert np.count_nonzero(np.diff(np.sign(R))) == 3
     q3 = flat.pitch(y)
     assert abs(q3) < 0.05
-    assert g.flat_residual((q3,), y[0, :5].tolist(), y[1, :5].tolist(), c.as_tuple()) == pytest.approx(0, abs=1e-15)
+    assert controller_math.flat_residual((q3,), y[0, :5].tolist(), y[1, :5].tolist(), c.as_tuple()) == pytest.approx(0, abs=1e-15)
 
 
 def test_controller_checks_its_reference():

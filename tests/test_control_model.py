@@ -98,13 +98,13 @@ def test_runtime_does_not_import_sympy():
 
 def test_fast_law_with_hoisted_constants_equals_plain_law():
     from heli_lib.control.controller import Gains
-    from heli_lib.generated import controller_math as g
+    from heli_lib.generated import controller_math
     c = Coefficients.from_parameters(heli_lib.Parameters.default()).as_tuple()
     k = Gains.default().as_tuple()
-    kc = g.control_constants(c, k)
+    kc = controller_math.control_constants(c, k)
     rng = np.random.default_rng(7)
     for _ in range(20):
         x = rng.uniform(-0.5, 0.5, 18).tolist()
         args = (x[0:3], x[3:6], x[6:8], x[8:13], x[13:18])
-        np.testing.assert_allclose(g.control_law_fast(*args, kc), g.control_law(*args, c, k),
+        np.testing.assert_allclose(controller_math.control_law_fast(*args, kc), controller_math.control_law(*args, c, k),
                                    rtol=1e-11, atol=1e-13)

@@ -12,7 +12,7 @@ import pytest
 import sympy as sp
 import sympy.physics.mechanics as me
 
-from heli_lib.generated import model_numpy as gen
+from heli_lib.generated import model_numpy
 from heli_lib.params import PARAM_NAMES
 
 rng = np.random.default_rng(12)
@@ -84,10 +84,10 @@ def test_mass_matrix_and_forcing_match_mechanics(trial):
     p = random_parameters()
     q, dq, F = rng.uniform(-np.pi, np.pi, 3), rng.normal(size=3), rng.normal(size=2)
     D_ref = np.array(M_ref(q, dq, p, F), dtype=float)
-    D = np.array(gen.mass_matrix(q, p), dtype=float)
+    D = np.array(model_numpy.mass_matrix(q, p), dtype=float)
     assert np.allclose(D, D_ref, rtol=1e-10, atol=1e-10 * np.abs(D_ref).max())
-    B = np.array(gen.input_matrix(q, p), dtype=float)
-    h = np.array(gen.bias_forces(q, dq, p), dtype=float)
+    B = np.array(model_numpy.input_matrix(q, p), dtype=float)
+    h = np.array(model_numpy.bias_forces(q, dq, p), dtype=float)
     forcing = B @ F - h
     forcing_ref = np.array(f_ref(q, dq, p, F), dtype=float).reshape(3)
     assert np.allclose(forcing, forcing_ref, rtol=1e-10, atol=1e-10 * np.abs(forcing_ref).max())

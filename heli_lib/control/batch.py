@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..generated import controller_numpy as _gn
+from ..generated import controller_numpy
 from ..params import Parameters
 from .controller import FlatnessController, Gains
 from .errors import SingularityError
@@ -71,7 +71,7 @@ class BatchFlatnessController:
         yd = self.reference.evaluate(t) if yd is None else np.asarray(yd)
         r1, r2 = yd[0, :5].tolist(), yd[1, :5].tolist()
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            u1, u2, w, _, _, c2, c3 = _gn.control_law_fast(q, dq, self.xi, r1, r2, self._kc)
+            u1, u2, w, _, _, c2, c3 = controller_numpy.control_law_fast(q, dq, self.xi, r1, r2, self._kc)
             checks = (
                 ("cos q3", c3, np.abs(c3) < s.singular_tol, f"|cos q3| >= {s.singular_tol:g}"),
                 ("cos q2", c2, np.abs(c2) < s.singular_tol, f"|cos q2| >= {s.singular_tol:g}"),

@@ -14,7 +14,7 @@ from dataclasses import astuple, dataclass, fields
 
 import numpy as np
 
-from ..generated import controller_math as _g
+from ..generated import controller_math
 from ..params import Parameters
 from .errors import ModelStructureError
 
@@ -45,8 +45,8 @@ class Coefficients:
         motor offset and the ``sin q3 cos q2`` potential term is dropped).
         """
         p = [float(v) for v in params.vector()]
-        c = [float(v) for v in _g.coefficients(p)]
-        y3_term, dy = (float(v) for v in _g.structure_residual(p))
+        c = [float(v) for v in controller_math.coefficients(p)]
+        y3_term, dy = (float(v) for v in controller_math.structure_residual(p))
         if not approximate:
             scale = max(abs(c[0]), abs(c[2]), 1e-12)
             if abs(y3_term) > _STRUCTURE_TOL * scale:
@@ -65,7 +65,7 @@ class Coefficients:
 
     def hover_thrust(self, q2: float = 0.0, q3: float = 0.0) -> float:
         """u1 that holds q2 at rest (from (27b) with q2'' = 0)."""
-        ddq = _g.simplified_rhs([0.0, q2, q3], [0.0, 0.0], self.as_tuple())
+        ddq = controller_math.simplified_rhs([0.0, q2, q3], [0.0, 0.0], self.as_tuple())
         # (27b) is affine in u1 with slope -a_x cos q3 / d22
         return float(ddq[1] * self.d22 / (self.a_x * np.cos(q3)))
 
@@ -89,7 +89,7 @@ class SimplifiedModel:
 
     def accelerations(self, q, u) -> list[float]:
         """q'' for q = (q1, q2, q3) and u = (u1, u2)."""
-        return _g.simplified_rhs(q, u, self._c)
+        return controller_math.simplified_rhs(q, u, self._c)
 
     def rhs(self, t: float, x, u) -> np.ndarray:
         """State derivative for x = (q, dq) (length 6), as solve_ivp wants it."""

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from ..generated import controller_math as _g
+from ..generated import controller_math
 from ..params import Parameters
 from .coefficients import Coefficients
 from .errors import NoPitchSolutionError, SingularityError
@@ -97,7 +97,7 @@ class FlatParametrization:
         c = self._c
 
         def R(x):
-            return _g.flat_residual((x,), r1, r2, c)
+            return controller_math.flat_residual((x,), r1, r2, c)
 
         vals = [R(x) for x in _GRID]
         best = None
@@ -124,7 +124,7 @@ class FlatParametrization:
         """Everything at one instant from ``yjet`` of shape (2, K >= 5) (rows y1, y2)."""
         r1, r2 = self._jets(yjet)
         q3 = self.pitch(yjet, t)
-        dq3, ddq3, u1, u2, dR = _g.flat_state((q3,), r1, r2, self._c)
+        dq3, ddq3, u1, u2, dR = controller_math.flat_state((q3,), r1, r2, self._c)
         scale = abs(self.coefficients.d11 * r1[2]) + abs(self.coefficients.a1) + abs(self.coefficients.a3)
         if abs(dR) < _DR_TOL * scale or not math.isfinite(u2):
             raise SingularityError(t, "dR/dq3", dR, "a nonzero derivative of the pitch equation",

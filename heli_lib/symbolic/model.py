@@ -217,8 +217,8 @@ def mass_matrix() -> sp.Matrix:
 def kinetic_energy() -> sp.Expr:
     """T = ½ q'ᵀ D(q) q'."""
     _, dq = coordinates()
-    v = sp.Matrix(dq)
-    return sp.expand((v.T * mass_matrix() * v)[0, 0] / 2)
+    dq = sp.Matrix(dq)
+    return sp.expand((dq.T * mass_matrix() * dq)[0, 0] / 2)
 
 
 @cache

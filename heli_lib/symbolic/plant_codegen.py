@@ -42,10 +42,10 @@ def _build():
     D2, D3 = Dv.diff(q[1]), Dv.diff(q[2])
     gv = [lump.rewrite(e) for e in g]
     Bv = [[lump.rewrite(B[i, j]) for j in range(2)] for i in range(3)]
-    v = sp.Matrix(dq)
+    dq = sp.Matrix(dq)
     Ddot = D2 * dq[1] + D3 * dq[2]
-    quad = [sp.Integer(0), (v.T * D2 * v)[0, 0], (v.T * D3 * v)[0, 0]]
-    h = [(Ddot * v)[i] - quad[i] / 2 + gv[i] for i in range(3)]
+    quad = [sp.Integer(0), (dq.T * D2 * dq)[0, 0], (dq.T * D3 * dq)[0, 0]]
+    h = [(Ddot * dq)[i] - quad[i] / 2 + gv[i] for i in range(3)]
     p = [P[n] for n in P]
     return p, lump.coefficients, lump.symbols, Dv, h, Bv
 
