@@ -267,3 +267,24 @@ def test_params_option_is_labelled_as_a_parameter_file(cmd, capsys):
         main([cmd, "--help"])
     help_text = " ".join(capsys.readouterr().out.split())
     assert "--params params.toml model parameter file" in help_text
+
+
+@pytest.mark.parametrize("err", ["EROFS", "EACCES"])
+def test_read_only_or_forbidden_folder_is_named(err, tmp_path, capsys, monkeypatch):
+    """What the probe reports where creating a file fails (as root neither can be staged)."""
+    import errno
+    import os
+
+    from heli_lib import outfiles
+
+    def refuse(*a, **kw):
+        code = getattr(errno, err)
+        raise OSError(code, os.strerror(code))
+
+    monkeypatch.setattr(outfiles.tempfile, "mkstemp", refuse)
+    out = tmp_path / "ro" / "x.csv"
+    assert main(SIM + ["--duration", "0.1", "--out", str(out)]) == 2
+    line = _one_line(capsys.readouterr().err)
+    want = {"EROFS": "Read-only file system", "EACCES": "Permission denied"}[err]
+    assert f"--out {out}: cannot write in {out.parent}: {want}" in line
+    assert not out.exists()
