@@ -288,3 +288,16 @@ def test_read_only_or_forbidden_folder_is_named(err, tmp_path, capsys, monkeypat
     want = {"EROFS": "Read-only file system", "EACCES": "Permission denied"}[err]
     assert f"--out {out}: cannot write in {out.parent}: {want}" in line
     assert not out.exists()
+
+
+@pytest.mark.parametrize("cmd", ["sim", "run", "plot"])
+def test_out_that_is_a_folder_is_refused(cmd, tmp_path, capsys, rig_log):
+    suffix = ".png" if cmd == "plot" else ".csv"
+    folder = tmp_path / f"results{suffix}"
+    folder.mkdir()
+    (folder / "keep.txt").write_text("kept\n")
+    argv = {"sim": SIM + ["--duration", "0.1"], "run": RUN}.get(cmd, ["plot", str(rig_log)])
+    assert main(argv + ["--out", str(folder)]) == 2
+    line = _one_line(capsys.readouterr().err)
+    assert f"--out {folder}: is a folder; give a file name such as" in line
+    assert sorted(p.name for p in folder.iterdir()) == ["keep.txt"]
