@@ -53,8 +53,9 @@ def _run(args) -> int:
         return 2
     if args.duration is not None:
         from ..control.reference import preset
+        from ..sim.scenarios import SAMPLE_TIME
 
-        longest, Ts = preset(args.scenario).duration, 1e-3
+        longest, Ts = preset(args.scenario).duration, SAMPLE_TIME
         if not Ts <= args.duration <= longest:
             print(f"heli sim: --duration {args.duration:g}: must lie between one sample "
                   f"({Ts:g} s) and the {args.scenario} manoeuvre's {longest:g} s",

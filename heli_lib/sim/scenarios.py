@@ -25,7 +25,10 @@ from .closed_loop import EXTRA_COLUMNS, SimResult, simulate
 from .plant import Plant, make_plant
 from .sensors import Encoders
 
-__all__ = ["Scenario", "make_scenario", "reference_for", "run_scenario"]
+__all__ = ["Scenario", "make_scenario", "reference_for", "run_scenario", "SAMPLE_TIME"]
+
+#: The controller's sample time, s: 1 ms as in the paper.
+SAMPLE_TIME = 1e-3
 
 
 def reference_for(name: str):
@@ -46,7 +49,7 @@ class Scenario:
     reference: Any
     encoders: Encoders
     estimator: Any
-    Ts: float = 1e-3
+    Ts: float = SAMPLE_TIME
     settings: dict = field(default_factory=dict)
 
     def meta(self) -> dict:
@@ -100,7 +103,7 @@ class Scenario:
 
 def make_scenario(name: str, plant: str = "full", params=None, friction: bool | None = None,
                   noise_counts: float = 0.0, seed: int = 0, method: str = "bs3", gains=None,
-                  cutoff_hz: float = 10.0, Ts: float = 1e-3) -> Scenario:
+                  cutoff_hz: float = 10.0, Ts: float = SAMPLE_TIME) -> Scenario:
     """Build a scenario.
 
     Parameters
