@@ -278,9 +278,17 @@ class RunLog:
         Closing twice is harmless; the second call only updates the sidecar.
         """
         if self._file is not None:
-            self._file.flush()
-            self._file.close()
-            self._file = None
+            f, self._file = self._file, None
+            try:
+                f.flush()
+                f.close()
+            except OSError as exc:  # a full disk: the sidecar still says what happened
+                status = "failed"
+                entries.setdefault("error", f"writing {self.path} failed: {exc.strerror or exc}")
+                try:
+                    f.close()
+                except OSError:
+                    pass
         self.meta.update(entries)
         self.meta["status"] = status
         self.meta["rows"] = self.rows

@@ -301,3 +301,28 @@ def test_out_that_is_a_folder_is_refused(cmd, tmp_path, capsys, rig_log):
     line = _one_line(capsys.readouterr().err)
     assert f"--out {folder}: is a folder; give a file name such as" in line
     assert sorted(p.name for p in folder.iterdir()) == ["keep.txt"]
+
+
+def test_run_log_that_cannot_be_written_ends_failed_with_the_reason(tmp_path, capsys,
+                                                                    monkeypatch):
+    import errno
+    import os
+
+    from heli_lib import runlog
+
+    real = runlog.RunLog.write
+
+    def disk_full_after_100_rows(self, row):
+        if self.rows >= 100:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        real(self, row)
+
+    monkeypatch.setattr(runlog.RunLog, "write", disk_full_after_100_rows)
+    out = tmp_path / "r.csv"
+    assert main(RUN + ["--out", str(out)]) == 1
+    line = _one_line(capsys.readouterr().err)
+    assert f"--out {out}: writing the run log failed: No space left on device" in line
+    monkeypatch.setattr(runlog.RunLog, "write", real)
+    cols, meta = read_run(out)
+    assert meta["status"] == "failed" and "No space left on device" in meta["error"]
+    assert cols["t"].size == meta["rows"] == 100              # every row that was written

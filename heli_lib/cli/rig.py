@@ -151,7 +151,7 @@ def _run(args) -> int:
     from ..params import ParameterError, Parameters
     from ..rig import RigConfigError, RigError, connect
     from ..rig.experiment import run_experiment
-    from ..runlog import sidecar_path
+    from ..runlog import RunLogError, sidecar_path
 
     out = Path(args.out)
     try:
@@ -197,10 +197,18 @@ def _run(args) -> int:
         rig.close()
         _err(f"run: --out {out}: already exists; choose another --out or pass --overwrite")
         return 2
+    except RunLogError as exc:  # the log could not be written (the loop stopped the motors)
+        rig.close()
+        _err(f"run: {exc}")
+        return 1
     except ValueError as exc:  # e.g. a --duration longer than the preset
         rig.close()
         _err(f"run: {exc}")
         return 2
+    except OSError as exc:  # e.g. the disk filled up under the log
+        rig.close()
+        _err(f"run: --out {out}: writing the run log failed: {exc.strerror or exc}")
+        return 1
     finally:
         if status is not None:
             status.end()

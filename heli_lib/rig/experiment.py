@@ -81,7 +81,7 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
     from .. import __version__
     from ..control.controller import FlatnessController
     from ..params import Parameters
-    from ..runlog import RunLog, params_meta
+    from ..runlog import RunLog, RunLogError, params_meta
     from . import connect
     from .loop import LOG_COLUMNS, Loop
     from .plan import FlightPlan
@@ -112,8 +112,16 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
             "rig": rig_object.info(), "rig_config": _config_meta(cfg),
             "overrun_policy": overrun, "sample_time": rig_object.sample_time}
     log = RunLog(out, extra_columns=LOG_COLUMNS, meta=meta, overwrite=overwrite)
-    result = Loop(rig_object, controller, plan, log=log, K_f=params.actuator.K_f,
-                  overrun=overrun, status=status).run()
+    try:
+        result = Loop(rig_object, controller, plan, log=log, K_f=params.actuator.K_f,
+                      overrun=overrun, status=status).run()
+    except (OSError, RunLogError) as exc:  # the log itself failed (the loop stopped at 0 V)
+        if not log.closed:
+            try:
+                log.close("failed", error=f"writing the run log failed: {exc}")
+            except OSError:
+                pass
+        raise
     return result, out
 
 
