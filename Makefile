@@ -5,7 +5,7 @@ VENV    := .venv
 PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 
-.PHONY: venv test test-fast book notebooks exercises generate bench browser npm clean
+.PHONY: venv test test-fast book notebooks exercises lab generate bench browser npm clean
 
 # A failed `python3 -m venv` (Debian and Ubuntu ship venv's pip bootstrap separately, in
 # python3-venv) leaves no half-made .venv behind and says what to install.
@@ -44,6 +44,11 @@ notebooks: venv
 
 exercises: venv
 	$(PY) -m heli_lib.exercises.notebooks
+
+# JupyterLab for students: chapters open as notebooks (jupytext), MyST rendered
+# (jupyterlab-myst); the exercise set is added to exercises/ first (never overwritten).
+lab: venv exercises
+	$(PY) book/lab.py
 
 generate: venv
 	$(PY) -m heli_lib.symbolic.codegen

@@ -81,7 +81,7 @@ def test_exercise_notebooks_are_written_from_the_shipped_pages(installed):
     venv, work, env = installed
     out = _run([venv / "bin" / "python", "-m", "heli_lib.exercises.notebooks"], work, env)
     pages = sorted(p.stem for p in (ROOT / "chapters" / "exercises").glob("ex*.md"))
-    written = sorted(p.stem for p in (work / "heli-exercises").glob("*.ipynb"))
+    written = sorted(p.stem for p in (work / "exercises").glob("*.ipynb"))
     assert written == pages and len(pages) >= 11, out
-    text = (work / "heli-exercises" / "ex01_rig.ipynb").read_text()
+    text = (work / "exercises" / "ex01_rig.ipynb").read_text()
     assert "check(" in text and "{solution}" not in text

@@ -28,11 +28,11 @@ def test_log_file_and_columns_give_the_same_figure(sim, tmp_path):
     figs = [plot_log(path, tmp_path / "log.png"),
             plot_run(sim.columns(), tmp_path / "cols.png", meta={"kind": "simulation"})]
     for fig, png in zip(figs, ("log.png", "cols.png")):
-        # desired travel, then the simulated one and the encoder readings, in degrees
-        lines = fig.axes[0].lines
-        np.testing.assert_allclose(lines[0].get_ydata(), np.degrees(sim.q_ref[0]), atol=1e-8)
-        np.testing.assert_allclose(lines[1].get_ydata(), np.degrees(sim.q[0]), atol=1e-8)
-        assert [ln.get_label() for ln in lines] == ["desired", "simulated", "encoder"]
+        ax = fig.axes[0]
+        assert ax.get_legend() is None and fig.axes[4].get_legend() is not None  # on the error axis
+        # desired, then simulated travel, in degrees
+        np.testing.assert_allclose(ax.lines[0].get_ydata(), np.degrees(sim.q_ref[0]), atol=1e-8)
+        np.testing.assert_allclose(ax.lines[1].get_ydata(), np.degrees(sim.q[0]), atol=1e-8)
         assert_png_is_figure(tmp_path / png, fig)
 
 
@@ -42,8 +42,9 @@ def test_rig_log_is_labelled_measured(tmp_path):
         for k in range(50):
             log.write([k * 1e-3] + [0.0] * (len(BASE_COLUMNS) - 1))
     fig = plot_log(path, tmp_path / "rig.png", title="lab run")
-    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
-    assert labels == ["desired", "measured"] and fig._suptitle.get_text() == "lab run"
+    labels = [t.get_text() for t in fig.axes[4].get_legend().get_texts()]  # travel error axis
+    assert labels == ["desired", "measured"]
+    assert fig._suptitle.get_text().splitlines() == ["lab run", "rig · rig.csv"]
 
 
 def test_missing_columns_no_samples_and_bad_input():

@@ -1,5 +1,7 @@
 """``heli run``, ``heli plot``, ``heli replay``, ``heli rig check``: experiments on the rig.
 
+Usage::
+
     heli run --rig sim|quanser --scenario travel|elevation [--config rig.toml]
              [--duration S] [--out run.csv] [--overwrite] [--speedup X]
              [--overrun log|stop] [--yes]
@@ -349,6 +351,7 @@ def _plot(args) -> int:
             cols, meta = read_run(log)
         if cols["t"].size == 0:
             raise RunLogError(f"{log}: no samples (only the header); nothing to plot")
+        meta = {"file": log.name} | dict(meta)       # the title names the log
         _write_figure(lambda png: plot_run(cols, png, meta=meta), out)
     except (OutputError, RunLogError) as exc:
         _err(f"plot: {exc}")
