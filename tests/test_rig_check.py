@@ -31,15 +31,11 @@ class FrontUpByHand:
     def q(self):
         return self.inner.q
 
-    @property
-    def t(self):
-        return self.inner.t
-
-    def step(self, v_b, v_f, dt):
-        self.inner.step(v_b, v_f, dt)
+    def advance(self, V, dt):
+        self.inner.advance(V, dt)
         self.steps += 1
-        self.inner.plant.q[2] = math.radians(-8.0 * min(1.0, self.steps * dt))
-        self.inner.plant.v[2] = 0.0
+        self.inner.q[2] = math.radians(-8.0 * min(1.0, self.steps * dt))
+        self.inner.v[2] = 0.0
 
 
 @pytest.fixture

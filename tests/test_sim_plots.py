@@ -10,6 +10,7 @@ from figure_check import assert_png_is_figure  # noqa: E402
 
 from heli_lib.plots import plot_log, plot_run, tracking_summary  # noqa: E402
 from heli_lib.runlog import BASE_COLUMNS, RunLog, read_run  # noqa: E402
+from heli_lib.sim.closed_loop import COLUMNS  # noqa: E402
 from heli_lib.sim.scenarios import make_scenario  # noqa: E402
 
 
@@ -20,8 +21,8 @@ def sim():
 
 def test_log_file_and_columns_give_the_same_figure(sim, tmp_path):
     path = tmp_path / "run.csv"
-    with RunLog(path, extra_columns=("q1_meas", "q2_meas", "q3_meas", "dq1_est", "dq2_est",
-                                     "dq3_est"), meta={"kind": "simulation"}) as log:
+    with RunLog(path, extra_columns=COLUMNS[len(BASE_COLUMNS):],
+                meta={"kind": "simulation"}) as log:
         for row in zip(*sim.columns().values()):
             log.write(row)
     assert tracking_summary(read_run(path)[0]) == tracking_summary(sim.columns())
