@@ -270,3 +270,62 @@ def test_params_option_is_labelled_as_a_parameter_file(cmd, capsys):
         main([cmd, "--help"])
     help_text = " ".join(capsys.readouterr().out.split())
     assert "--params params.toml model parameter file" in help_text
+
+
+@pytest.mark.parametrize("err", ["EROFS", "EACCES"])
+def test_read_only_or_forbidden_folder_is_named(err, tmp_path, capsys, monkeypatch):
+    """What the probe reports where creating a file fails (as root neither can be staged)."""
+    import errno
+    import os
+
+    from heli_lib import outfiles
+
+    def refuse(*a, **kw):
+        code = getattr(errno, err)
+        raise OSError(code, os.strerror(code))
+
+    monkeypatch.setattr(outfiles.tempfile, "mkstemp", refuse)
+    out = tmp_path / "ro" / "x.csv"
+    assert main(SIM + ["--duration", "0.1", "--out", str(out)]) == 2
+    line = _one_line(capsys.readouterr().err)
+    want = {"EROFS": "Read-only file system", "EACCES": "Permission denied"}[err]
+    assert f"--out {out}: cannot write in {out.parent}: {want}" in line
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("cmd", ["sim", "run", "plot"])
+def test_out_that_is_a_folder_is_refused(cmd, tmp_path, capsys, rig_log):
+    suffix = ".png" if cmd == "plot" else ".csv"
+    folder = tmp_path / f"results{suffix}"
+    folder.mkdir()
+    (folder / "keep.txt").write_text("kept\n")
+    argv = {"sim": SIM + ["--duration", "0.1"], "run": RUN}.get(cmd, ["plot", str(rig_log)])
+    assert main(argv + ["--out", str(folder)]) == 2
+    line = _one_line(capsys.readouterr().err)
+    assert f"--out {folder}: is a folder; give a file name such as" in line
+    assert sorted(p.name for p in folder.iterdir()) == ["keep.txt"]
+
+
+def test_run_log_that_cannot_be_written_ends_failed_with_the_reason(tmp_path, capsys,
+                                                                    monkeypatch):
+    import errno
+    import os
+
+    from heli_lib import runlog
+
+    real = runlog.RunLog.write
+
+    def disk_full_after_100_rows(self, row):
+        if self.rows >= 100:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        real(self, row)
+
+    monkeypatch.setattr(runlog.RunLog, "write", disk_full_after_100_rows)
+    out = tmp_path / "r.csv"
+    assert main(RUN + ["--out", str(out)]) == 1
+    line = _one_line(capsys.readouterr().err)
+    assert f"--out {out}: writing the run log failed: No space left on device" in line
+    monkeypatch.setattr(runlog.RunLog, "write", real)
+    cols, meta = read_run(out)
+    assert meta["status"] == "failed" and "No space left on device" in meta["error"]
+    assert cols["t"].size == meta["rows"] == 100              # every row that was written

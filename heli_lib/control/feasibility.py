@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..generated import controller_numpy as _gn
+from ..generated import controller_numpy
 from ..params import Parameters
 from ..stand import PITCH_STOP_DEG
 from .coefficients import Coefficients
@@ -94,8 +94,8 @@ def check_reference(params: Parameters, reference, dt: float = 0.01,
     V = traj.thrusts / K_f
     q2, q3 = traj.q[1], traj.q[2]
     qs, us = (traj.q[0], q2, q3), (traj.u1, traj.u2)
-    w = np.asarray(_gn.u2_factor(qs, us, coeffs.as_tuple()) if coeffs.is_symmetric
-                   else _gn.u2_factor_ext(qs, us, coeffs.as_extended_tuple()), dtype=float)
+    w = np.asarray(controller_numpy.u2_factor(qs, us, coeffs.as_tuple()) if coeffs.is_symmetric
+                   else controller_numpy.u2_factor_ext(qs, us, coeffs.as_extended_tuple()), dtype=float)
     w = np.broadcast_to(w, q3.shape)
     w_name = ("w = a_x u1 + a3 sin q2 sin² q3" if coeffs.is_symmetric
               else "w = a_x u1 + sin q2 sin q3 (a3 sin q3 - a4 cos q3)")

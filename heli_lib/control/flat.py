@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from ..generated import controller_math as _g
+from ..generated import controller_math
 from ..params import Parameters
 from .coefficients import Coefficients
 from .errors import NoPitchSolutionError, SingularityError
@@ -80,12 +80,12 @@ class FlatParametrization:
         self.coefficients = coefficients
         if coefficients.is_symmetric:
             self._c = coefficients.as_tuple()
-            self._residual, self._state = _g.flat_residual, _g.flat_state
+            self._residual, self._state = controller_math.flat_residual, controller_math.flat_state
         else:  # the extended (27), without joint torques
             self._c = coefficients.as_extended_tuple()
             tau = (0.0,) * 7
-            self._residual = lambda q3, r1, r2, c: _g.flat_residual_ext(q3, r1, r2, c, tau)
-            self._state = lambda q3, r1, r2, c: _g.flat_state_ext(q3, r1, r2, c, tau)
+            self._residual = lambda q3, r1, r2, c: controller_math.flat_residual_ext(q3, r1, r2, c, tau)
+            self._state = lambda q3, r1, r2, c: controller_math.flat_state_ext(q3, r1, r2, c, tau)
 
     @classmethod
     def from_parameters(cls, params: Parameters, approximate: bool = False) -> "FlatParametrization":

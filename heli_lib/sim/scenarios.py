@@ -26,7 +26,10 @@ from .closed_loop import COLUMNS, SimResult, simulate
 from .plant import ModelPlant, make_plant
 from .sensors import Encoders
 
-__all__ = ["Scenario", "make_scenario", "reference_for", "run_scenario"]
+__all__ = ["Scenario", "make_scenario", "reference_for", "run_scenario", "SAMPLE_TIME"]
+
+#: The controller's sample time, s: 1 ms as in the paper.
+SAMPLE_TIME = 1e-3
 
 
 def reference_for(name: str):
@@ -47,7 +50,7 @@ class Scenario:
     reference: Any
     encoders: Encoders
     estimator: Any
-    Ts: float = 1e-3
+    Ts: float = SAMPLE_TIME
     settings: dict = field(default_factory=dict)
 
     def meta(self) -> dict:
@@ -101,7 +104,7 @@ class Scenario:
 
 def make_scenario(name: str, plant: str = "full", params=None, friction: bool | None = None,
                   noise_counts: float = 0.0, seed: int = 0, method: str = "bs3", gains=None,
-                  cutoff_hz: float = 10.0, Ts: float = 1e-3, approximate: bool = False,
+                  cutoff_hz: float = 10.0, Ts: float = SAMPLE_TIME, approximate: bool = False,
                   friction_compensation=None) -> Scenario:
     """Build a scenario.
 
@@ -164,9 +167,9 @@ def run_scenario(name: str, out: str | Path | None = None, plant: str = "full",
     try:
         res = scn.run(duration=duration, log_path=outputs.staged("csv"), progress=progress)
         if plot:
-            from ..plots import plot_run
+            from ..plots import plot_log
 
-            plot_run(outputs.staged("csv"), outputs.staged("png"))
+            plot_log(outputs.staged("csv"), outputs.staged("png"))
     except BaseException:
         outputs.keep_failed()
         raise

@@ -34,7 +34,7 @@ __all__ = [
     "body_jacobians", "motor_body_jacobians", "spatial_inertias", "mass_matrix",
     "kinetic_energy", "christoffel_first_kind", "christoffel_symbols", "coriolis_matrix",
     "potential_energy", "gravity_vector", "input_matrix", "input_codistribution",
-    "reduce", "body_twists",
+    "reduce",
 ]
 
 
@@ -73,7 +73,7 @@ def _p(*names):
 
 @cache
 def joint_axes() -> tuple[tuple[sp.Matrix, sp.Matrix], ...]:
-    """(w_i, a_i) of the three revolute joints in K0 at q = 0 (MODEL.md, eq. 10).
+    """(w_i, a_i) of the three revolute joints in K0 at q = 0 (book/notation.md, eq. 10).
 
     >>> [list(w) for w, a in joint_axes()]
     [[0, 0, 1], [0, -1, 0], [-1, 0, 0]]
@@ -110,7 +110,7 @@ def _pitch_point():
 def reference_configurations() -> tuple[sp.Matrix, ...]:
     """g_i(0): the centre-of-mass frames of the yoke, the arm and the helicopter body at q = 0.
 
-    Axes parallel to K0; positions per MODEL.md (body 1 absolute, body 2 relative to the
+    Axes parallel to K0; positions per book/notation.md (body 1 absolute, body 2 relative to the
     elevation pivot, body 3 relative to the pitch-axis point).
 
     >>> list(reference_configurations()[1][:3, 3])
@@ -135,11 +135,6 @@ def motor_reference_configurations() -> tuple[sp.Matrix, sp.Matrix]:
     o = _pitch_point()
     return (se3.transform(sp.eye(3), o + sp.Matrix([-a_x3, -a_y4, z_m4])),
             se3.transform(sp.eye(3), o + sp.Matrix([-a_x3, a_y5, z_m5])))
-
-
-def _moving_joints(i: int) -> int:
-    """Body i (1-based) moves with joints 1..i; the motors (4, 5) ride on body 3."""
-    return min(i, 3)
 
 
 @cache
@@ -187,12 +182,6 @@ def motor_body_jacobians() -> tuple[sp.Matrix, sp.Matrix]:
     return tuple(reduce(se3.body_jacobian(xi, q, g0)) for g0 in motor_reference_configurations())
 
 
-def body_twists() -> tuple[sp.Matrix, ...]:
-    """Body twists V_i^b = J_i^b(q) q' of the three bodies."""
-    _, dq = coordinates()
-    return tuple(J * sp.Matrix(dq) for J in body_jacobians())
-
-
 @cache
 def spatial_inertias() -> tuple[sp.Matrix, ...]:
     """M_i = diag(m_i I3, I_i): the generalized inertia of body i in its centre-of-mass frame.
@@ -228,22 +217,22 @@ def mass_matrix() -> sp.Matrix:
 def kinetic_energy() -> sp.Expr:
     """T = ½ q'ᵀ D(q) q'."""
     _, dq = coordinates()
-    v = sp.Matrix(dq)
-    return sp.expand((v.T * mass_matrix() * v)[0, 0] / 2)
+    dq = sp.Matrix(dq)
+    return sp.expand((dq.T * mass_matrix() * dq)[0, 0] / 2)
 
 
 @cache
 def christoffel_first_kind() -> tuple[tuple[tuple[sp.Expr, ...], ...], ...]:
-    """Γ_ijk = ½(∂_k D_ij + ∂_j D_ik - ∂_i D_jk), indexed [i][j][k] (0-based)."""
+    """Γ_ijk = ½(∂_k D_ij + ∂_j D_ik - ∂_i D_jk) of D(q), indexed [i][j][k] (0-based).
+
+    The connection of the generic :func:`heli_lib.flatness.christoffel_first_kind` (one
+    derivation for every metric), each entry reduced to the canonical trig form.
+    """
+    from ..flatness.connection import christoffel_first_kind as first_kind
+
     q, _ = coordinates()
-    D = mass_matrix()
-    dD = [D.diff(x) for x in q]
-    n = 3
-    return tuple(
-        tuple(tuple(reduce(sp.expand((dD[k][i, j] + dD[j][i, k] - dD[i][j, k]) / 2))
-                    for k in range(n)) for j in range(n))
-        for i in range(n)
-    )
+    return tuple(tuple(tuple(reduce(sp.expand(e)) for e in row) for row in plane)
+                 for plane in first_kind(mass_matrix(), q))
 
 
 @cache
@@ -251,27 +240,17 @@ def christoffel_symbols() -> tuple[tuple[tuple[sp.Expr, ...], ...], ...]:
     """Christoffel symbols of the second kind Γ^i_jk = g^il Γ_ljk (eq. 4), indexed [i][j][k].
 
     With every inertia a symbol the entries are rational functions of considerable size.
-    They are returned *unexpanded*, as (adjugate row · Γ_ljk) / det D with the 3x3 cofactors
-    written out: expanding them costs minutes and gains nothing for evaluation. Use
-    :func:`reduce` on an entry (after substituting numbers for some parameters) when a
-    canonical form is wanted.
+    They are returned *unexpanded*, as (adjugate row · Γ_ljk) / det D
+    (:func:`heli_lib.flatness.christoffel_second_kind` without simplification): expanding
+    them costs minutes and gains nothing for evaluation. Use :func:`reduce` on an entry
+    (after substituting numbers for some parameters) when a canonical form is wanted.
     """
-    D = mass_matrix()
+    from ..flatness.connection import christoffel_second_kind as second_kind
 
-    def cof(i, j):
-        r = [x for x in range(3) if x != i]
-        c = [x for x in range(3) if x != j]
-        return (-1) ** (i + j) * (D[r[0], c[0]] * D[r[1], c[1]] - D[r[0], c[1]] * D[r[1], c[0]])
-
-    adj = [[cof(j, i) for j in range(3)] for i in range(3)]  # adjugate = cofactor matrix transposed
-    det = sum(D[0, j] * cof(0, j) for j in range(3))
-    G1 = christoffel_first_kind()
-    n = 3
-    return tuple(
-        tuple(tuple(sum(adj[i][l] * G1[l][j][k] for l in range(n)) / det
-                    for k in range(n)) for j in range(n))
-        for i in range(n)
-    )
+    q, _ = coordinates()
+    G1 = [[list(row) for row in plane] for plane in christoffel_first_kind()]
+    return tuple(tuple(tuple(row) for row in plane)
+                 for plane in second_kind(mass_matrix(), q, G1, simplify=False))
 
 
 @cache

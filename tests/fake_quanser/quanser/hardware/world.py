@@ -16,7 +16,7 @@ full plant on its stand (:func:`heli_lib.rig.sim_rig.stand_plant`) starting at r
 DAC volts times the amplifier gain, and only while every amplifier enable input
 (``FAKE.enable_lines``, digital outputs 0-3 as in Quanser's heli model) is driven high.
 
-The angles reach the encoders in Quanser's conventions (MODEL.md): travel, elevation and
+The angles reach the encoders in Quanser's conventions (book/notation.md): travel, elevation and
 pitch are -q1, -q2, -q3, with gains K_EC_T = 2 pi/8192, K_EC_P = 2 pi/4096 and
 K_EC_E = -2 pi/4096 rad/count. These are written here independently of any rig file, so
 that a test run through the backend checks the signs of the example configuration.
