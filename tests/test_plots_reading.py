@@ -90,10 +90,13 @@ def test_title_names_the_rig_and_the_file(rig_log, tmp_path):
 def test_replay_has_a_residual_panel(tmp_path):
     import math
 
+    from heli_lib.rig import connect
     from heli_lib.rig.experiment import replay, run_experiment
 
-    _, path = run_experiment("sim", "elevation", duration=0.3, out=tmp_path / "r.csv",
-                             speedup=math.inf, takeoff_time=1.0, landing_time=1.0)
+    # take-off and landing of 4 s: the supervisor's plan check refuses 1 s ones (they ask
+    # for more than the 24 V the motors may have)
+    _, path = run_experiment(connect("sim", speedup=math.inf), "elevation", duration=0.3,
+                             out=tmp_path / "r.csv", takeoff_time=4.0, landing_time=4.0)
     rep = replay(path)
     fig = rep.plot(tmp_path / "r-replay.png")
     res_ax = fig.axes[3]
