@@ -335,31 +335,38 @@ def _config(**supervisor):
 
 
 def check_soft_landing(cols, result, fault_kind):
-    """After a supervisor's soft-landing fault: the ramp was flown, then 0 V."""
-    from heli_lib.actuator import RAMP
+    """After a supervisor's soft-landing fault: the landing path was flown from where the
+    body was down to just above the table, then the voltages ramped to 0 V."""
+    from heli_lib.actuator import RAMP, SLEW
     from heli_lib.rig import RigConfig
-    from heli_lib.rig.plan import PHASES
+    from heli_lib.rig.plan import LAND_MARGIN, LAND_RAMPDOWN, PHASES
 
-    ramp_s = RigConfig.example().supervisor.soft_landing_time
+    T = RigConfig.example().supervisor.soft_landing_time
     soft = cols["phase"] == PHASES.index("soft_landing")
     n = int(soft.sum())
-    assert n == pytest.approx(ramp_s / DT, abs=1), n
-    k0 = int(np.argmax(soft))                 # first sample of the ramp
+    assert n == pytest.approx((T + LAND_RAMPDOWN) / DT, abs=1), n
+    k0 = int(np.argmax(soft))                 # first sample of the landing
     t0 = cols["t"][k0 - 1]                    # the sample that saw the fault
-    assert result.fault_kind == fault_kind and result.t_end == pytest.approx(t0 + ramp_s, abs=DT)
-    # every ramp sample the slew limit left alone: the ramp's share of the command; and
-    # the RAMP bit set on all
-    from heli_lib.actuator import SLEW
-
+    assert result.fault_kind == fault_kind
+    assert result.t_end == pytest.approx(t0 + T + LAND_RAMPDOWN, abs=DT)
+    # the reference: from the elevation at the fault down to 2 deg above the table
+    rest = math.radians(27.5)
+    assert cols["q2_ref"][k0] == pytest.approx(cols["q2"][k0 - 1], abs=math.radians(0.5))
+    descent = soft & (cols["t"] <= t0 + T)
+    assert cols["q2_ref"][descent][-1] == pytest.approx(rest - LAND_MARGIN, abs=1e-9)
+    assert cols["q2_ref"][-1] == pytest.approx(rest - LAND_MARGIN, abs=1e-9)   # the 0 V row
+    assert np.all(cols["q1_ref"][soft] == cols["q1"][k0 - 1])         # travel held
+    # then the ramp: the ramp's share of the command where the slew limit left it alone,
+    # and the RAMP bit on every ramp sample
     bits = cols["limited"].astype(int)
-    free = soft & ~(bits & SLEW).astype(bool)
-    share = np.clip(1.0 - (cols["t"][free] - t0) / ramp_s, 0.0, 1.0)
-    assert free.sum() > 0.5 * n
+    ramp = soft & (cols["t"] > t0 + T)
+    assert not np.any(bits[descent] & RAMP) and np.all(bits[ramp][1:] & RAMP)   # 1st: scale 1
+    free = ramp & ~(bits & SLEW).astype(bool)
+    share = np.clip((t0 + T + LAND_RAMPDOWN - cols["t"][free]) / LAND_RAMPDOWN, 0.0, 1.0)
+    assert free.sum() > 0.5 * ramp.sum()
     for V in ("V_b", "V_f"):
         np.testing.assert_allclose(cols[V][free], share * cols[V + "_cmd"][free], rtol=1e-7,
                                    atol=1e-9)
-    assert np.all(bits[soft] & RAMP)
-    assert np.abs(cols["V_b"][soft][-10:]).max() < 0.05 * np.abs(cols["V_b"][soft][0])
     return t0
 
 
@@ -418,6 +425,7 @@ def test_a_too_heavy_true_plant_on_the_sim_rig(tmp_path):
 def test_prolonged_saturation_lands_softly(fake, tmp_path):
     # motors 6.2 times weaker than believed: the body lifts off but cannot climb to hover,
     # the voltage limit holds; with a wide tracking envelope the saturation check ends it
+    from heli_lib.rig.plan import PHASES
     from heli_lib.rig.sim_rig import stand_plant
 
     fake.plant_factory = lambda: stand_plant(_weak_motors(6.2))
@@ -430,6 +438,13 @@ def test_prolonged_saturation_lands_softly(fake, tmp_path):
     held = (cols["t"] > t0 - cfg.supervisor.saturation_time) & (cols["t"] <= t0)
     assert np.all(np.abs(cols["V_b_cmd"][held]) == 24.0)
     assert meta["result"]["fault_kind"] == "saturation"
+    # soft: from about 23 deg above the table down onto it at at most 15 deg/s (a fall from
+    # there would hit it at several times that), the motors never reversed
+    soft = cols["phase"] == PHASES.index("soft_landing")
+    assert cols["q2"][np.argmax(soft) - 1] < math.radians(10.0)
+    near = soft & (cols["q2"] > math.radians(26.5))
+    assert near.any() and np.degrees(np.abs(cols["dq2"][near])).max() < 15.0
+    assert cols["V_b"][soft].min() >= 0.0 and cols["V_f"][soft].min() >= 0.0
 
 
 def test_a_tracking_error_beyond_the_envelope_lands_softly(fake, tmp_path):

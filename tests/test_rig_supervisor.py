@@ -116,3 +116,21 @@ def test_supervisor_table_of_the_rig_file_is_checked():
     with pytest.raises(RigConfigError, match="supervisor.lift_off: unknown key"):
         RigConfig.from_dict(data, source="rig.toml")
     assert math.degrees(CFG.supervisor.travel_error) == pytest.approx(15.0)
+
+
+def test_landing_path_starts_with_the_body_and_ends_at_rest():
+    from heli_lib.rig.supervisor import LandingPath
+
+    path = LandingPath(2.0, 0.3, 0.05, 0.44, 3.0, dq2_start=-0.4)     # rising at 0.4 rad/s
+    y0, y1 = path.jets(2.0)[1], path.jets(5.0)[1]
+    assert y0 == pytest.approx([0.05, -0.4, 0.0, 0.0, 0.0], abs=1e-12)
+    assert y1 == pytest.approx([0.44, 0.0, 0.0, 0.0, 0.0], abs=1e-12)
+    # each derivative is the rate of the one before (central differences)
+    h = 1e-5
+    for t in (2.4, 3.3, 4.6):
+        a, b, c = path.jets(t - h)[1], path.jets(t)[1], path.jets(t + h)[1]
+        for k in range(4):
+            assert (c[k] - a[k]) / (2 * h) == pytest.approx(b[k + 1], rel=1e-6, abs=1e-6)
+    assert path.jets(9.0) == [[0.3, 0.0, 0.0, 0.0, 0.0], [0.44, 0.0, 0.0, 0.0, 0.0]]
+    with pytest.raises(ValueError, match="duration must be positive"):
+        LandingPath(0.0, 0.0, 0.0, 0.1, 0.0)

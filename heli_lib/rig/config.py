@@ -170,7 +170,8 @@ class SupervisorConfig:
     #: tracking errors of travel and elevation allowed once airborne
     travel_error: float = math.radians(15.0)
     elevation_error: float = math.radians(8.0)
-    #: a soft landing ramps the voltages from the command to 0 V over this time
+    #: a soft landing descends from where the body is to just above the table in this time
+    #: (then the voltages ramp to 0 V in 1.5 s)
     soft_landing_time: float = 3.0
     #: plan check before flight: the hover voltage along the plan may use at most this share of the limit
     hover_margin: float = 0.8

@@ -14,7 +14,9 @@ One sample of :meth:`Loop.run`; the middle is the sample step the simulator take
     supervisor.check(...)                         # take-off, saturation, tracking
     log.write(...)                                # every sample, flushed every few
 
-``scale(t)`` is the plan's ramp-down times a soft landing's ramp. The log's ``V_b``, ``V_f``
+``scale(t)`` is the plan's ramp-down times a soft landing's ramp. During a soft landing the
+controller gets the landing's reference as ``yd`` (:class:`~heli_lib.rig.supervisor.LandingPath`)
+and the log's ``q1_ref``, ``q2_ref`` show it. The log's ``V_b``, ``V_f``
 are the voltages applied, ``F_b``, ``F_f`` their thrusts (the actuator's K_f), the
 ``*_cmd`` columns the controller's command and ``limited`` what limited it
 (:data:`heli_lib.runlog.COMMAND_COLUMNS`).
@@ -28,8 +30,8 @@ file), ``"stop"`` faults at the first.
 Whatever ends the run (the plan is done, a fault, an exception in the controller, Ctrl-C),
 the loop writes 0 V at once, then stops the rig and closes the log with the status and the
 reason. The one exception is a fault of the supervisor (:mod:`heli_lib.rig.supervisor`) with
-the body in the air: the loop lands softly first, ramping the voltages to 0 V, then ends
-with the fault's status and reason.
+the body in the air: the loop lands softly first (down to the table along a landing path,
+then the voltages ramped to 0 V), then ends with the fault's status and reason.
 
 Examples
 --------
@@ -62,8 +64,9 @@ import numpy as np
 from ..actuator import RAMP
 from ..runlog import BASE_COLUMNS, COMMAND_COLUMNS
 from ..sampling import RateEstimator, SampleStep, as_estimator
-from .plan import PHASES
+from .plan import LAND_MARGIN, LAND_RAMPDOWN, PHASES
 from .safety import Safety, SafetyFault, startup_check
+from .supervisor import LandingPath
 
 __all__ = ["Loop", "RunResult", "OVERRUN_POLICIES", "LOG_COLUMNS", "COLUMNS"]
 
@@ -187,7 +190,7 @@ class Loop:
         self._last = None
         self._traceback = ""
         self._last_dq = (math.nan, math.nan, math.nan)
-        self._landing: tuple[float, SafetyFault] | None = None
+        self._landing: tuple | None = None     # (t, the fault, its LandingPath)
         status, reason, kind, startup = "complete", "plan finished", "", {}
         try:
             rig.start()
@@ -237,7 +240,11 @@ class Loop:
                 # the motors stopped.
                 t, q = self._last
                 try:
-                    ref = self.plan.evaluate(t, 0)[:, 0]
+                    if self._landing is not None:         # the landing's reference
+                        yd = self._landing[2].jets(t)
+                        ref = (yd[0][0], yd[1][0])
+                    else:
+                        ref = self.plan.evaluate(t, 0)[:, 0]
                 except Exception:  # noqa: BLE001 - the row is written whatever the plan does
                     ref = (math.nan, math.nan)
                 nan4 = (math.nan,) * 4
@@ -254,12 +261,12 @@ class Loop:
         limit = safety.limit_bits
         write = rig.write
         output_scale = plan.output_scale
-        landing = None          # (t0, ramp time) of a soft landing
+        landing = None          # a soft landing: (its LandingPath, ramp start, ramp end)
 
         def actuate(t, cmd):
             s = output_scale(t)
-            if landing is not None:
-                s *= max(0.0, 1.0 - (t - landing[0]) / landing[1])
+            if landing is not None and t > landing[1]:
+                s *= max(0.0, (landing[2] - t) / (landing[2] - landing[1]))
             v_b, v_f, bits = limit(s * cmd.V_b, s * cmd.V_f)
             write(v_b, v_f)
             return v_b, v_f, cmd.limited | bits | (RAMP if s < 1.0 else 0)
@@ -282,10 +289,11 @@ class Loop:
             self._t = t
             self._last = (t, q)
             phase = plan.phase(t)
-            if phase == "done" or (landing is not None and t - landing[0] >= landing[1]):
+            if phase == "done" or (landing is not None and t >= landing[2]):
                 return
             safety.check_measurement(q)
-            s = step(t, q)
+            yd = None if landing is None else landing[0].jets(t)
+            s = step(t, q, yd)
             self._last_dq = dq = s.dq
             c1 = perf()
             dt_c = c1 - c0
@@ -302,8 +310,11 @@ class Loop:
                                f"{policy!r})")
             else:
                 consecutive = 0
-            ref = plan.evaluate(t, 0)
-            r = (ref[0, 0], ref[1, 0])
+            if yd is None:
+                ref = plan.evaluate(t, 0)
+                r = (ref[0, 0], ref[1, 0])
+            else:
+                r = (yd[0][0], yd[1][0])
             V = (s.V_b, s.V_f)
             fault = None
             if sup is not None and landing is None and overrun is None:
@@ -320,8 +331,12 @@ class Loop:
             if fault is not None:
                 if not fault.land:
                     raise fault
-                landing = (t, self.soft_landing_time)
-                self._landing = (t, fault)
+                # down from where the body is to just above the table, travel held; then
+                # the voltages ramped to 0 V
+                T = self.soft_landing_time
+                path = LandingPath(t, q[0], q[1], sup.rest - LAND_MARGIN, T, dq2_start=dq[1])
+                landing = (path, t + T, t + T + LAND_RAMPDOWN)
+                self._landing = (t, fault, path)
             if self.status is not None and self._samples % status_every == 0:
                 self.status({"t": t, "phase": "soft_landing" if landing else phase,
                              "e1": q[0] - r[0], "e2": q[1] - r[1], "V_b": s.V_b,

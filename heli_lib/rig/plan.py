@@ -37,7 +37,13 @@ import numpy as np
 from ..control.gevrey import Transition
 from ..control.reference import Reference
 
-__all__ = ["FlightPlan", "PHASES"]
+__all__ = ["FlightPlan", "PHASES", "LAND_MARGIN", "LAND_RAMPDOWN"]
+
+#: A landing ends this far above the table (rad), then the voltages ramp to 0 V in
+#: ``LAND_RAMPDOWN`` seconds: a plan's own landing and a soft landing after a fault
+#: (:class:`heli_lib.rig.supervisor.LandingPath`) alike.
+LAND_MARGIN = math.radians(2.0)
+LAND_RAMPDOWN = 1.5
 
 #: Phases of a run, in order; the log stores the index. ``soft_landing`` is not a phase of
 #: the plan: the loop's ramp to 0 V after a fault of the supervisor.
@@ -70,8 +76,8 @@ class FlightPlan:
     duration_preset: float | None = None
     takeoff_time: float = 6.0
     landing_time: float = 6.0
-    rampdown_time: float = 1.5
-    land_margin: float = math.radians(2.0)
+    rampdown_time: float = LAND_RAMPDOWN
+    land_margin: float = LAND_MARGIN
     sample_time: float = 1e-3
 
     def __post_init__(self):

@@ -32,11 +32,14 @@ fault kind      when                                                        then
 
 A body that never left the table lies on it: switching the motors off is the safe end. A
 body in the air with the motors saturated or off its path is still controllable: cutting
-the motors would drop it onto the table, so it lands softly: the voltages are ramped from
-what the controller commands to 0 V over ``soft_landing_time_s`` while the controller keeps
-flying the plan (its anti-windup sees the ramp). During the plan's own ramp-down the
-supervisor is silent (the ramp takes the thrust away on purpose). Every other fault (the
-safety layer's, a board error, the watchdog, an exception, an overrun, Ctrl-C) cuts to 0 V
+the motors would drop it onto the table, so it lands softly. The controller is given a new
+reference, :class:`LandingPath`: from the elevation and rate the body has down to rest 2°
+above the table in ``soft_landing_time_s``, travel held where it is (a controller that
+ignores the reference it is handed keeps flying its plan); then the voltages are ramped to
+0 V in 1.5 s, as at the end of every plan (the controller's anti-windup sees the ramp).
+During the plan's own ramp-down the supervisor is silent (the ramp takes the thrust away on
+purpose). Every other fault (the safety layer's, a board error, the watchdog, an exception,
+an overrun, Ctrl-C) cuts to 0 V
 at once, during a soft landing too.
 
 Examples
@@ -61,10 +64,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..actuator import VOLTAGE
+from .plan import LAND_MARGIN, LAND_RAMPDOWN
 from .config import SupervisorConfig
 from .safety import SafetyFault
 
-__all__ = ["Supervisor", "check_plan", "PlanError", "PlanReport"]
+__all__ = ["Supervisor", "check_plan", "PlanError", "PlanReport", "LandingPath", "LAND_MARGIN",
+           "LAND_RAMPDOWN"]
 
 
 class PlanError(ValueError):
@@ -204,3 +209,72 @@ class Supervisor:
             raise SafetyFault("tracking", (
                 f"{axis} tracking error {math.degrees(e):+.2f} deg beyond the envelope "
                 f"+-{math.degrees(lim):g} deg at t = {t:.2f} s: landing softly"), land=True)
+
+
+def _basis(conditions0, conditions1) -> list[tuple[float, ...]]:
+    """The degree-9 polynomial on [0, 1] with derivatives 0..4 given at s = 0 and s = 1,
+    as the coefficients of itself and of its first four derivatives."""
+    P = np.polynomial.polynomial.Polynomial
+    rows, rhs = [], []
+    for s, conds in ((0.0, conditions0), (1.0, conditions1)):
+        for k, value in enumerate(conds):
+            rows.append([P.basis(j).deriv(k)(s) if j >= k else 0.0 for j in range(10)])
+            rhs.append(value)
+    p = P(np.linalg.solve(np.array(rows), np.array(rhs)))
+    return [tuple(float(c) for c in (p.deriv(k) if k else p).coef) for k in range(5)]
+
+
+#: phi: from 0 to 1, derivatives 1..4 zero at both ends; psi: slope 1 at 0, else all zero.
+#: The landing's elevation is y0 + v0 T psi(s) + (y1 - y0) phi(s), s = (t - t0) / T: it
+#: starts with the body's elevation and rate, ends at rest at y1, and its jet up to the
+#: fourth derivative (what the controller needs) is continuous.
+_PHI = _basis((0, 0, 0, 0, 0), (1, 0, 0, 0, 0))
+_PSI = _basis((0, 1, 0, 0, 0), (0, 0, 0, 0, 0))
+
+
+def _horner(c, s):
+    v = 0.0
+    for a in reversed(c):
+        v = v * s + a
+    return v
+
+
+class LandingPath:
+    """The reference of a soft landing: from where the body is down to just above the table.
+
+    The elevation starts at ``q2_start`` with the rate ``dq2_start`` at ``t0`` and comes to
+    rest at ``q2_end`` at ``t0 + duration`` (then holds), along a polynomial whose jet up to
+    the fourth derivative is continuous; travel holds ``q1``. :meth:`jets` gives the
+    controller's ``yd`` (shape (2, 5)), cheaply enough for every sample.
+
+    >>> path = LandingPath(10.0, 0.5, 0.0, math.radians(25.5), 3.0)
+    >>> [round(math.degrees(path.jets(t)[1][0]), 3) for t in (10.0, 11.5, 13.0, 14.0)]
+    [0.0, 12.75, 25.5, 25.5]
+    >>> path.jets(10.0)[1][1:] == [0.0] * 4, path.jets(11.0)[0]
+    (True, [0.5, 0.0, 0.0, 0.0, 0.0])
+    >>> moving = LandingPath(0.0, 0.0, 0.1, 0.4, 3.0, dq2_start=-0.2)   # still rising
+    >>> [round(x, 12) for x in moving.jets(0.0)[1][:3]], moving.jets(3.0)[1][0]
+    ([0.1, -0.2, 0.0], 0.4)
+    """
+
+    def __init__(self, t0: float, q1: float, q2_start: float, q2_end: float, duration: float,
+                 dq2_start: float = 0.0):
+        if not duration > 0:
+            raise ValueError(f"LandingPath: duration must be positive, got {duration!r}")
+        self.t0, self.T = float(t0), float(duration)
+        self.q1, self.y0, self.dy = float(q1), float(q2_start), float(q2_end) - float(q2_start)
+        self.v0T = float(dq2_start) * self.T
+        self._travel = [self.q1, 0.0, 0.0, 0.0, 0.0]
+
+    def jets(self, t: float) -> list[list[float]]:
+        """``[[q1, 0, 0, 0, 0], [y, dy, ddy, dddy, ddddy]]`` at ``t``."""
+        s = (t - self.t0) / self.T
+        if s >= 1.0:
+            return [self._travel, [self.y0 + self.dy, 0.0, 0.0, 0.0, 0.0]]
+        s = max(s, 0.0)
+        out, scale = [], 1.0
+        for k in range(5):
+            v = self.dy * _horner(_PHI[k], s) + self.v0T * _horner(_PSI[k], s)
+            out.append((self.y0 if k == 0 else 0.0) + scale * v)
+            scale /= self.T
+        return [self._travel, out]
