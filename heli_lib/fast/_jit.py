@@ -1,0 +1,106 @@
+"""Numba decoration with an on-disk cache that is never stale and always writable.
+
+Numba caches a compiled function beside its source (``__pycache__``), or in a per-user
+directory when the package directory is read-only (an installed package), or in
+``NUMBA_CACHE_DIR`` when set. Its cache index only looks at the file that defines a
+function, not at the files of the functions it calls: a changed generated module would
+leave a stale compiled loop behind. So every function here is cached in a directory named
+for a fingerprint of all the sources the kernels are compiled from (the generated model
+and controller code, the kernels themselves) and of the Numba version:
+
+- ``$NUMBA_CACHE_DIR/heli_lib-<fingerprint>`` when ``NUMBA_CACHE_DIR`` is set,
+- else ``<user cache dir>/heli_lib/numba-<fingerprint>`` (``~/.cache`` on Linux,
+  ``~/Library/Caches`` on macOS, ``%LOCALAPPDATA%`` on Windows),
+- and, if neither can be written, no disk cache (every process compiles again, with a
+  warning that says how to fix it).
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import sys
+import tempfile
+import warnings
+from pathlib import Path
+
+import numba
+
+__all__ = ["jit", "cache_dir", "fingerprint"]
+
+_HERE = Path(__file__).resolve().parent
+# the sources the compiled code is made of; a change in any of them is a new cache
+_SOURCES = (
+    _HERE / "kernels.py",
+    _HERE.parent / "generated" / "plant_math.py",
+    _HERE.parent / "generated" / "model_math.py",
+    _HERE.parent / "generated" / "controller_math.py",
+)
+
+
+def fingerprint() -> str:
+    """Short hash of the kernel sources and the Numba version."""
+    h = hashlib.sha256(numba.__version__.encode())
+    for p in _SOURCES:
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _user_cache_root() -> Path:
+    if sys.platform == "win32":
+        base = Path(os.environ.get("LOCALAPPDATA", Path.home() / "AppData" / "Local"))
+    elif sys.platform == "darwin":
+        base = Path.home() / "Library" / "Caches"
+    else:
+        base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    return base / "heli_lib"
+
+
+def _writable(d: Path) -> bool:
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=d):
+            pass
+        return True
+    except OSError:
+        return False
+
+
+def _choose_cache_dir() -> Path | None:
+    fp = fingerprint()
+    user = os.environ.get("NUMBA_CACHE_DIR")
+    candidates = ([Path(user) / f"heli_lib-{fp}"] if user else []) + \
+        [_user_cache_root() / f"numba-{fp}"]
+    for d in candidates:
+        if _writable(d):
+            return d
+    warnings.warn(f"heli_lib: no writable cache directory for the compiled simulator "
+                  f"(tried {', '.join(str(c) for c in candidates)}); it is compiled again in "
+                  f"every process. Set NUMBA_CACHE_DIR to a writable directory.",
+                  RuntimeWarning, stacklevel=3)
+    return None
+
+
+_CACHE_DIR = _choose_cache_dir()
+
+
+def cache_dir() -> Path | None:
+    """The directory the compiled kernels are cached in (None: no disk cache)."""
+    return _CACHE_DIR
+
+
+def jit(fn=None, *, parallel: bool = False):
+    """``numba.njit`` with the cache directory above; float division by zero gives inf or
+    NaN as in NumPy (the callers test for it) instead of raising."""
+    def deco(f):
+        opts = dict(error_model="numpy", parallel=parallel, nogil=True)
+        if _CACHE_DIR is None:
+            return numba.njit(**opts)(f)
+        # numba reads its cache location when a function is decorated: point it here for
+        # this function only, and leave the setting as it was for anyone else's code
+        old = numba.config.CACHE_DIR
+        numba.config.CACHE_DIR = str(_CACHE_DIR)
+        try:
+            return numba.njit(cache=True, **opts)(f)
+        finally:
+            numba.config.CACHE_DIR = old
+    return deco if fn is None else deco(fn)

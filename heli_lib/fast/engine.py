@@ -1,0 +1,254 @@
+"""Run a scenario or a batch on the compiled kernels; the readable objects stay the model.
+
+The scenario's own objects (plant, controller, estimator, encoders) are read for their
+constants, the kernels run the loop, and the objects are left in the state the readable
+loop would leave them in (plant state and modes, controller integrators), so the two
+engines can be swapped in the middle of a study.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+__all__ = ["supports", "simulate_scenario", "simulate_batch_compiled"]
+
+CHUNK = 1000          # samples per kernel call when a log or a progress bar is kept
+
+
+def supports(plant, controller, estimator, encoders) -> str | None:
+    """None if the compiled loop reproduces these parts, else what it cannot do."""
+    from ..control.controller import FlatnessController
+    from ..control.estimator import VelocityEstimator
+    from ..sim.plant import FullPlant, SimplifiedPlant
+    from ..sim.sensors import Encoders
+
+    if type(plant) not in (FullPlant, SimplifiedPlant):
+        return f"plant {type(plant).__name__} (compiled: FullPlant, SimplifiedPlant)"
+    if type(controller) is not FlatnessController:
+        return f"controller {type(controller).__name__} (compiled: FlatnessController)"
+    if estimator is not None and not (type(estimator) is VelocityEstimator and estimator.n == 3):
+        return f"estimator {type(estimator).__name__} (compiled: VelocityEstimator of 3 joints)"
+    if type(encoders) is not Encoders:
+        return f"encoders {type(encoders).__name__} (compiled: Encoders)"
+    return None
+
+
+def _plant_params(plant):
+    from . import kernels as kn
+    from ..sim.plant import FullPlant
+
+    fr = plant.friction
+    fp = np.zeros(kn.NF)
+    fp[kn.F_ACTIVE] = 1.0 if fr.active else 0.0
+    fp[kn.F_VISC:kn.F_VISC + 3] = fr.viscous
+    fp[kn.F_COUL:kn.F_COUL + 3] = fr.coulomb
+    fp[kn.F_STATIC:kn.F_STATIC + 3] = fr.static
+    fp[kn.F_VSTICK] = fr.v_stick
+    fp[kn.F_TAU:kn.F_TAU + 3] = plant.tau_ext
+    fp[kn.F_KF], fp[kn.F_VMAX] = plant.K_f, plant.v_max
+    fp[kn.F_METHOD] = kn.METHOD_RK4 if plant.method == "rk4" else kn.METHOD_BS3
+    if type(plant) is FullPlant:
+        fp[kn.F_KIND] = kn.KIND_FULL
+        return fp, np.asarray(plant.k, float), np.zeros(1), np.zeros(3)
+    fp[kn.F_KIND] = kn.KIND_SIMPLIFIED
+    return fp, np.zeros(25), np.asarray(plant._lumped, float), np.asarray(plant.diag, float)
+
+
+def _controller_params(ctl):
+    from . import kernels as kn
+
+    cp = np.zeros(5)
+    cp[kn.C_KF], cp[kn.C_VMAX], cp[kn.C_TOL] = ctl.K_f, ctl.v_max, ctl.singular_tol
+    cp[kn.C_WMIN], cp[kn.C_AW] = ctl._w_min, 1.0 if ctl.anti_windup else 0.0
+    return cp, np.asarray(ctl._kc, float)
+
+
+def _estimator_params(est, q0):
+    """Filter constants and its state after ``reset(q0)``, as the readable loop starts it."""
+    if est is None:
+        return np.zeros(9), np.zeros((2, 3))
+    est.reset(list(q0))
+    (a11, a12), (a21, a22) = est.Ad.tolist()
+    b1, b2 = est.Bd.tolist()
+    c21, c22 = est.Cd[1].tolist()
+    return (np.array([a11, a12, a21, a22, b1, b2, c21, c22, float(est.Dd[1])]),
+            np.array(est.x, float))
+
+
+def _encoder_params(enc):
+    return np.array(list(enc._res) + list(enc._z), float)
+
+
+def _noise(enc, rows, n_runs=None):
+    """The encoder noise the readable loop would draw for ``rows`` samples, in its order."""
+    if not enc.noise_counts:
+        return np.zeros((1, 3) if n_runs is None else (1, 3, n_runs)), False
+    size = (rows, 3) if n_runs is None else (rows, 3, n_runs)
+    return enc._rng.normal(scale=enc.noise_counts, size=size), True
+
+
+def _initial_state(plant, ctl, xe, q0, dq0):
+    from . import kernels as kn
+
+    S = np.zeros(kn.NS)
+    S[kn.Q:kn.Q + 3], S[kn.V:kn.V + 3] = q0, dq0
+    active = plant.friction.active
+    S[kn.STUCK:kn.STUCK + 3] = [1.0 if (active and x == 0.0) else 0.0 for x in dq0]
+    S[kn.DIRS:kn.DIRS + 3] = [1.0 if x >= 0 else -1.0 for x in dq0]
+    S[kn.XI:kn.XI + 2] = ctl.xi
+    S[kn.EX1:kn.EX1 + 3], S[kn.EX2:kn.EX2 + 3] = xe[0], xe[1]
+    return S
+
+
+def simulate_scenario(plant, controller, reference, duration, Ts, encoders, estimator,
+                      exact_state=False, q0=(0.0, 0.0, 0.0), dq0=(0.0, 0.0, 0.0), log=None,
+                      progress=False):
+    """:func:`heli_lib.sim.closed_loop.simulate` on the compiled kernels (same arguments,
+    same :class:`~heli_lib.sim.closed_loop.SimResult`, same errors)."""
+    from . import kernels as kn
+    from ..sim.closed_loop import SimResult
+
+    why = supports(plant, controller, estimator, encoders)
+    if why is not None:
+        raise ValueError(f"the compiled engine cannot simulate {why}; use engine='python'")
+    duration = float(reference.duration if duration is None else duration)
+    if not (duration > 0 and math.isfinite(duration)):
+        raise ValueError(f"simulate: duration must be positive, got {duration!r}")
+    if not Ts > 0:
+        raise ValueError(f"simulate: Ts must be positive, got {Ts!r}")
+    n = int(round(duration / Ts))
+    q0 = [float(x) for x in q0]
+    dq0 = [float(x) for x in dq0]
+    plant.reset(q0, dq0)
+    controller.reset()
+    t_arr = np.arange(n) * Ts
+    yd = np.ascontiguousarray(reference.evaluate_array(t_arr, 4), dtype=float)
+    fp, K, L, dg = _plant_params(plant)
+    cp, kc = _controller_params(controller)
+    ep, xe = _estimator_params(None if exact_state else estimator, q0)
+    en = _encoder_params(encoders)
+    S = _initial_state(plant, controller, xe, q0, dq0)
+    out = np.empty((19, n))
+    step = n if (log is None and not progress and not encoders.noise_counts) else CHUNK
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=round(duration, 3), unit="s sim", desc=f"sim {plant.name}",
+                   bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]")
+    k = 0
+    try:
+        while k < n:
+            k1 = min(n, k + step)
+            noise, use_noise = _noise(encoders, k1 - k)
+            done = kn.run_single(S, k, k1, Ts, 1, yd, noise, use_noise, bool(exact_state), en,
+                                 ep, cp, kc, fp, K, L, dg, out)
+            if log is not None:
+                for row in out[:, k:done].T.tolist():
+                    log.write(row)
+            if bar is not None:
+                bar.update((done - k) * Ts)
+            if done < k1:
+                _raise_singular(controller, S, done * Ts, yd[:, :, done])
+            k = done
+    finally:
+        if bar is not None:
+            bar.close()
+        _sync_objects(plant, controller, S)
+    return SimResult(t=out[0], q=out[1:4], dq=out[4:7], q_ref=out[7:9], F=out[9:11],
+                     V=out[11:13], q_meas=out[13:16], dq_est=out[16:19],
+                     meta={"plant": plant.name, "Ts": Ts, "n_sub": 1,
+                           "exact_state": exact_state, "engine": "compiled"})
+
+
+def _sync_objects(plant, ctl, S):
+    """Leave the readable objects where the readable loop would have left them."""
+    from . import kernels as kn
+
+    plant.q, plant.v = S[kn.Q:kn.Q + 3].tolist(), S[kn.V:kn.V + 3].tolist()
+    plant.stuck = [bool(x) for x in S[kn.STUCK:kn.STUCK + 3]]
+    plant.dirs = S[kn.DIRS:kn.DIRS + 3].tolist()
+    plant._cache = None
+    ctl.xi = S[kn.XI:kn.XI + 2].tolist()
+    if S[kn.HASPREV]:
+        ctl._t_prev = float(S[kn.TPREV])
+        ctl._e_prev = (float(S[kn.EPREV]), float(S[kn.EPREV + 1]))
+        ctl._hold = ctl.saturated = bool(S[kn.HOLD])
+        ctl.last_voltages = (float(S[kn.VB]), float(S[kn.VF]))
+
+
+def _raise_singular(ctl, S, t, yd_k):
+    """The law was refused at time t: raise the readable controller's own error there."""
+    from . import kernels as kn
+    from ..control.errors import SingularityError
+
+    qc = S[kn.QC:kn.QC + 3].tolist()
+    dqc = S[kn.DQC:kn.DQC + 3].tolist()
+    xi = S[kn.XI:kn.XI + 2].tolist()
+    r1, r2 = yd_k[0, :5].tolist(), yd_k[1, :5].tolist()
+    ctl._raw(t, qc, dqc, xi, r1, r2)       # raises SingularityError with the details
+    raise SingularityError(t, "controller law", float("nan"), "finite inputs",
+                           "the compiled law refused a configuration at the rounding limit")
+
+
+def simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_counts, seed,
+                            cutoff_hz, record_every, gains, progress):
+    """:func:`heli_lib.sim.batched.simulate_batch` on the compiled kernels, runs spread over
+    the cores; same :class:`~heli_lib.sim.batched.BatchResult`."""
+    from . import kernels as kn
+    from ..control.controller import FlatnessController
+    from ..control.estimator import VelocityEstimator
+    from ..sim.batched import BatchResult
+    from ..sim.plant import FullPlant
+    from ..sim.sensors import Encoders
+
+    duration = float(reference.duration if duration is None else duration)
+    if not (duration > 0 and math.isfinite(duration)):
+        raise ValueError(f"simulate_batch: duration must be positive, got {duration!r}")
+    n_steps = int(round(duration / Ts))
+    N = batch.n
+    ctl = FlatnessController(batch.nominal, reference, gains)
+    est = VelocityEstimator(Ts, cutoff_hz=cutoff_hz)
+    enc = Encoders(noise_counts=noise_counts, seed=seed)
+    cp, kc = _controller_params(ctl)
+    ep, xe = _estimator_params(est, [0.0, 0.0, 0.0])
+    en = _encoder_params(enc)
+    # one parameter row per run: the nominal plant's layout with the run's values
+    FP = np.empty((N, kn.NF))
+    K = np.empty((N, 25))
+    S = np.empty((N, kn.NS))
+    for i in range(N):
+        rp = batch.run_params(i)
+        from ..sim.friction import StickSlip
+        pl = FullPlant(rp, friction=StickSlip.from_params(rp) if friction else StickSlip.none())
+        FP[i], K[i], _, _ = _plant_params(pl)
+        S[i] = _initial_state(pl, ctl, xe, [0.0] * 3, [0.0] * 3)
+    t_arr = np.arange(n_steps) * Ts
+    yd = np.ascontiguousarray(reference.evaluate_array(t_arr, 4), dtype=float)
+    n_rec = len(range(0, n_steps, record_every))
+    q_rec = np.empty((3, N, n_rec))
+    max_err = np.zeros((2, N))
+    max_v = np.zeros(N)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=n_steps, unit="sample", desc=f"batch of {N}")
+    t0 = time.perf_counter()
+    # chunks of samples: bounded memory for the noise, a progress bar that moves
+    chunk = max(1, min(n_steps, 2_000_000 // max(N, 1)))
+    k = 0
+    while k < n_steps:
+        k1 = min(n_steps, k + chunk)
+        noise, use_noise = _noise(enc, k1 - k, N)
+        kn.run_batch(S, k, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, FP, K, np.zeros(1),
+                     np.zeros(3), record_every, q_rec, max_err, max_v)
+        if bar is not None:
+            bar.update(k1 - k)
+        k = k1
+    wall = time.perf_counter() - t0
+    if bar is not None:
+        bar.close()
+    return BatchResult(t_arr[::record_every], q_rec, yd[:, 0, ::record_every],
+                       np.degrees(max_err), max_v, S[:, kn.FAILED] != 0.0, wall, duration,
+                       int(S[:, kn.EVENTS].sum()))
