@@ -14,13 +14,28 @@ P = Parameters.default()
 
 def test_default_gains_are_binomial_coefficients():
     g = Gains.default()
-    # independent: coefficients of (s + 1.5)^5 and (s + 2.5)^3 by polynomial multiplication
-    c1 = np.poly([-1.5] * 5)[1:][::-1]      # (k10, ..., k14)
-    c2 = np.poly([-2.5] * 3)[1:][::-1]
+    # independent: the binomial coefficients of (s + 1.5)^5 and (s + 2.5)^3
+    c1 = [math.comb(5, j) * 1.5 ** (5 - j) for j in range(5)]      # (k10, ..., k14)
+    c2 = [math.comb(3, j) * 2.5 ** (3 - j) for j in range(3)]
     np.testing.assert_allclose(g.k1, c1, rtol=1e-12)
     np.testing.assert_allclose(g.k2, c2, rtol=1e-12)
     A1, A2 = g.error_matrices()
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A2)), [-2.5] * 3, atol=1e-4)
+
+
+def test_gains_equal_python_control_ackermann():
+    import control
+
+    travel, elevation = [-1.0, -1.5 + 0.5j, -1.5 - 0.5j, -2.0, -3.0], [-2.0, -2.5, -4.0]
+    g = Gains.from_poles(travel, elevation)
+    for ks, poles in ((g.k1, travel), (g.k2, elevation)):
+        n = len(poles)
+        A = np.diag(np.ones(n - 1), 1)
+        B = np.zeros((n, 1))
+        B[-1, 0] = 1.0
+        np.testing.assert_allclose(ks, np.asarray(control.acker(A, B, poles)).ravel(), rtol=1e-10)
+    with pytest.raises(ValueError, match="conjugation"):
+        Gains.from_poles([-1.0, -1.5 + 0.5j, -1.5, -2.0, -3.0], elevation)
 
 
 def test_gains_reject_unstable_poles():

@@ -55,3 +55,16 @@ def test_reset_means_no_startup_transient_and_bad_input():
         VelocityEstimator(DT, cutoff_hz=600.0)
     with pytest.raises(ValueError, match="3 angles"):
         est.reset([0.0, 0.0])
+
+
+@pytest.mark.parametrize("cutoff_hz, damping, dt", [(10.0, 1 / np.sqrt(2), 1e-3), (3.0, 1.0, 5e-3)])
+def test_discretisation_equals_scipy_cont2discrete(cutoff_hz, damping, dt):
+    from scipy.signal import cont2discrete
+
+    est = VelocityEstimator(dt, cutoff_hz=cutoff_hz, damping=damping)
+    w = 2 * np.pi * cutoff_hz
+    A = np.array([[0.0, 1.0], [-w * w, -2 * damping * w]])
+    B = np.array([[0.0], [w * w]])
+    Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), dt, method="bilinear")
+    for got, want in ((est.Ad, Ad), (est.Bd, Bd[:, 0]), (est.Cd, Cd), (est.Dd, Dd[:, 0])):
+        np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-15)

@@ -1,11 +1,14 @@
 """``heli sim``: simulate one of the paper's manoeuvres, write the run log and its figure.
 
     heli sim --scenario travel|elevation [--plant full|simplified] [--duration S]
-             [--noise COUNTS] [--seed N] [--params rig.toml] [--no-plot] --out run.csv
+             [--noise COUNTS] [--seed N] [--params rig.toml] [--no-plot]
+             [--engine auto|compiled|python] --out run.csv
 
 writes ``run.csv`` (MODEL.md columns plus ``q1_meas..q3_meas`` and the velocity estimates),
 ``run.json`` (parameters, gains, trajectory, software version) and ``run.png`` (desired and
 simulated travel, elevation, pitch and voltages, like the paper's Figs. 3 and 4).
+``--engine python`` runs the readable loop the book shows instead of the compiled one (both
+give the same numbers to rounding).
 """
 from __future__ import annotations
 
@@ -33,6 +36,9 @@ def register(sub) -> None:
                    help="rig parameter file (default: heli_lib's default parameters)")
     p.add_argument("--no-plot", action="store_true", help="do not draw the PNG")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--engine", default="auto", choices=("auto", "compiled", "python"),
+                   help="auto (default): the compiled loop; python: the readable loop the "
+                        "book shows (same results, slower)")
     p.set_defaults(func=_run)
 
 
@@ -60,7 +66,8 @@ def _run(args) -> int:
         res, files = run_scenario(args.scenario, out=out, plant=args.plant,
                                   duration=args.duration, plot=not args.no_plot,
                                   progress=not args.quiet, params=params,
-                                  noise_counts=args.noise, seed=args.seed)
+                                  noise_counts=args.noise, seed=args.seed,
+                                  engine=args.engine)
     except (ValueError, ArithmeticError) as exc:
         # e.g. an infeasible reference or a singular configuration: say what and where
         print(f"heli sim: simulation failed: {type(exc).__name__}: {exc}", file=sys.stderr)

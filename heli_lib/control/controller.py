@@ -34,15 +34,18 @@ __all__ = ["Gains", "FlatnessController", "LawOutput"]
 
 
 def _place(poles) -> tuple[float, ...]:
-    """Gains (k_0, ..., k_{n-1}) of e⁽ⁿ⁾ = -Σ k_j e⁽ʲ⁻¹⁾ with ∫e as first state (Ackermann)."""
-    import control  # python-control; Ackermann allows repeated poles (place() does not)
+    """Gains (k_0, ..., k_{n-1}) of e⁽ⁿ⁾ = -Σ k_j e⁽ʲ⁻¹⁾ with ∫e as first state.
 
-    n = len(poles)
-    A = np.diag(np.ones(n - 1), 1)   # chain of integrators: (∫e, e, e', ..., e⁽ⁿ⁻²⁾)
-    B = np.zeros((n, 1))
-    B[-1, 0] = 1.0
-    K = np.asarray(control.acker(A, B, list(poles)), dtype=float).ravel()
-    return tuple(float(k) for k in K)
+    For this chain of integrators Ackermann's formula reduces to the coefficients of the
+    desired characteristic polynomial Π (s - p_i) = sⁿ + k_{n-1} sⁿ⁻¹ + ... + k_0
+    (``numpy.poly``; repeated poles are fine). python-control's ``acker`` gives the same
+    gains (a test checks it) but takes about a second to import, which every ``heli sim``
+    would pay.
+    """
+    c = np.poly(np.asarray(poles, dtype=complex))
+    if np.abs(c.imag).max() > 1e-9 * np.abs(c).max():
+        raise ValueError(f"Gains: poles {list(poles)} are not closed under conjugation")
+    return tuple(float(k) for k in c.real[1:][::-1])
 
 
 @dataclass(frozen=True)

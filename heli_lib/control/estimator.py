@@ -38,6 +38,21 @@ import numpy as np
 __all__ = ["VelocityEstimator"]
 
 
+def _bilinear(A, B, C, D, dt):
+    """Tustin discretisation, the formulas of ``scipy.signal.cont2discrete(...,
+    method="bilinear")`` (a test checks they agree): with ``M = I - A dt/2``,
+    ``Ad = M⁻¹ (I + A dt/2)``, ``Bd = M⁻¹ B dt``, ``Cd = C M⁻¹``, ``Dd = D + C Bd / 2``.
+    Written out because importing scipy.signal takes most of a second, which every
+    simulation and rig start would pay."""
+    n = A.shape[0]
+    M = np.eye(n) - 0.5 * dt * A
+    Ad = np.linalg.solve(M, np.eye(n) + 0.5 * dt * A)
+    Bd = np.linalg.solve(M, dt * B)
+    Cd = np.linalg.solve(M.T, C.T).T
+    Dd = D + 0.5 * (C @ Bd)
+    return Ad, Bd, Cd, Dd
+
+
 class VelocityEstimator:
     """Second-order filtered differentiator for ``n`` joints, discretised by Tustin.
 
@@ -64,12 +79,9 @@ class VelocityEstimator:
         self.dt, self.cutoff_hz, self.damping, self.n = float(dt), float(cutoff_hz), float(damping), n
         w = 2 * math.pi * cutoff_hz
         self.omega = w
-        # scipy.signal takes most of a second to import: load it only when a filter is made
-        from scipy.signal import cont2discrete
-
         A = np.array([[0.0, 1.0], [-w * w, -2 * damping * w]])
         B = np.array([[0.0], [w * w]])
-        Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), dt, method="bilinear")
+        Ad, Bd, Cd, Dd = _bilinear(A, B, np.eye(2), np.zeros((2, 1)), dt)
         self.Ad, self.Bd, self.Cd, self.Dd = Ad, Bd[:, 0], Cd, Dd[:, 0]
         self._x_unit = np.linalg.solve(np.eye(2) - Ad, self.Bd)
         self.reset(np.zeros(n))

@@ -18,7 +18,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..generated import controller_math as _g
 from ..params import Parameters
@@ -118,6 +117,8 @@ class FlatParametrization:
         i = best[1]
         if vals[i] == 0.0:
             return _GRID[i]
+        from scipy.optimize import brentq   # loaded when a root is refined: it is slow to import
+
         return brentq(R, _GRID[i], _GRID[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
 
     def point(self, yjet, t: float = float("nan")) -> FlatPoint:

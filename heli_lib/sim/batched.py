@@ -263,12 +263,26 @@ class BatchResult:
 def simulate_batch(batch: ParameterBatch, reference, duration: float | None = None,
                    Ts: float = 1e-3, friction: bool = True, noise_counts: float = 0.0,
                    seed: int = 0, cutoff_hz: float = 10.0, record_every: int = 10,
-                   gains=None, progress: bool = False) -> BatchResult:
+                   gains=None, progress: bool = False, engine: str = "auto") -> BatchResult:
     """Run the sampled closed loop for every run of ``batch`` at once, from steady hover.
 
     The controller is designed on the nominal parameters (``batch.nominal``); the plants
-    are the perturbed ones.
+    are the perturbed ones. ``engine="python"`` runs the numpy code of this module;
+    ``"compiled"`` and ``"auto"`` (default) run every rig's scalar loop compiled, the rigs
+    spread over the cores (:mod:`heli_lib.fast`; ``"auto"`` falls back to numpy only when
+    Numba is missing).
     """
+    from ..fast import ENGINES, available
+
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r}: expected one of {ENGINES}")
+    if engine == "compiled" and available() is not None:
+        raise ValueError(f"engine='compiled': {available()}")
+    if engine != "python" and available() is None:
+        from ..fast.engine import simulate_batch_compiled
+
+        return simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_counts,
+                                       seed, cutoff_hz, record_every, gains, progress)
     from ..control.batch import BatchFlatnessController
     from ..control.estimator import VelocityEstimator
 

@@ -74,18 +74,40 @@ class Scenario:
         } | self.settings
 
     def run(self, duration: float | None = None, log_path: str | Path | None = None,
-            progress: bool = False, exact_state: bool = False) -> SimResult:
-        """Simulate from steady hover; with ``log_path`` write the run log as it goes."""
+            progress: bool = False, exact_state: bool = False,
+            engine: str = "auto") -> SimResult:
+        """Simulate from steady hover; with ``log_path`` write the run log as it goes.
+
+        ``engine``: ``"python"`` runs the readable loop
+        (:func:`~heli_lib.sim.closed_loop.simulate`), ``"compiled"`` the same loop compiled
+        (:mod:`heli_lib.fast`, equal to rounding), ``"auto"`` the compiled one when it
+        supports the scenario's parts and else the readable one; ``res.meta["engine"]``
+        says which ran.
+        """
+        from ..fast import resolve
+
+        used, why = resolve(engine, self.plant, self.controller, self.estimator, self.encoders)
         log = None
         if log_path is not None:
             from ..runlog import RunLog
 
             log = RunLog(log_path, extra_columns=EXTRA_COLUMNS,
-                         meta=self.meta() | {"duration": duration or self.reference.duration})
+                         meta=self.meta() | {"duration": duration or self.reference.duration,
+                                             "engine": used})
         try:
-            res = simulate(self.plant, self.controller, self.reference, duration=duration,
-                           Ts=self.Ts, encoders=self.encoders, estimator=self.estimator,
-                           exact_state=exact_state, log=log, progress=progress)
+            if used == "compiled":
+                from ..fast.engine import simulate_scenario
+
+                res = simulate_scenario(self.plant, self.controller, self.reference, duration,
+                                        self.Ts, self.encoders, self.estimator,
+                                        exact_state=exact_state, log=log, progress=progress)
+            else:
+                res = simulate(self.plant, self.controller, self.reference, duration=duration,
+                               Ts=self.Ts, encoders=self.encoders, estimator=self.estimator,
+                               exact_state=exact_state, log=log, progress=progress)
+                res.meta["engine"] = "python"
+                if why is not None:
+                    res.meta["engine_fallback"] = f"compiled engine does not support {why}"
         except BaseException as exc:
             if log is not None:
                 log.close("failed", error=f"{type(exc).__name__}: {exc}")
@@ -134,15 +156,16 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
 
 def run_scenario(name: str, out: str | Path | None = None, plant: str = "full",
                  duration: float | None = None, plot: bool = True, progress: bool = False,
-                 **kw) -> tuple[SimResult, dict[str, Path]]:
+                 engine: str = "auto", **kw) -> tuple[SimResult, dict[str, Path]]:
     """Make and run a scenario; with ``out`` (a CSV path) write the log, sidecar and PNG.
 
-    Returns the result and the written files (``csv``, ``json``, ``png``).
+    ``engine`` as in :meth:`Scenario.run`. Returns the result and the written files
+    (``csv``, ``json``, ``png``).
     """
     scn = make_scenario(name, plant=plant, **kw)
     if duration is not None and not (duration > 0 and math.isfinite(duration)):
         raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
-    res = scn.run(duration=duration, log_path=out, progress=progress)
+    res = scn.run(duration=duration, log_path=out, progress=progress, engine=engine)
     files: dict[str, Path] = {}
     if out is not None:
         from ..runlog import sidecar_path
