@@ -4,7 +4,7 @@ VENV    := .venv
 PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 
-.PHONY: venv test test-fast book notebooks exercises generate bench browser npm clean
+.PHONY: venv test test-fast book notebooks exercises generate c bench browser npm clean
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(PY) || $(PYTHON3) -m venv $(VENV)
@@ -40,6 +40,12 @@ exercises: venv
 
 generate: venv
 	$(PY) -m heli_lib.symbolic.codegen
+
+# The controller law and the plant model as C (heli_lib/generated/heli3dof.h, .c) for
+# real-time targets; C_OUT=dir writes them elsewhere.
+C_OUT ?= heli_lib/generated
+c: venv
+	$(PY) -m heli_lib.symbolic.c_codegen --out $(C_OUT)
 
 bench: venv
 	$(PY) bench/run_all.py

@@ -88,11 +88,13 @@ def cache_dir() -> Path | None:
     return _CACHE_DIR
 
 
-def jit(fn=None, *, parallel: bool = False):
+def jit(fn=None, *, parallel: bool = False, inline: str = "never"):
     """``numba.njit`` with the cache directory above; float division by zero gives inf or
-    NaN as in NumPy (the callers test for it) instead of raising."""
+    NaN as in NumPy (the callers test for it) instead of raising. ``inline="always"``
+    inlines a small helper into its callers at Numba's level (no call, no reference
+    counting of its array arguments)."""
     def deco(f):
-        opts = dict(error_model="numpy", parallel=parallel, nogil=True)
+        opts = dict(error_model="numpy", parallel=parallel, nogil=True, inline=inline)
         if _CACHE_DIR is None:
             return numba.njit(**opts)(f)
         # numba reads its cache location when a function is decorated: point it here for

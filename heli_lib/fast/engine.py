@@ -51,9 +51,9 @@ def _plant_params(plant):
     fp[kn.F_METHOD] = kn.METHOD_RK4 if plant.method == "rk4" else kn.METHOD_BS3
     if type(plant) is FullPlant:
         fp[kn.F_KIND] = kn.KIND_FULL
-        return fp, np.asarray(plant.k, float), np.zeros(1), np.zeros(3)
+        return fp, np.asarray(plant.k, float), np.zeros(kn.NL), np.zeros(3)
     fp[kn.F_KIND] = kn.KIND_SIMPLIFIED
-    return fp, np.zeros(25), np.asarray(plant._lumped, float), np.asarray(plant.diag, float)
+    return fp, np.zeros(kn.NK), np.asarray(plant._lumped, float), np.asarray(plant.diag, float)
 
 
 def _controller_params(ctl):
@@ -216,7 +216,7 @@ def simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_coun
     en = _encoder_params(enc)
     # one parameter row per run: the nominal plant's layout with the run's values
     FP = np.empty((N, kn.NF))
-    K = np.empty((N, 25))
+    K = np.empty((N, kn.NK))
     S = np.empty((N, kn.NS))
     for i in range(N):
         rp = batch.run_params(i)
@@ -241,7 +241,7 @@ def simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_coun
     while k < n_steps:
         k1 = min(n_steps, k + chunk)
         noise, use_noise = _noise(enc, k1 - k, N)
-        kn.run_batch(S, k, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, FP, K, np.zeros(1),
+        kn.run_batch(S, k, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, FP, K, np.zeros(kn.NL),
                      np.zeros(3), record_every, q_rec, max_err, max_v)
         if bar is not None:
             bar.update(k1 - k)

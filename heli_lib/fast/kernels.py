@@ -10,10 +10,14 @@ A run's state lives in one float array ``S`` (layout below); a batch is ``S`` of
 """
 from __future__ import annotations
 
+import ast
+import inspect
 import math
+import textwrap
 
 import numba
 import numpy as np
+from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from ..generated import controller_math as _cm
 from ..generated import model_math as _mm
@@ -21,10 +25,46 @@ from ..generated import plant_math as _pm
 from ._jit import jit
 
 # -- the generated code, compiled ---------------------------------------------------------
-plant_terms = jit(_pm.plant_terms)
-gravity_vector = jit(_mm.gravity_vector)
-input_matrix_modified = jit(_mm.input_matrix_modified)
-control_law_fast = jit(_cm.control_law_fast)
+def _tuple_returning(fn):
+    """The generated function ``fn`` with its returned lists made tuples, compiled.
+
+    The generated modules return lists (the readable path indexes or unpacks them); in
+    compiled code a list is a heap allocation per call, a tuple lives in registers. The
+    expressions are the generated ones, parsed from the generated file and compiled with
+    that file's name, so Numba's cache tracks that file.
+    """
+    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
+
+    class Tuples(ast.NodeTransformer):
+        def visit_List(self, node):
+            self.generic_visit(node)
+            return ast.copy_location(ast.Tuple(node.elts, ast.Load()), node)
+
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Return) and node.value is not None:
+            node.value = Tuples().visit(node.value)
+    ast.increment_lineno(tree, fn.__code__.co_firstlineno - 1)
+    namespace = dict(vars(inspect.getmodule(fn)))
+    exec(compile(tree, inspect.getfile(fn), "exec"), namespace)
+    return jit(namespace[fn.__name__])
+
+
+plant_terms = _tuple_returning(_pm.plant_terms)
+gravity_vector = _tuple_returning(_mm.gravity_vector)
+input_matrix_modified = _tuple_returning(_mm.input_matrix_modified)
+control_law_fast = _tuple_returning(_cm.control_law_fast)
+
+# lengths of the constant vectors (compile-time constants: the kernels take them as tuples,
+# which live in registers, where arrays would be reference-counted at every call)
+def _lengths():
+    from ..params import Parameters
+
+    p = tuple(float(x) for x in Parameters.default().vector())
+    return (len(_pm.plant_constants(p)), len(_mm.lumped_parameters(p)),
+            len(_cm.control_constants((1.0,) * 8, (1.0,) * 8)))
+
+
+NK, NL, NKC = _lengths()
 
 # -- layout of a run's state S ----------------------------------------------------------------
 Q, V, STUCK, DIRS = 0, 3, 6, 9          # plant: angles, velocities, modes (0/1), directions
@@ -54,9 +94,7 @@ OK, SINGULAR = 0, 1
 def terms(q, v, K, L, dg, kind):
     """``Plant.terms``: (D11, D12, D13, D22, D23, D33, h1, h2, h3, B11, ..., B32)."""
     if kind == KIND_FULL:
-        t = plant_terms(q, v, K)
-        return (t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7], t[8], t[9], t[10], t[11],
-                t[12], t[13], t[14])
+        return plant_terms(q, v, K)
     g = gravity_vector(q, L)
     B = input_matrix_modified(q, L)
     return (dg[0], 0.0, 0.0, dg[1], 0.0, dg[2], float(g[0]), float(g[1]), float(g[2]),
@@ -262,14 +300,14 @@ def rk_step(q, v, t, h, a, Fb, Ff, s1, s2, s3, d1, d2, d3, fp, K, L, dg, kind):
     return bs3(q, v, t, h, a, Fb, Ff, s1, s2, s3, d1, d2, d3, fp, K, L, dg, kind)
 
 
-@jit
+@jit(inline="always")
 def load_terms(S):
     o = TERMS
     return (S[o], S[o + 1], S[o + 2], S[o + 3], S[o + 4], S[o + 5], S[o + 6], S[o + 7],
             S[o + 8], S[o + 9], S[o + 10], S[o + 11], S[o + 12], S[o + 13], S[o + 14])
 
 
-@jit
+@jit(inline="always")
 def store_terms(S, t):
     for j in range(15):
         S[TERMS + j] = t[j]
@@ -385,7 +423,7 @@ def plant_step(S, Fb, Ff, h, fp, K, L, dg):
 
 
 @jit
-def controller_step(S, t, qc, dqc, yd, k, cp, kc):
+def controller_step(S, t, qc, dqc, r1, r2, cp, kc):
     """``FlatnessController.step`` (sampled, anti-windup); returns (F_b, F_f, status).
 
     ``status`` is SINGULAR when the law meets a configuration the readable controller
@@ -396,8 +434,6 @@ def controller_step(S, t, qc, dqc, yd, k, cp, kc):
         if not (cp[C_AW] != 0.0 and S[HOLD] != 0.0):
             S[XI] += dt * S[EPREV]
             S[XI + 1] += dt * S[EPREV + 1]
-    r1 = (yd[0, 0, k], yd[0, 1, k], yd[0, 2, k], yd[0, 3, k], yd[0, 4, k])
-    r2 = (yd[1, 0, k], yd[1, 1, k], yd[1, 2, k], yd[1, 3, k], yd[1, 4, k])
     out = control_law_fast(qc, dqc, (S[XI], S[XI + 1]), r1, r2, kc)
     u1, u2, w, c2, c3 = out[0], out[1], out[2], out[5], out[6]
     tol = cp[C_TOL]
@@ -424,7 +460,7 @@ def controller_step(S, t, qc, dqc, yd, k, cp, kc):
     return K_f * V_b, K_f * V_f, OK
 
 
-@jit
+@jit(inline="always")
 def measure(q, noise, k, use_noise, en):
     """``Encoders.measure_scalar`` with the k-th row of pre-drawn noise (counts)."""
     r1, r2, r3 = en[0], en[1], en[2]
@@ -435,7 +471,7 @@ def measure(q, noise, k, use_noise, en):
     return (round(c1) * r1 + z1, round(c2) * r2 + z2, round(c3) * r3 + z3)
 
 
-@jit
+@jit(inline="always")
 def estimate(S, qm, ep):
     """``VelocityEstimator.rate_updater``: rates from the filter, then advance it."""
     a11, a12, a21, a22 = ep[E_A11], ep[E_A12], ep[E_A21], ep[E_A22]
@@ -455,7 +491,14 @@ def estimate(S, qm, ep):
     return (out0, out1, out2)
 
 
-@jit
+@jit(inline="always")
+def jets(yd, k):
+    """The reference jets (y, ..., y⁽⁴⁾) of both outputs at sample k."""
+    return ((yd[0, 0, k], yd[0, 1, k], yd[0, 2, k], yd[0, 3, k], yd[0, 4, k]),
+            (yd[1, 0, k], yd[1, 1, k], yd[1, 2, k], yd[1, 3, k], yd[1, 4, k]))
+
+
+@jit(inline="always")
 def plant_volts(Vb, Vf, vm):
     """``Plant.saturate``: clip to ±v_max, NaN to 0 V."""
     a = 0.0 if Vb != Vb else (vm if Vb > vm else (-vm if Vb < -vm else Vb))
@@ -471,6 +514,10 @@ def run_single(S, k0, k1, Ts, n_sub, yd, noise, use_noise, exact, en, ep, cp, kc
 
     Returns the first sample not done (k1, or the sample where the law was refused).
     """
+    fp, K, L, dg = (to_fixed_tuple(fp, NF), to_fixed_tuple(K, NK), to_fixed_tuple(L, NL),
+                    to_fixed_tuple(dg, 3))
+    en, ep, cp, kc = (to_fixed_tuple(en, 6), to_fixed_tuple(ep, 9), to_fixed_tuple(cp, 5),
+                      to_fixed_tuple(kc, NKC))
     vm, kf = fp[F_VMAX], fp[F_KF]
     h = Ts / n_sub
     for k in range(k0, k1):
@@ -483,7 +530,8 @@ def run_single(S, k0, k1, Ts, n_sub, yd, noise, use_noise, exact, en, ep, cp, kc
         else:
             dqc = estimate(S, qm, ep)
             qc = qm
-        Fb, Ff, status = controller_step(S, t, qc, dqc, yd, k, cp, kc)
+        r1, r2 = jets(yd, k)
+        Fb, Ff, status = controller_step(S, t, qc, dqc, r1, r2, cp, kc)
         if status != OK:
             return k
         Vb, Vf = plant_volts(S[VB], S[VF], vm)
@@ -502,6 +550,10 @@ def run_single(S, k0, k1, Ts, n_sub, yd, noise, use_noise, exact, en, ep, cp, kc
 def batch_run(S, k, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, fp, K, L, dg, rec_every,
               q_rec, max_err, max_v):
     """One run of ``simulate_batch`` over samples k <= sample < k1 (noise rows from k)."""
+    fp, K, L, dg = (to_fixed_tuple(fp, NF), to_fixed_tuple(K, NK), to_fixed_tuple(L, NL),
+                    to_fixed_tuple(dg, 3))
+    en, ep, cp, kc = (to_fixed_tuple(en, 6), to_fixed_tuple(ep, 9), to_fixed_tuple(cp, 5),
+                      to_fixed_tuple(kc, NKC))
     vm, kf = fp[F_VMAX], fp[F_KF]
     k0 = k
     for kk in range(k, k1):
@@ -509,7 +561,8 @@ def batch_run(S, k, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, fp, K, L, dg, 
         q = (S[Q], S[Q + 1], S[Q + 2])
         qm = measure(q, noise, kk - k0, use_noise, en)
         dqc = estimate(S, qm, ep)
-        Fb, Ff, status = controller_step(S, t, qm, dqc, yd, kk, cp, kc)
+        r1, r2 = jets(yd, kk)
+        Fb, Ff, status = controller_step(S, t, qm, dqc, r1, r2, cp, kc)
         if status != OK:
             S[FAILED] = 1.0
         if S[FAILED] != 0.0:
@@ -547,5 +600,9 @@ def run_batch(S, k0, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, FP, K, L, dg,
     """All runs of a batch over samples k0 <= k < k1, spread over the cores."""
     n = S.shape[0]
     for i in numba.prange(n):
-        batch_run(S[i], k0, k1, Ts, yd, noise[:, :, i], use_noise, en, ep, cp, kc, FP[i],
+        # a private copy of the run's state: views of S would share one reference count,
+        # which the threads would then fight over at every call
+        s = S[i].copy()
+        batch_run(s, k0, k1, Ts, yd, noise[:, :, i], use_noise, en, ep, cp, kc, FP[i],
                   K[i], L, dg, rec_every, q_rec[:, i, :], max_err[:, i], max_v[i:i + 1])
+        S[i] = s

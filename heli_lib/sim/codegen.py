@@ -50,12 +50,20 @@ def _build():
     return p, lump.coefficients, lump.symbols, Dv, h, Bv
 
 
-def generate() -> dict[str, str]:
-    """Both plant modules: file name -> source."""
-    q, dq = M.coordinates()
+def plant_exprs():
+    """``(p, consts, ksyms, out_exprs)``: parameter symbols, the monomial coefficients k in
+    p, their symbols, and the 15 outputs of ``plant_terms`` in k, q, q' (also printed as C
+    by :mod:`heli_lib.symbolic.c_codegen`)."""
     p, consts, ksyms, Dv, h, Bv = _build()
     out_exprs = [Dv[0, 0], Dv[0, 1], Dv[0, 2], Dv[1, 1], Dv[1, 2], Dv[2, 2],
                  h[0], h[1], h[2], Bv[0][0], Bv[0][1], Bv[1][0], Bv[1][1], Bv[2][0], Bv[2][1]]
+    return p, consts, ksyms, out_exprs
+
+
+def generate() -> dict[str, str]:
+    """Both plant modules: file name -> source."""
+    q, dq = M.coordinates()
+    p, consts, ksyms, out_exprs = plant_exprs()
     files = {}
     for module in ("math", "numpy"):
         kind = "scalars (math)" if module == "math" else "arrays (numpy, elementwise)"
