@@ -45,7 +45,7 @@ generate: venv
 # real-time targets; C_OUT=dir writes them elsewhere.
 C_OUT ?= heli_lib/generated
 c: venv
-	$(PY) -m heli_lib.symbolic.c_codegen --out $(C_OUT)
+	$(PY) -m heli_lib.symbolic.codegen --only c_codegen --out $(C_OUT)
 
 bench: venv
 	$(PY) bench/run_all.py

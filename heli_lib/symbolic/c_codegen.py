@@ -2,20 +2,18 @@
 the plant model as dependency-free C99, for real-time targets.
 
 The expressions are the ones the Python modules are generated from
-(:func:`heli_lib.control.codegen.function_exprs`, :func:`heli_lib.sim.codegen.plant_exprs`),
+(:func:`heli_lib.symbolic.controller_codegen.function_exprs`,
+:func:`heli_lib.symbolic.plant_codegen.plant_exprs`),
 with the same common subexpressions and the same per-rig constants hoisted out, printed by
 SymPy's C99 code printer. The C needs only ``<math.h>``; a test compiles it with the system
 C compiler and compares it with the Python functions.
 
 Listed in :data:`heli_lib.symbolic.codegen.GENERATORS` (``make generate``); ``make c`` runs
-only this generator, ``python -m heli_lib.symbolic.c_codegen --out DIR`` writes the two
-files elsewhere (a Simulink project, a firmware tree). Build time only: needs SymPy.
+only this generator (``python -m heli_lib.symbolic.codegen --only c_codegen``), and
+``make c C_OUT=DIR`` (``--out DIR``) writes the two files elsewhere (a Simulink project, a
+firmware tree). Build time only: needs SymPy.
 """
 from __future__ import annotations
-
-import argparse
-import sys
-from pathlib import Path
 
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
@@ -64,8 +62,8 @@ def _function(name: str, doc: str, inputs, outputs: tuple[str, list], decls=None
 
 
 def _functions():
-    from ..control.codegen import CONTROL_OUTPUTS, _args, function_exprs, hoist_constants
-    from ..sim.codegen import plant_exprs
+    from .controller_codegen import CONTROL_OUTPUTS, _args, function_exprs, hoist_constants
+    from .plant_codegen import plant_exprs
 
     args = _args()
     fx = function_exprs()
@@ -123,24 +121,3 @@ def generate() -> dict[str, str]:
     source = (f"/* {note}\n */\n#include <math.h>\n\n#include \"{HEADER}\"\n\n"
               + "\n".join(body for _, body in funcs))
     return {HEADER: header, SOURCE: source}
-
-
-def main(argv: list[str] | None = None) -> int:
-    from .codegen import GENERATED_DIR
-
-    parser = argparse.ArgumentParser(prog="python -m heli_lib.symbolic.c_codegen",
-                                     description="Write the controller law and the plant model "
-                                                 "as C (heli3dof.h, heli3dof.c).")
-    parser.add_argument("--out", default=str(GENERATED_DIR), metavar="DIR",
-                        help="directory to write to (default: heli_lib/generated)")
-    args = parser.parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    for name, text in generate().items():
-        (out / name).write_text(text)
-        print(f"wrote {out / name}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
