@@ -11,6 +11,7 @@ $(STAMP): requirements.txt pyproject.toml
 	$(PY) -m pip install -q --upgrade "pip==26.3" || true
 	$(PY) -m pip install -q -r requirements.txt
 	$(PY) -m pip install -q --no-deps -e .
+	$(PY) -m heli_lib.fast
 	touch $@
 
 venv: $(STAMP)

@@ -148,3 +148,16 @@ def test_kernels_are_cached_on_disk_and_runtime_never_imports_sympy():
     for fn in ("kernels.run_single", "kernels.run_batch", "plant_math.plant_terms",
                "controller_math.control_law_fast"):
         assert fn in index, (fn, sorted(index))
+
+
+def test_cli_engine_option_is_recorded_in_the_sidecar(tmp_path):
+    import json
+
+    from heli_lib.cli import main
+
+    for engine in ("python", "auto"):
+        out = tmp_path / f"{engine}.csv"
+        assert main(["sim", "--scenario", "elevation", "--duration", "0.05", "--engine", engine,
+                     "--no-plot", "--quiet", "--out", str(out)]) == 0
+        meta = json.loads(out.with_suffix(".json").read_text())
+        assert meta["engine"] == ("python" if engine == "python" else "compiled")

@@ -9,6 +9,10 @@ closed loop, the paper's scenarios and a batched Monte-Carlo mode.
 - :mod:`.scenarios`: the travel and elevation manoeuvres from steady hover.
 - :mod:`.batched`: many parameter-perturbed runs at once on numpy arrays.
 
+The compiled engine :mod:`heli_lib.fast` runs the same closed loop and batch (the default
+of scenarios, ``heli sim`` and :func:`~.batched.simulate_batch`); this package is the
+readable reference it is tested against.
+
 Nothing here imports SymPy: the fast plant code is written at build time by
 :mod:`heli_lib.symbolic.plant_codegen`.
 """

@@ -10,6 +10,13 @@ flatness controller (``heli_lib/generated/controller_numpy.py``). The nominal ru
 (``ParameterBatch.perturbed(..., include_nominal=True)``, run 0) reproduces the scalar
 simulation; a test checks it.
 
+By default (``engine="auto"``) the batch runs on the compiled engine
+(:mod:`heli_lib.fast`): each rig's scalar loop compiled, the rigs spread over all cores of
+the machine; ``engine="python"`` runs the numpy code of this module. A study too large for
+one machine is split into batches with different seeds, and an existing engine such as Dask
+(``client.map(study, seeds)``, each task calling :func:`simulate_batch`) runs them on a
+cluster; the README shows the few lines. heli_lib has no scheduler of its own.
+
 Examples
 --------
 >>> import heli_lib
