@@ -114,6 +114,7 @@ def test_failed_sim_keeps_the_earlier_outputs_and_its_own_failed_log(tmp_path, c
         raise Boom("singular configuration at t = 0.001 s")
 
     monkeypatch.setattr(scenarios, "simulate", failing)
+    monkeypatch.setattr(scenarios, "simulate_scenario", failing)     # the compiled engine
     capsys.readouterr()
     assert main(SIM + ["--duration", "0.2", "--out", str(out)]) == 1
     line = _one_line(capsys.readouterr().err)

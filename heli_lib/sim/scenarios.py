@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..fast.engine import simulate_scenario
 from .closed_loop import EXTRA_COLUMNS, SimResult, simulate
 from .plant import Plant, make_plant
 from .sensors import Encoders
@@ -96,8 +97,6 @@ class Scenario:
                                              "engine": used})
         try:
             if used == "compiled":
-                from ..fast.engine import simulate_scenario
-
                 res = simulate_scenario(self.plant, self.controller, self.reference, duration,
                                         self.Ts, self.encoders, self.estimator,
                                         exact_state=exact_state, log=log, progress=progress)
