@@ -606,3 +606,34 @@ def run_batch(S, k0, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, FP, K, L, dg,
         batch_run(s, k0, k1, Ts, yd, noise[:, :, i], use_noise, en, ep, cp, kc, FP[i],
                   K[i], L, dg, rec_every, q_rec[:, i, :], max_err[:, i], max_v[i:i + 1])
         S[i] = s
+
+
+# -- the batch: everything inlined into one loop ----------------------------------------------
+def _inlined(helpers, drivers, parallel):
+    """Variants of ``drivers`` in which the ``helpers`` are inlined (Numba's IR inlining).
+
+    Inlined, the whole sample step is one function that LLVM optimises as a unit (the run's
+    state stays in registers across what were calls): about a third faster per sample,
+    but about three times the compile time. The batch, where throughput counts, takes the
+    inlined variant; a single run (``heli sim``), where the first call's compile time
+    counts, takes the plain functions above. Same source, same arithmetic.
+    """
+    import types
+
+    g = dict(globals())
+
+    def clone(name):
+        f = globals()[name].py_func
+        return types.FunctionType(f.__code__, g, f.__name__, f.__defaults__, f.__closure__)
+
+    for name in helpers:
+        g[name] = jit(clone(name), inline="always")
+    for name in drivers:
+        g[name] = jit(clone(name), parallel=name in parallel)
+    return [g[name] for name in drivers]
+
+
+batch_run, run_batch = _inlined(
+    ("terms", "acc", "holding", "bs3", "rk_step", "find_event", "plant_step",
+     "controller_step"),
+    ("batch_run", "run_batch"), parallel=("run_batch",))
