@@ -161,3 +161,25 @@ def test_cli_engine_option_is_recorded_in_the_sidecar(tmp_path):
                      "--no-plot", "--quiet", "--out", str(out)]) == 0
         meta = json.loads(out.with_suffix(".json").read_text())
         assert meta["engine"] == ("python" if engine == "python" else "compiled")
+
+
+def test_a_filter_decaying_into_subnormals_is_flushed_and_changes_nothing():
+    # rig 1 of this batch comes to rest in elevation at encoder count 0 after about 13 s;
+    # the readable filter's rate decays into subnormal floats (slow on every CPU), the
+    # compiled one flushes its state to 0 there; the runs agree all the same
+    batch = ParameterBatch.perturbed(P, 20, seed=0)
+    ref = travel_preset()
+    runs = []
+    for run in (lambda pl, ctl: simulate(pl, ctl, ref, duration=24.0,
+                                         estimator=VelocityEstimator(1e-3)),
+                lambda pl, ctl: fast_engine.simulate_scenario(pl, ctl, ref, 24.0, 1e-3,
+                                                              Encoders(),
+                                                              VelocityEstimator(1e-3))):
+        runs.append(run(FullPlant(batch.run_params(1)), FlatnessController(P, ref)))
+    py, fast = runs
+    tiny = np.finfo(float).tiny
+    sub = (py.dq_est != 0) & (np.abs(py.dq_est) < tiny)
+    assert sub.sum() > 1000                          # the case is exercised
+    assert not ((fast.dq_est != 0) & (np.abs(fast.dq_est) < tiny)).any()
+    _columns_equal(fast, py, atol=1e-9)
+    np.testing.assert_array_equal(fast.q, py.q)      # not even a rounding apart

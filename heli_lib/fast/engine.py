@@ -200,6 +200,7 @@ def simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_coun
     from ..control.controller import FlatnessController
     from ..control.estimator import VelocityEstimator
     from ..sim.batched import BatchResult
+    from ..sim.friction import StickSlip
     from ..sim.plant import FullPlant
     from ..sim.sensors import Encoders
 
@@ -220,7 +221,6 @@ def simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_coun
     S = np.empty((N, kn.NS))
     for i in range(N):
         rp = batch.run_params(i)
-        from ..sim.friction import StickSlip
         pl = FullPlant(rp, friction=StickSlip.from_params(rp) if friction else StickSlip.none())
         FP[i], K[i], _, _ = _plant_params(pl)
         S[i] = _initial_state(pl, ctl, xe, [0.0] * 3, [0.0] * 3)

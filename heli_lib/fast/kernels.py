@@ -89,6 +89,8 @@ E_A11, E_A12, E_A21, E_A22, E_B1, E_B2, E_C21, E_C22, E_D2 = range(9)
 # status of a run
 OK, SINGULAR = 0, 1
 
+TINY = 2.2250738585072014e-308     # the smallest normal float64 (np.finfo(float).tiny)
+
 
 @jit
 def terms(q, v, K, L, dg, kind):
@@ -473,21 +475,31 @@ def measure(q, noise, k, use_noise, en):
 
 @jit(inline="always")
 def estimate(S, qm, ep):
-    """``VelocityEstimator.rate_updater``: rates from the filter, then advance it."""
+    """``VelocityEstimator.rate_updater``: rates from the filter, then advance it.
+
+    One deliberate difference: a filter state or rate below the smallest normal float
+    (2.2e-308) becomes 0. When a joint comes to rest at encoder count 0 its filter state decays into
+    the subnormal range, where rounding can hold it for good, and every operation on a
+    subnormal costs some hundred cycles: the whole loop ran three times slower. The change
+    is below 1e-307 rad/s and vanishes in every sum it enters (tests compare the engines).
+    """
     a11, a12, a21, a22 = ep[E_A11], ep[E_A12], ep[E_A21], ep[E_A22]
     b1, b2, c21, c22, d2 = ep[E_B1], ep[E_B2], ep[E_C21], ep[E_C22], ep[E_D2]
     out0, out1, out2 = 0.0, 0.0, 0.0
     for j in range(3):
         y, u, v = qm[j], S[EX1 + j], S[EX2 + j]
         o = c21 * u + c22 * v + d2 * y
+        o = o if abs(o) >= TINY else 0.0
         if j == 0:
             out0 = o
         elif j == 1:
             out1 = o
         else:
             out2 = o
-        S[EX1 + j] = a11 * u + a12 * v + b1 * y
-        S[EX2 + j] = a21 * u + a22 * v + b2 * y
+        x1 = a11 * u + a12 * v + b1 * y
+        x2 = a21 * u + a22 * v + b2 * y
+        S[EX1 + j] = x1 if abs(x1) >= TINY else 0.0
+        S[EX2 + j] = x2 if abs(x2) >= TINY else 0.0
     return (out0, out1, out2)
 
 
