@@ -59,6 +59,7 @@ parts:
           - file: book/api/flatness
           - file: book/api/control
           - file: book/api/sim
+          - file: book/api/fast
           - file: book/api/rig
           - file: book/api/exercises
           - file: book/api/cli

@@ -145,7 +145,7 @@ def test_kernels_are_cached_on_disk_and_runtime_never_imports_sympy():
     from pathlib import Path
 
     index = {p.name.split("-")[0] for p in Path(out[1]).rglob("*.nbi")}
-    for fn in ("kernels.run_single", "kernels.run_batch", "plant_math.plant_terms",
+    for fn in ("_kernels.run_single", "_kernels.run_batch", "plant_math.plant_terms",
                "controller_math.control_law_fast"):
         assert fn in index, (fn, sorted(index))
 

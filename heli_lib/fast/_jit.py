@@ -31,7 +31,7 @@ _HERE = Path(__file__).resolve().parent
 # the sources the compiled code is made of; a change in any of them is a new cache
 _SOURCES = (
     _HERE / "_jit.py",          # the compile options below
-    _HERE / "kernels.py",
+    _HERE / "_kernels.py",
     _HERE.parent / "generated" / "plant_math.py",
     _HERE.parent / "generated" / "model_math.py",
     _HERE.parent / "generated" / "controller_math.py",

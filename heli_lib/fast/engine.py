@@ -36,7 +36,7 @@ def supports(plant, controller, estimator, encoders) -> str | None:
 
 
 def _plant_params(plant):
-    from . import kernels as kn
+    from . import _kernels as kn
     from ..sim.plant import FullPlant
 
     fr = plant.friction
@@ -57,7 +57,7 @@ def _plant_params(plant):
 
 
 def _controller_params(ctl):
-    from . import kernels as kn
+    from . import _kernels as kn
 
     cp = np.zeros(5)
     cp[kn.C_KF], cp[kn.C_VMAX], cp[kn.C_TOL] = ctl.K_f, ctl.v_max, ctl.singular_tol
@@ -90,7 +90,7 @@ def _noise(enc, rows, n_runs=None):
 
 
 def _initial_state(plant, ctl, xe, q0, dq0):
-    from . import kernels as kn
+    from . import _kernels as kn
 
     S = np.zeros(kn.NS)
     S[kn.Q:kn.Q + 3], S[kn.V:kn.V + 3] = q0, dq0
@@ -107,7 +107,7 @@ def simulate_scenario(plant, controller, reference, duration, Ts, encoders, esti
                       progress=False):
     """:func:`heli_lib.sim.closed_loop.simulate` on the compiled kernels (same arguments,
     same :class:`~heli_lib.sim.closed_loop.SimResult`, same errors)."""
-    from . import kernels as kn
+    from . import _kernels as kn
     from ..sim.closed_loop import SimResult
 
     why = supports(plant, controller, estimator, encoders)
@@ -164,7 +164,7 @@ def simulate_scenario(plant, controller, reference, duration, Ts, encoders, esti
 
 def _sync_objects(plant, ctl, S):
     """Leave the readable objects where the readable loop would have left them."""
-    from . import kernels as kn
+    from . import _kernels as kn
 
     plant.q, plant.v = S[kn.Q:kn.Q + 3].tolist(), S[kn.V:kn.V + 3].tolist()
     plant.stuck = [bool(x) for x in S[kn.STUCK:kn.STUCK + 3]]
@@ -180,7 +180,7 @@ def _sync_objects(plant, ctl, S):
 
 def _raise_singular(ctl, S, t, yd_k):
     """The law was refused at time t: raise the readable controller's own error there."""
-    from . import kernels as kn
+    from . import _kernels as kn
     from ..control.errors import SingularityError
 
     qc = S[kn.QC:kn.QC + 3].tolist()
@@ -196,7 +196,7 @@ def simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_coun
                             cutoff_hz, record_every, gains, progress):
     """:func:`heli_lib.sim.batched.simulate_batch` on the compiled kernels, runs spread over
     the cores; same :class:`~heli_lib.sim.batched.BatchResult`."""
-    from . import kernels as kn
+    from . import _kernels as kn
     from ..control.controller import FlatnessController
     from ..control.estimator import VelocityEstimator
     from ..sim.batched import BatchResult
