@@ -162,13 +162,16 @@ def test_run_overwrite_replaces_the_log_and_drops_figures_of_the_old_one(tmp_pat
 
 def test_run_experiment_refuses_an_existing_log_before_touching_the_rig(tmp_path):
     from heli_lib.outfiles import OutputExistsError
+    from heli_lib.rig import connect
     from heli_lib.rig.experiment import run_experiment
 
     out = tmp_path / "run.csv"
     out.write_text("an earlier experiment\n")
+    rig = connect("sim", speedup=float("inf"))
     with pytest.raises(OutputExistsError, match="a run log exists"):
-        run_experiment("sim", "elevation", duration=0.1, out=out, speedup=float("inf"))
+        run_experiment(rig, "elevation", duration=0.1, out=out)
     assert out.read_text() == "an earlier experiment\n"
+    assert rig.samples == 0 and rig.closed          # never started, released
 
 
 # -- heli plot / replay on bad logs -------------------------------------------------------

@@ -183,3 +183,19 @@ def test_a_filter_decaying_into_subnormals_is_flushed_and_changes_nothing():
     assert not ((fast.dq_est != 0) & (np.abs(fast.dq_est) < tiny)).any()
     _columns_equal(fast, py, atol=1e-9)
     np.testing.assert_array_equal(fast.q, py.q)      # not even a rounding apart
+
+
+def test_saturation_and_the_stops_as_in_the_readable_loop():
+    # a 5 kg body: the voltages saturate (anti-windup holds the integrators) and the body
+    # falls onto the table, where the plant's stops hold it
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_rig_sim import heavy_params
+
+    heavy = heavy_params(5.0)
+    py = make_scenario("elevation", params=heavy).run(duration=3.0, engine="python")
+    fast = make_scenario("elevation", params=heavy).run(duration=3.0, engine="compiled")
+    assert py.limited.any() and np.degrees(py.q[1]).max() == pytest.approx(27.5, abs=1e-9)
+    _columns_equal(fast, py, atol=1e-9)
+    assert np.array_equal(fast.limited, py.limited)

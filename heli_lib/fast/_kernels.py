@@ -78,7 +78,8 @@ NS = 52
 # -- layout of the plant parameters fp ------------------------------------------------------
 F_ACTIVE, F_VISC, F_COUL, F_STATIC, F_VSTICK, F_TAU, F_KF, F_VMAX, F_KIND, F_METHOD = (
     0, 1, 4, 7, 10, 11, 14, 15, 16, 17)
-NF = 18
+F_STOPS, F_STOP = 18, 19        # stops on (0/1); (lower, upper) of elevation, then of pitch
+NF = 23
 KIND_FULL, KIND_SIMPLIFIED = 0, 1
 METHOD_BS3, METHOD_RK4 = 0, 1
 
@@ -88,6 +89,8 @@ E_A11, E_A12, E_A21, E_A22, E_B1, E_B2, E_C21, E_C22, E_D2 = range(9)
 
 # status of a run
 OK, SINGULAR = 0, 1
+
+NCOL = 24        # columns of a single run's log (heli_lib.sim.closed_loop.COLUMNS)
 
 TINY = 2.2250738585072014e-308     # the smallest normal float64 (np.finfo(float).tiny)
 
@@ -424,9 +427,30 @@ def plant_step(S, Fb, Ff, h, fp, K, L, dg):
             return
 
 
+@jit(inline="always")
+def apply_stops(S, fp):
+    """``EndStops.apply``: a joint at or beyond a stop rests against it (inelastic)."""
+    if fp[F_STOPS] == 0.0:
+        return
+    for j in (1, 2):
+        lo, hi = fp[F_STOP + 2 * (j - 1)], fp[F_STOP + 2 * (j - 1) + 1]
+        x = S[Q + j]
+        if x > hi:
+            S[Q + j] = hi
+            if S[V + j] >= 0.0:
+                S[V + j] = 0.0
+            S[TVALID] = 0.0          # the model terms were those of the state before
+        elif x < lo:
+            S[Q + j] = lo
+            if S[V + j] <= 0.0:
+                S[V + j] = 0.0
+            S[TVALID] = 0.0
+
+
 @jit
 def controller_step(S, t, qc, dqc, r1, r2, cp, kc):
-    """``FlatnessController.step`` (sampled, anti-windup); returns (F_b, F_f, status).
+    """``FlatnessController.sample`` (anti-windup, the actuator's ``command``); returns
+    the command's (F_b, F_f, status), its voltages in S[VB], S[VF], its limit bit in S[SAT].
 
     ``status`` is SINGULAR when the law meets a configuration the readable controller
     refuses (its inputs are left in S for the caller to raise the same error).
@@ -521,7 +545,8 @@ def plant_volts(Vb, Vf, vm):
 @jit
 def run_single(S, k0, k1, Ts, n_sub, yd, noise, use_noise, exact, en, ep, cp, kc, fp, K, L,
                dg, out):
-    """``closed_loop.simulate`` for samples k0 <= k < k1; rows into ``out`` (19, n);
+    """``closed_loop.simulate`` for samples k0 <= k < k1; rows into ``out`` (NCOL, n), in
+    the order of ``closed_loop.COLUMNS``;
     ``noise`` holds the encoder noise (counts) of these samples, row 0 for sample k0.
 
     Returns the first sample not done (k1, or the sample where the law was refused).
@@ -546,15 +571,19 @@ def run_single(S, k0, k1, Ts, n_sub, yd, noise, use_noise, exact, en, ep, cp, kc
         Fb, Ff, status = controller_step(S, t, qc, dqc, r1, r2, cp, kc)
         if status != OK:
             return k
+        # the plant's actuator takes the command; the controller hears what it applied
         Vb, Vf = plant_volts(S[VB], S[VF], vm)
-        row = (t, q[0], q[1], q[2], v[0], v[1], v[2], yd[0, 0, k], yd[1, 0, k], Fb, Ff, Vb,
-               Vf, qm[0], qm[1], qm[2], dqc[0], dqc[1], dqc[2])
-        for j in range(19):
-            out[j, k] = row[j]
+        if Vb != S[VB] or Vf != S[VF]:
+            S[HOLD] = 1.0
         Fpb = kf * min(max(Vb, -vm), vm)
         Fpf = kf * min(max(Vf, -vm), vm)
+        row = (t, q[0], q[1], q[2], v[0], v[1], v[2], yd[0, 0, k], yd[1, 0, k], Fpb, Fpf, Vb,
+               Vf, Fb, Ff, S[VB], S[VF], S[SAT], qm[0], qm[1], qm[2], dqc[0], dqc[1], dqc[2])
+        for j in range(NCOL):
+            out[j, k] = row[j]
         for _ in range(n_sub):
             plant_step(S, Fpb, Fpf, h, fp, K, L, dg)
+            apply_stops(S, fp)
     return k1
 
 
@@ -604,6 +633,7 @@ def batch_run(S, k, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, fp, K, L, dg, 
                 q_rec[i, j] = q[i]
         Vb, Vf = plant_volts(Vb, Vf, vm)
         plant_step(S, kf * Vb, kf * Vf, Ts, fp, K, L, dg)
+        apply_stops(S, fp)
 
 
 @jit(parallel=True)

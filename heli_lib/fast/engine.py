@@ -47,7 +47,11 @@ def _plant_params(plant):
     fp[kn.F_STATIC:kn.F_STATIC + 3] = fr.static
     fp[kn.F_VSTICK] = fr.v_stick
     fp[kn.F_TAU:kn.F_TAU + 3] = plant.tau_ext
-    fp[kn.F_KF], fp[kn.F_VMAX] = plant.K_f, plant.v_max
+    act = plant.actuator
+    fp[kn.F_KF], fp[kn.F_VMAX] = act.K_f, act.voltage_limit
+    if plant.stops is not None:
+        fp[kn.F_STOPS] = 1.0
+        fp[kn.F_STOP:kn.F_STOP + 4] = list(plant.stops.elevation) + list(plant.stops.pitch)
     fp[kn.F_METHOD] = kn.METHOD_RK4 if plant.method == "rk4" else kn.METHOD_BS3
     if type(plant) is FullPlant:
         fp[kn.F_KIND] = kn.KIND_FULL
@@ -60,7 +64,8 @@ def _controller_params(ctl):
     from . import _kernels as kn
 
     cp = np.zeros(5)
-    cp[kn.C_KF], cp[kn.C_VMAX], cp[kn.C_TOL] = ctl.K_f, ctl.v_max, ctl.singular_tol
+    act = ctl.actuator
+    cp[kn.C_KF], cp[kn.C_VMAX], cp[kn.C_TOL] = act.K_f, act.voltage_limit, ctl.singular_tol
     cp[kn.C_WMIN], cp[kn.C_AW] = ctl._w_min, 1.0 if ctl.anti_windup else 0.0
     return cp, np.asarray(ctl._kc, float)
 
@@ -108,7 +113,11 @@ def simulate_scenario(plant, controller, reference, duration, Ts, encoders, esti
     """:func:`heli_lib.sim.closed_loop.simulate` on the compiled kernels (same arguments,
     same :class:`~heli_lib.sim.closed_loop.SimResult`, same errors)."""
     from . import _kernels as kn
-    from ..sim.closed_loop import SimResult
+    from ..sim.closed_loop import COLUMNS, EXTRA_COLUMNS, SimResult
+
+    if len(COLUMNS) != kn.NCOL:        # pragma: no cover - a new log column needs the kernel
+        raise RuntimeError(f"the compiled loop writes {kn.NCOL} columns, the log has "
+                           f"{len(COLUMNS)}: update heli_lib/fast/_kernels.py")
 
     why = supports(plant, controller, estimator, encoders)
     if why is not None:
@@ -130,7 +139,7 @@ def simulate_scenario(plant, controller, reference, duration, Ts, encoders, esti
     ep, xe = _estimator_params(None if exact_state else estimator, q0)
     en = _encoder_params(encoders)
     S = _initial_state(plant, controller, xe, q0, dq0)
-    out = np.empty((19, n))
+    out = np.empty((kn.NCOL, n))
     step = n if (log is None and not progress and not encoders.noise_counts) else CHUNK
     bar = None
     if progress:
@@ -156,8 +165,16 @@ def simulate_scenario(plant, controller, reference, duration, Ts, encoders, esti
         if bar is not None:
             bar.close()
         _sync_objects(plant, controller, S)
-    return SimResult(t=out[0], q=out[1:4], dq=out[4:7], q_ref=out[7:9], F=out[9:11],
-                     V=out[11:13], q_meas=out[13:16], dq_est=out[16:19],
+    o = dict(zip(COLUMNS, out))
+
+    def rows_of(*names):
+        return np.array([o[c] for c in names])
+
+    return SimResult(t=o["t"], q=rows_of("q1", "q2", "q3"), dq=rows_of("dq1", "dq2", "dq3"),
+                     q_meas=rows_of(*EXTRA_COLUMNS[:3]), dq_est=rows_of(*EXTRA_COLUMNS[3:]),
+                     q_ref=rows_of("q1_ref", "q2_ref"), F=rows_of("F_b", "F_f"),
+                     V=rows_of("V_b", "V_f"), F_cmd=rows_of("F_b_cmd", "F_f_cmd"),
+                     V_cmd=rows_of("V_b_cmd", "V_f_cmd"), limited=o["limited"].astype(int),
                      meta={"plant": plant.name, "Ts": Ts, "n_sub": 1,
                            "exact_state": exact_state, "engine": "compiled"})
 
@@ -170,12 +187,17 @@ def _sync_objects(plant, ctl, S):
     plant.stuck = [bool(x) for x in S[kn.STUCK:kn.STUCK + 3]]
     plant.dirs = S[kn.DIRS:kn.DIRS + 3].tolist()
     plant._cache = None
+    from ..actuator import VOLTAGE, Command
+
     ctl.xi = S[kn.XI:kn.XI + 2].tolist()
     if S[kn.HASPREV]:
         ctl._t_prev = float(S[kn.TPREV])
         ctl._e_prev = (float(S[kn.EPREV]), float(S[kn.EPREV + 1]))
-        ctl._hold = ctl.saturated = bool(S[kn.HOLD])
-        ctl.last_voltages = (float(S[kn.VB]), float(S[kn.VF]))
+        ctl._hold = bool(S[kn.HOLD])
+        ctl.saturated = bool(S[kn.SAT])
+        kf = ctl.actuator.K_f
+        V_b, V_f = float(S[kn.VB]), float(S[kn.VF])
+        ctl._cmd = Command(kf * V_b, kf * V_f, V_b, V_f, VOLTAGE if S[kn.SAT] else 0)
 
 
 def _raise_singular(ctl, S, t, yd_k):

@@ -423,7 +423,7 @@ class HIL:
 
     def _tick(self) -> None:
         v_b, v_f = self.motor_voltages
-        self.plant.step(v_b, v_f, self._dt)
+        self.plant.advance((v_b, v_f), self._dt)
         # time as a count of clock ticks: no drift from adding up periods
         self._ticks += 1
         self.t = self._ticks * self._dt

@@ -11,8 +11,8 @@ watchdog expired and was not cleared is still expired when the next program open
 (``FAKE.board_state(type, identifier).expired``).
 
 The helicopter is made by ``FAKE.plant_factory()`` when a card opens; it must offer ``q``
-(model angles, rad), ``t`` and ``step(v_b, v_f, dt)`` (motor voltages, V). The default is the
-full-plant simulator of :mod:`heli_lib.rig.sim_rig` starting at rest. The motors see the
+(model angles, rad) and ``advance((v_b, v_f), dt)`` (motor voltages, V). The default is the
+full plant on its stand (:func:`heli_lib.rig.sim_rig.stand_plant`) starting at rest. The motors see the
 DAC volts times the amplifier gain, and only while every amplifier enable input
 (``FAKE.enable_lines``, digital outputs 0-3 as in Quanser's heli model) is driven high.
 
@@ -62,9 +62,9 @@ BOARDS = {
 
 
 def default_plant():
-    from heli_lib.rig.sim_rig import Plant
+    from heli_lib.rig.sim_rig import stand_plant
 
-    return Plant()
+    return stand_plant()
 
 
 @dataclass
