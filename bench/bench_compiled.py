@@ -102,6 +102,16 @@ def batches(quick: bool) -> None:
           f"{thr:,.0f} -> {'met' if thr >= GOAL_BATCH else 'NOT met'}  [{load()}]")
 
 
+def _children_cpu() -> float:
+    """CPU seconds of finished child processes (Unix; NaN elsewhere)."""
+    try:
+        import resource
+    except ImportError:        # Windows
+        return float("nan")
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
 def cli_runs() -> None:
     print(f"\n3. heli sim --scenario travel --out run.csv, end to end  [{load()}]")
     heli = Path(sys.executable).with_name("heli")
@@ -112,15 +122,17 @@ def cli_runs() -> None:
                                 ("second run", [], env), ("third run", [], env),
                                 ("--engine python", ["--engine", "python"], env)):
             t0 = time.perf_counter()
+            c0 = _children_cpu()
             out = subprocess.run(cmd + ["sim", "--scenario", "travel", "--quiet", "--out",
                                         str(Path(d) / "run.csv")] + extra,
                                  env=e, capture_output=True, text=True)
             wall = time.perf_counter() - t0
+            cpu = _children_cpu() - c0
             ok = "ok" if out.returncode == 0 else f"FAILED: {out.stderr.strip()[-200:]}"
             goal = ""
             if label == "second run":
                 goal = f"  goal <= {GOAL_CLI:.0f} s: {'met' if wall <= GOAL_CLI else 'NOT met'}"
-            print(f"   {label:32s} {wall:6.2f} s wall  {ok}{goal}")
+            print(f"   {label:32s} {wall:6.2f} s wall {cpu:6.2f} s cpu  {ok}{goal}")
 
 
 def c_code() -> None:

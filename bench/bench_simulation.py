@@ -12,8 +12,11 @@ the velocity estimator and the flatness controller sampled at 1 kHz with zero-or
    (``mass_matrix``, ``coriolis_matrix``, ``gravity_vector``, ``input_matrix``, a numpy
    solve per stage), friction modes switched at sample boundaries only. Run on the first
    15 s (it is slow); the ratio compares the cost per sample on that same window.
-3. The batched mode: N perturbed rigs at once, throughput in simulated seconds per wall
-   second against the scalar loop's.
+3. The batched mode (its numpy code, ``engine="python"``): N perturbed rigs at once,
+   throughput in simulated seconds per wall second against the scalar loop's.
+
+The compiled engine (the default of scenarios and batches) is measured against these in
+``bench/bench_compiled.py``.
 
 Both wall and CPU (``process_time``) seconds are printed: on a shared, loaded machine the
 wall time includes waiting for a core, the CPU time is what one core spent.
@@ -144,7 +147,8 @@ def main() -> int:
           f"{'sim s / wall s':>15s} {'x scalar':>9s} {'failed':>7s}")
     for n, dur in ((100, 5.0), (1000, 2.0), (5000, 1.0)):
         batch = ParameterBatch.perturbed(p, n, seed=0)
-        res, wall, cpu = timed(lambda: simulate_batch(batch, travel_preset(), duration=dur))
+        res, wall, cpu = timed(lambda: simulate_batch(batch, travel_preset(), duration=dur,
+                                                      engine="python"))
         thr = n * dur / wall
         print(f"{n:6d} {dur:10.1f} {wall:8.2f} {cpu:8.2f} {thr:15.1f} {thr / scalar_thr:9.1f} "
               f"{int(res.failed.sum()):7d}")
