@@ -24,10 +24,18 @@ def supports(plant, controller, estimator, encoders) -> str | None:
     from ..sim.plant import FullPlant, SimplifiedPlant
     from ..sim.sensors import Encoders
 
+    from ..actuator import Actuator
+    from ..sim.plant import EndStops
+
     if type(plant) not in (FullPlant, SimplifiedPlant):
         return f"plant {type(plant).__name__} (compiled: FullPlant, SimplifiedPlant)"
+    if plant.stops is not None and type(plant.stops) is not EndStops:
+        return f"stops {type(plant.stops).__name__} (compiled: EndStops)"
     if type(controller) is not FlatnessController:
         return f"controller {type(controller).__name__} (compiled: FlatnessController)"
+    for who, act in (("plant", plant.actuator), ("controller", controller.actuator)):
+        if type(act) is not Actuator:
+            return f"{who} actuator {type(act).__name__} (compiled: Actuator)"
     if estimator is not None and not (type(estimator) is VelocityEstimator and estimator.n == 3):
         return f"estimator {type(estimator).__name__} (compiled: VelocityEstimator of 3 joints)"
     if type(encoders) is not Encoders:
