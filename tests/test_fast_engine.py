@@ -199,3 +199,13 @@ def test_saturation_and_the_stops_as_in_the_readable_loop():
     assert py.limited.any() and np.degrees(py.q[1]).max() == pytest.approx(27.5, abs=1e-9)
     _columns_equal(fast, py, atol=1e-9)
     assert np.array_equal(fast.limited, py.limited)
+
+
+def test_the_extended_law_runs_on_the_readable_loop():
+    # friction compensation (or an asymmetric rig) uses the extended law of (27), which the
+    # compiled loop does not mirror: auto falls back and says why, compiled refuses
+    scn = make_scenario("elevation", friction_compensation=True)
+    res = scn.run(duration=0.05)
+    assert res.meta["engine"] == "python" and "extended law" in res.meta["engine_fallback"]
+    with pytest.raises(ValueError, match="extended law"):
+        scn.run(duration=0.05, engine="compiled")

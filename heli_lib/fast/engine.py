@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-__all__ = ["supports", "simulate_scenario", "simulate_batch_compiled"]
+__all__ = ["supports", "batch_why_not", "simulate_scenario", "simulate_batch_compiled"]
 
 CHUNK = 1000          # samples per kernel call when a log or a progress bar is kept
 
@@ -33,6 +33,9 @@ def supports(plant, controller, estimator, encoders) -> str | None:
         return f"stops {type(plant.stops).__name__} (compiled: EndStops)"
     if type(controller) is not FlatnessController:
         return f"controller {type(controller).__name__} (compiled: FlatnessController)"
+    if getattr(controller, "extended", False):
+        return ("the extended law of an asymmetric rig or of friction compensation "
+                "(compiled: the law of (27))")
     for who, act in (("plant", plant.actuator), ("controller", controller.actuator)):
         if type(act) is not Actuator:
             return f"{who} actuator {type(act).__name__} (compiled: Actuator)"
@@ -220,6 +223,16 @@ def _raise_singular(ctl, S, t, yd_k):
     ctl._raw(t, qc, dqc, xi, r1, r2)       # raises SingularityError with the details
     raise SingularityError(t, "controller law", float("nan"), "finite inputs",
                            "the compiled law refused a configuration at the rounding limit")
+
+
+def batch_why_not(batch, reference, gains) -> str | None:
+    """None if the compiled batch reproduces :func:`heli_lib.sim.batched.simulate_batch` for
+    this design, else why not (the controller designed on ``batch.nominal``)."""
+    from ..control.controller import FlatnessController
+
+    if FlatnessController(batch.nominal, reference, gains).extended:
+        return ("the extended law of an asymmetric nominal rig (compiled: the law of (27))")
+    return None
 
 
 def simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_counts, seed,

@@ -285,10 +285,15 @@ def simulate_batch(batch: ParameterBatch, reference, duration: float | None = No
     if engine == "compiled" and available() is not None:
         raise ValueError(f"engine='compiled': {available()}")
     if engine != "python" and available() is None:
-        from ..fast.engine import simulate_batch_compiled
+        from ..fast.engine import batch_why_not, simulate_batch_compiled
 
-        return simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_counts,
-                                       seed, cutoff_hz, record_every, gains, progress)
+        why = batch_why_not(batch, reference, gains)
+        if why is None:
+            return simulate_batch_compiled(batch, reference, duration, Ts, friction,
+                                           noise_counts, seed, cutoff_hz, record_every, gains,
+                                           progress)
+        if engine == "compiled":
+            raise ValueError(f"engine='compiled' cannot simulate {why}; use engine='python'")
     from ..control.batch import BatchFlatnessController
     from ..control.estimator import VelocityEstimator
 
