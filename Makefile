@@ -5,7 +5,7 @@ VENV    := .venv
 PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 
-.PHONY: venv test test-fast book notebooks exercises lab generate bench browser npm clean
+.PHONY: venv test test-fast book notebooks exercises lab generate c bench browser npm clean
 
 # A failed `python3 -m venv` (Debian and Ubuntu ship venv's pip bootstrap separately, in
 # python3-venv) leaves no half-made .venv behind and says what to install.
@@ -17,6 +17,7 @@ $(STAMP): requirements.txt pyproject.toml
 	$(PY) -m pip install -q --upgrade "pip==26.3" || true
 	$(PY) -m pip install -q -r requirements.txt
 	$(PY) -m pip install -q --no-deps -e .
+	$(PY) -m heli_lib.fast
 	touch $@
 
 venv: $(STAMP)
@@ -52,6 +53,12 @@ lab: venv exercises
 
 generate: venv
 	$(PY) -m heli_lib.symbolic.codegen
+
+# The controller law and the plant model as C (heli_lib/generated/heli3dof.h, .c) for
+# real-time targets; C_OUT=dir writes them elsewhere.
+C_OUT ?= heli_lib/generated
+c: venv
+	$(PY) -m heli_lib.symbolic.codegen --only c_codegen --out $(C_OUT)
 
 bench: venv
 	$(PY) bench/run_all.py

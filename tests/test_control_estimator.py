@@ -67,3 +67,16 @@ def test_filter_array_is_the_sample_by_sample_filter():
     np.testing.assert_allclose(qf, loop[:3], rtol=0, atol=1e-11)
     np.testing.assert_allclose(dqf, loop[3:], rtol=0, atol=1e-9)
     assert np.abs(dqf).max() > 0.1                     # a signal that moves, not zeros
+
+
+@pytest.mark.parametrize("cutoff_hz, damping, dt", [(10.0, 1 / np.sqrt(2), 1e-3), (3.0, 1.0, 5e-3)])
+def test_discretisation_equals_scipy_cont2discrete(cutoff_hz, damping, dt):
+    from scipy.signal import cont2discrete
+
+    est = VelocityEstimator(dt, cutoff_hz=cutoff_hz, damping=damping)
+    w = 2 * np.pi * cutoff_hz
+    A = np.array([[0.0, 1.0], [-w * w, -2 * damping * w]])
+    B = np.array([[0.0], [w * w]])
+    Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), dt, method="bilinear")
+    for got, want in ((est.Ad, Ad), (est.Bd, Bd[:, 0]), (est.Cd, Cd), (est.Dd, Dd[:, 0])):
+        np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-15)

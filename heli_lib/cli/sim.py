@@ -2,13 +2,15 @@
 
     heli sim --scenario travel|elevation [--plant full|simplified] [--duration S]
              [--noise COUNTS] [--seed N] [--params params.toml] [--compensate-friction]
-             [--no-plot] --out run.csv
+             [--no-plot] [--engine auto|compiled|python] --out run.csv
 
 writes ``run.csv`` (the run-log columns plus ``q1_meas..q3_meas`` and the velocity
 estimates), ``run.json`` (parameters, gains, trajectory, software version) and ``run.png``
 (desired and simulated travel, elevation, pitch and voltages, like the paper's Figs. 3 and 4).
 The three are replaced together when the run succeeded; a failed run leaves them as they
 were and keeps its own log as ``run-failed.csv`` (sidecar marked failed, with the reason).
+``--engine python`` runs the readable loop the book shows instead of the compiled one (both
+give the same numbers to rounding).
 Exit status: 0 done, 1 the simulation failed, 2 bad arguments, 130 interrupted.
 """
 from __future__ import annotations
@@ -41,6 +43,9 @@ def register(sub) -> None:
                         "controller's feed-forward (travel, elevation, pitch)")
     p.add_argument("--no-plot", action="store_true", help="do not draw the PNG")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--engine", default="auto", choices=("auto", "compiled", "python"),
+                   help="auto (default): the compiled loop; python: the readable loop the "
+                        "book shows (same results, slower)")
     p.set_defaults(func=_run)
 
 
@@ -84,7 +89,8 @@ def _run(args) -> int:
                                   duration=args.duration, plot=not args.no_plot,
                                   progress=not args.quiet, params=params,
                                   noise_counts=args.noise, seed=args.seed,
-                                  friction_compensation=True if args.compensate_friction else None)
+                                  friction_compensation=True if args.compensate_friction else None,
+                                  engine=args.engine)
     except (ValueError, ArithmeticError, RunLogError, OSError) as exc:
         # e.g. an infeasible reference, a singular configuration, a full disk
         _failed(out, exc, before)

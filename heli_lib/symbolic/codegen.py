@@ -26,6 +26,7 @@ GENERATORS: tuple[str, ...] = (
     "heli_lib.symbolic.model_codegen",
     "heli_lib.symbolic.controller_codegen",
     "heli_lib.symbolic.plant_codegen",
+    "heli_lib.symbolic.c_codegen",
 )
 
 _NAMESPACES = {
@@ -113,10 +114,13 @@ def function_source(name: str, args: Sequence[tuple[str, Sequence[sp.Symbol]]], 
     return "\n".join(lines) + "\n"
 
 
-def generate_all() -> dict[str, str]:
-    """Every generated module: file name -> source, from all :data:`GENERATORS` present."""
+def generate_all(only: Sequence[str] | None = None) -> dict[str, str]:
+    """Every generated module: file name -> source, from all :data:`GENERATORS` present
+    (or only those whose last name is in ``only``, e.g. ``["c_codegen"]``)."""
     out: dict[str, str] = {}
     for modname in GENERATORS:
+        if only is not None and modname.rsplit(".", 1)[-1] not in only:
+            continue
         try:
             mod = importlib.import_module(modname)
         except ModuleNotFoundError as exc:
@@ -142,17 +146,24 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m heli_lib.symbolic.codegen",
                                      description="Regenerate heli_lib/generated from the symbolic model.")
     parser.add_argument("--check", action="store_true", help="only report stale files (exit 1 if any)")
+    parser.add_argument("--only", action="append", metavar="GENERATOR",
+                        help="run only this generator (last name, e.g. c_codegen); repeatable")
+    parser.add_argument("--out", default=None, metavar="DIR",
+                        help="write to DIR instead of heli_lib/generated (e.g. the C files into "
+                             "a Simulink project)")
     args = parser.parse_args(argv)
-    sources = generate_all()
+    sources = generate_all(args.only)
     stale = stale_files(sources)
     if args.check:
         for f in stale:
             print(f"stale: heli_lib/generated/{f}")
         return 1 if stale else 0
-    GENERATED_DIR.mkdir(exist_ok=True)
+    out = GENERATED_DIR if args.out is None else Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
     for fname, src in sources.items():
-        (GENERATED_DIR / fname).write_text(src)
-        print(f"{'wrote' if fname in stale else 'unchanged'}: heli_lib/generated/{fname}")
+        (out / fname).write_text(src)
+        shown = f"heli_lib/generated/{fname}" if args.out is None else str(out / fname)
+        print(f"{'wrote' if fname in stale or args.out else 'unchanged'}: {shown}")
     return 0
 
 
