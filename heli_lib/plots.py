@@ -1,10 +1,10 @@
 """Paper-style figures of a run (simulated or from the rig), like Figs. 3 and 4 of the paper.
 
 :func:`plot_run` draws, over time, the desired and the actual travel and elevation in
-degrees with their tracking errors, the pitch angle and the motor voltages. It takes a run
-log (CSV path), the ``(columns, meta)`` pair of :func:`heli_lib.runlog.read_run`, a dict of
-columns or a :class:`heli_lib.sim.closed_loop.SimResult`. Matplotlib runs with the
-non-interactive Agg backend, so it works without a display.
+degrees with their tracking errors, the pitch angle and the motor voltages, from the run's
+columns (a mapping of name to array: ``read_run(path)[0]`` or ``SimResult.columns()``) and,
+optionally, its sidecar ``meta``; :func:`plot_log` does the same for a log file. The
+figures are bare Matplotlib figures, so this works without a display.
 
 Examples
 --------
@@ -14,8 +14,8 @@ Examples
 ...         "q2_ref": 0 * t, "V_b": 4 + 0 * t, "V_f": 4 + 0 * t}
 >>> png = pathlib.Path(tempfile.mkdtemp()) / "run.png"
 >>> fig = plot_run(cols, png)
->>> png.stat().st_size > 10000, len(fig.axes)      # 4 panels, 2 error axes
-(True, 6)
+>>> len(fig.axes) >= 6, [round(float(y), 3) for y in fig.axes[0].lines[0].get_ydata()[-1:]]
+(True, [5.73])
 """
 from __future__ import annotations
 
@@ -24,32 +24,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ["plot_run", "run_data", "tracking_summary", "run_phases", "run_source", "shade_phases",
+__all__ = ["plot_run", "plot_log", "tracking_summary", "run_phases", "run_source", "shade_phases",
            "figure_title", "plot_voltages", "finish_figure", "PHASE_STYLE"]
 
 _GROUPS = ("q1", "q2", "q3", "q1_ref", "q2_ref", "V_b", "V_f")
-
-
-def run_data(src) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """Columns and meta from any of the inputs :func:`plot_run` accepts.
-
-    A CSV path also sets ``meta["file"]`` (the log's name) unless the sidecar has one.
-    """
-    from .runlog import read_run
-
-    if isinstance(src, (str, Path)):
-        cols, meta = read_run(src)
-        meta = dict(meta)
-        meta.setdefault("file", Path(src).name)
-        return cols, meta
-    if isinstance(src, tuple) and len(src) == 2 and isinstance(src[0], Mapping):
-        return dict(src[0]), dict(src[1])
-    if hasattr(src, "columns") and callable(src.columns):
-        return src.columns(), dict(getattr(src, "meta", {}))
-    if isinstance(src, Mapping):
-        return dict(src), {}
-    raise TypeError(f"plot_run: expected a CSV path, (columns, meta), a dict of columns or a "
-                    f"SimResult, got {type(src).__name__}")
 
 
 #: Shading and label of the phases of a rig run (:data:`heli_lib.rig.plan.PHASES`) in plots;
@@ -178,7 +156,8 @@ def figure_title(title: str | None, meta: Mapping[str, Any], what: str = "manoeu
     return f"{title}\n{second}"
 
 
-def plot_run(src, out_png: str | Path | None = None, title: str | None = None,
+def plot_run(columns: Mapping[str, Any], out_png: str | Path | None = None, *,
+             meta: Mapping[str, Any] | None = None, title: str | None = None,
              label: str | None = None):
     """Draw a run like the paper's Figs. 3 and 4 and save it as PNG.
 
@@ -190,11 +169,16 @@ def plot_run(src, out_png: str | Path | None = None, title: str | None = None,
 
     Parameters
     ----------
-    src : path, (columns, meta), dict or SimResult
-        The run. Needs ``t, q1, q2, q1_ref, q2_ref``; ``q3``, ``V_b``, ``V_f`` are drawn
-        when present, the encoder readings ``q*_meas`` of a simulated run too.
+    columns : mapping of str to array
+        The run's columns (``read_run(path)[0]``, ``SimResult.columns()``). Needs
+        ``t, q1, q2, q1_ref, q2_ref``; ``q3``, ``V_b``, ``V_f`` are drawn when present, the
+        encoder readings ``q*_meas`` of a simulated run too. For a log file use
+        :func:`plot_log`.
     out_png : path, optional
         Where to save the figure (folders are created).
+    meta : mapping, optional
+        The run's sidecar (:func:`heli_lib.runlog.read_run`): its ``kind``, ``scenario``,
+        ``trajectory``, ``file`` name and phases the run.
     title : str, optional
         First line of the title; by default the scenario or reference name from the
         sidecar. The second line names the plant or rig and the log file.
@@ -210,11 +194,17 @@ def plot_run(src, out_png: str | Path | None = None, title: str | None = None,
     # plots keep working after a call
     from matplotlib.figure import Figure
 
-    cols, meta = run_data(src)
+    if not isinstance(columns, Mapping):
+        raise TypeError(f"plot_run: expected a mapping of columns (read_run(path)[0] or "
+                        f"SimResult.columns()), got {type(columns).__name__}; for a log file "
+                        "use plot_log(path)")
+    cols, meta = columns, dict(meta or {})
     missing = [c for c in ("t", "q1", "q2", "q1_ref", "q2_ref") if c not in cols]
     if missing:
         raise ValueError(f"plot_run: the run lacks columns {missing}")
     t = np.asarray(cols["t"], float)
+    if t.size == 0:
+        raise ValueError("plot_run: the run has no samples")
     deg = np.degrees
     kind = meta.get("kind", "simulation" if "q1_meas" in cols else "")
     label = label or ("simulated" if kind == "simulation" else "measured")
@@ -273,6 +263,20 @@ def plot_voltages(ax, t: np.ndarray, cols: Mapping[str, np.ndarray]) -> None:
         ax.legend(loc="upper left", fontsize=8, ncol=2)
     ax.set_ylabel("motor voltage (V)")
     ax.grid(alpha=0.3)
+
+
+def plot_log(path: str | Path, out_png: str | Path | None = None, *,
+             title: str | None = None, label: str | None = None):
+    """:func:`plot_run` of a run log file (CSV and sidecar, :func:`heli_lib.runlog.read_run`).
+
+    The log's file name goes into the title unless the sidecar names one.
+    """
+    from .runlog import read_run
+
+    cols, meta = read_run(path)
+    meta = dict(meta)
+    meta.setdefault("file", Path(path).name)
+    return plot_run(cols, out_png, meta=meta, title=title, label=label)
 
 
 def finish_figure(fig, out_png: str | Path | None = None):

@@ -55,3 +55,28 @@ def test_reset_means_no_startup_transient_and_bad_input():
         VelocityEstimator(DT, cutoff_hz=600.0)
     with pytest.raises(ValueError, match="3 angles"):
         est.reset([0.0, 0.0])
+
+
+def test_filter_array_is_the_sample_by_sample_filter():
+    rng = np.random.default_rng(1)
+    q = np.cumsum(rng.normal(0, 1e-3, (3, 3000)), axis=1) + np.array([[0.1], [-0.2], [0.3]])
+    est = VelocityEstimator(DT, cutoff_hz=15.0)
+    qf, dqf = est.filter_array(q)
+    est.reset(q[:, 0])
+    loop = np.array([np.concatenate(est.update(q[:, k])) for k in range(q.shape[1])]).T
+    np.testing.assert_allclose(qf, loop[:3], rtol=0, atol=1e-11)
+    np.testing.assert_allclose(dqf, loop[3:], rtol=0, atol=1e-9)
+    assert np.abs(dqf).max() > 0.1                     # a signal that moves, not zeros
+
+
+@pytest.mark.parametrize("cutoff_hz, damping, dt", [(10.0, 1 / np.sqrt(2), 1e-3), (3.0, 1.0, 5e-3)])
+def test_discretisation_equals_scipy_cont2discrete(cutoff_hz, damping, dt):
+    from scipy.signal import cont2discrete
+
+    est = VelocityEstimator(dt, cutoff_hz=cutoff_hz, damping=damping)
+    w = 2 * np.pi * cutoff_hz
+    A = np.array([[0.0, 1.0], [-w * w, -2 * damping * w]])
+    B = np.array([[0.0], [w * w]])
+    Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), dt, method="bilinear")
+    for got, want in ((est.Ad, Ad), (est.Bd, Bd[:, 0]), (est.Cd, Cd), (est.Dd, Dd[:, 0])):
+        np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-15)

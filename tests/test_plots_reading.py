@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from heli_lib.plots import plot_run, run_phases, run_source, tracking_summary
+from heli_lib.plots import plot_log, run_phases, run_source, tracking_summary
 from heli_lib.rig.plan import PHASES
 from heli_lib.runlog import BASE_COLUMNS, RunLog
 
@@ -41,13 +41,13 @@ def test_flight_error_is_reported_apart_from_take_off_and_landing(rig_log):
     assert s["elevation_flight_max_deg"] == pytest.approx(np.degrees(0.002), abs=1e-3)
     assert s["elevation_transition_max_deg"] == pytest.approx(np.degrees(0.05), abs=1e-3)
     assert s["elevation_max_deg"] == pytest.approx(np.degrees(0.3), abs=1e-3)  # ramp-down
-    fig = plot_run(rig_log)
+    fig = plot_log(rig_log)
     head = fig.axes[4].get_legend().get_title().get_text()     # error axis of the travel panel
     assert "flight 0.115°" in head and "take-off/landing 2.865°" in head, head
 
 
 def test_phases_are_shaded_and_named(rig_log):
-    fig = plot_run(rig_log)
+    fig = plot_log(rig_log)
     names = [t.get_text() for t in fig.axes[0].texts]
     assert names == ["take-off", "flight", "landing", "ramp-down"]
     for ax in fig.axes[0], fig.axes[2], fig.axes[3]:
@@ -64,7 +64,7 @@ def test_phases_from_the_flight_plan_when_the_log_has_no_phase_column():
 
 
 def test_elevation_is_drawn_up_and_says_q2_down(rig_log):
-    fig = plot_run(rig_log)
+    fig = plot_log(rig_log)
     elev = fig.axes[1]
     lo, hi = elev.get_ylim()
     assert lo > hi, "elevation axis not reversed: up on the page would be down on the rig"
@@ -72,7 +72,7 @@ def test_elevation_is_drawn_up_and_says_q2_down(rig_log):
 
 
 def test_equal_voltages_stay_both_visible(rig_log):
-    fig = plot_run(rig_log)
+    fig = plot_log(rig_log)
     ax = fig.axes[3]
     lines = {ln.get_label(): ln for ln in ax.lines}
     vb, vf = lines["V$_b$"], lines["V$_f$"]
@@ -81,7 +81,7 @@ def test_equal_voltages_stay_both_visible(rig_log):
 
 
 def test_title_names_the_rig_and_the_file(rig_log, tmp_path):
-    fig = plot_run(rig_log)
+    fig = plot_log(rig_log)
     assert fig._suptitle.get_text().splitlines() == ["elevation manoeuvre",
                                                      "Quanser rig (q8_usb) · flight-07.csv"]
     assert run_source({"kind": "simulation", "plant": "simplified"}) == "simulation, simplified plant"
@@ -111,8 +111,8 @@ def test_heli_plot_reports_the_flight_error_apart(rig_log, tmp_path, capsys, mon
 
     titles = []
     real = plots.plot_run
-    monkeypatch.setattr(plots, "plot_run", lambda src, png: titles.append(
-        real(src, png)._suptitle.get_text()))
+    monkeypatch.setattr(plots, "plot_run", lambda cols, png, **kw: titles.append(
+        real(cols, png, **kw)._suptitle.get_text()))
     assert cli.main(["plot", str(rig_log), "--out", str(tmp_path / "f.png")]) == 0
     out = capsys.readouterr().out
     assert "max |error| in flight: travel 0.115 deg, elevation 0.115 deg" in out, out

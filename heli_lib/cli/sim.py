@@ -2,14 +2,16 @@
 
     heli sim --scenario travel|elevation [--plant full|simplified] [--duration S]
              [--noise COUNTS] [--seed N] [--params params.toml] [--compensate-friction]
-             [--no-plot] [--controller flatness|lqr] [--estimator observer|differentiator]
-             --out run.csv
+             [--no-plot] [--engine auto|compiled|python] [--controller flatness|lqr]
+             [--estimator observer|differentiator] --out run.csv
 
 writes ``run.csv`` (the run-log columns plus ``q1_meas..q3_meas`` and the velocity
 estimates), ``run.json`` (parameters, gains, trajectory, software version) and ``run.png``
 (desired and simulated travel, elevation, pitch and voltages, like the paper's Figs. 3 and 4).
 The three are replaced together when the run succeeded; a failed run leaves them as they
 were and keeps its own log as ``run-failed.csv`` (sidecar marked failed, with the reason).
+``--engine python`` runs the readable loop the book shows instead of the compiled one (both
+give the same numbers to rounding).
 Exit status: 0 done, 1 the simulation failed, 2 bad arguments, 130 interrupted.
 """
 from __future__ import annotations
@@ -48,6 +50,9 @@ def register(sub) -> None:
                    help="observer: model-based Kalman observer on the applied voltages "
                         "(default); differentiator: filtered differentiation of the angles")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--engine", default="auto", choices=("auto", "compiled", "python"),
+                   help="auto (default): the compiled loop; python: the readable loop the "
+                        "book shows (same results, slower)")
     p.set_defaults(func=_run)
 
 
@@ -64,8 +69,9 @@ def _run(args) -> int:
         return 2
     if args.duration is not None:
         from ..control.reference import preset
+        from ..sim.scenarios import SAMPLE_TIME
 
-        longest, Ts = preset(args.scenario).duration, 1e-3
+        longest, Ts = preset(args.scenario).duration, SAMPLE_TIME
         if not Ts <= args.duration <= longest:
             print(f"heli sim: --duration {args.duration:g}: must lie between one sample "
                   f"({Ts:g} s) and the {args.scenario} manoeuvre's {longest:g} s",
@@ -91,7 +97,8 @@ def _run(args) -> int:
                                   progress=not args.quiet, params=params,
                                   noise_counts=args.noise, seed=args.seed,
                                   friction_compensation=True if args.compensate_friction else None,
-                                  controller=args.controller, estimator=args.estimator)
+                                  engine=args.engine, controller=args.controller,
+                                  estimator=args.estimator)
     except (ValueError, ArithmeticError, RunLogError, OSError) as exc:
         # e.g. an infeasible reference, a singular configuration, a full disk
         _failed(out, exc, before)

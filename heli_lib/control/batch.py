@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..actuator import Command
-from ..generated import controller_numpy as _gn
+from ..generated import controller_numpy
 from ..params import Parameters
 from .controller import FlatnessController, Gains
 from .errors import SingularityError
@@ -79,10 +79,10 @@ class BatchFlatnessController:
         r1, r2 = yd[0, :5].tolist(), yd[1, :5].tolist()
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             if s.extended:
-                u1, u2, w, _, _, c2, c3 = _gn.control_law_fast_ext(q, dq, self.xi, r1, r2,
+                u1, u2, w, _, _, c2, c3 = controller_numpy.control_law_fast_ext(q, dq, self.xi, r1, r2,
                                                                    s.torques(r1, r2, dq), self._kc)
             else:
-                u1, u2, w, _, _, c2, c3 = _gn.control_law_fast(q, dq, self.xi, r1, r2, self._kc)
+                u1, u2, w, _, _, c2, c3 = controller_numpy.control_law_fast(q, dq, self.xi, r1, r2, self._kc)
             checks = (
                 ("cos q3", c3, np.abs(c3) < s.singular_tol, f"|cos q3| >= {s.singular_tol:g}"),
                 ("cos q2", c2, np.abs(c2) < s.singular_tol, f"|cos q2| >= {s.singular_tol:g}"),

@@ -38,6 +38,21 @@ import numpy as np
 __all__ = ["VelocityEstimator"]
 
 
+def _bilinear(A, B, C, D, dt):
+    """Tustin discretisation, the formulas of ``scipy.signal.cont2discrete(...,
+    method="bilinear")`` (a test checks they agree): with ``M = I - A dt/2``,
+    ``Ad = M⁻¹ (I + A dt/2)``, ``Bd = M⁻¹ B dt``, ``Cd = C M⁻¹``, ``Dd = D + C Bd / 2``.
+    Written out because importing scipy.signal takes most of a second, which every
+    simulation and rig start would pay."""
+    n = A.shape[0]
+    M = np.eye(n) - 0.5 * dt * A
+    Ad = np.linalg.solve(M, np.eye(n) + 0.5 * dt * A)
+    Bd = np.linalg.solve(M, dt * B)
+    Cd = np.linalg.solve(M.T, C.T).T
+    Dd = D + 0.5 * (C @ Bd)
+    return Ad, Bd, Cd, Dd
+
+
 class VelocityEstimator:
     """Second-order filtered differentiator for ``n`` joints, discretised by Tustin.
 
@@ -64,12 +79,9 @@ class VelocityEstimator:
         self.dt, self.cutoff_hz, self.damping, self.n = float(dt), float(cutoff_hz), float(damping), n
         w = 2 * math.pi * cutoff_hz
         self.omega = w
-        # scipy.signal takes most of a second to import: load it only when a filter is made
-        from scipy.signal import cont2discrete
-
         A = np.array([[0.0, 1.0], [-w * w, -2 * damping * w]])
         B = np.array([[0.0], [w * w]])
-        Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), dt, method="bilinear")
+        Ad, Bd, Cd, Dd = _bilinear(A, B, np.eye(2), np.zeros((2, 1)), dt)
         self.Ad, self.Bd, self.Cd, self.Dd = Ad, Bd[:, 0], Cd, Dd[:, 0]
         self._x_unit = np.linalg.solve(np.eye(2) - Ad, self.Bd)
         self.reset(np.zeros(n))
@@ -143,10 +155,30 @@ class VelocityEstimator:
         return update
 
     def filter_array(self, q_meas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Run over samples of shape (n, N) from the first sample at rest; returns two (n, N)."""
+        """Run over samples of shape (n, N) from the first sample at rest; returns two (n, N).
+
+        The same discrete filter as :meth:`update`, as transfer functions run by
+        :func:`scipy.signal.lfilter` from the steady state at the first sample. The
+        estimator's own state (:meth:`update`) is left as it was.
+
+        >>> est = VelocityEstimator(1e-3, n=1)
+        >>> q = np.array([[0.0005 * k for k in range(3000)]])     # 0.5 rad/s
+        >>> _, dq = est.filter_array(q)
+        >>> round(float(dq[0, -1]), 6)
+        0.5
+        """
+        from scipy.signal import lfilter, lfilter_zi, ss2tf
+
         q_meas = np.asarray(q_meas, dtype=float)
-        self.reset(q_meas[:, 0])
-        qf, dqf = np.empty_like(q_meas), np.empty_like(q_meas)
-        for k in range(q_meas.shape[1]):
-            qf[:, k], dqf[:, k] = self.update(q_meas[:, k])
-        return qf, dqf
+        if q_meas.ndim != 2 or q_meas.shape[0] != self.n or q_meas.shape[1] == 0:
+            raise ValueError(f"VelocityEstimator.filter_array: expected shape ({self.n}, N), "
+                             f"got {q_meas.shape}")
+        q0 = q_meas[:, 0]
+        outs = []
+        for row in range(2):                      # filtered angle, rate estimate
+            b, a = ss2tf(self.Ad, self.Bd[:, None], self.Cd[row:row + 1],
+                         self.Dd[row:row + 1, None])
+            b = b[0]
+            zi = np.outer(q0, lfilter_zi(b, a))
+            outs.append(lfilter(b, a, q_meas, axis=1, zi=zi)[0])
+        return outs[0], outs[1]

@@ -86,7 +86,7 @@ def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
     from .. import __version__
     from ..control.select import make_controller, make_estimator
     from ..params import Parameters
-    from ..runlog import RunLog, params_meta
+    from ..runlog import RunLog, RunLogError, params_meta
     from .loop import LOG_COLUMNS, Loop
     from .plan import FlightPlan
     from .supervisor import check_plan
@@ -126,8 +126,16 @@ def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
             "rig": rig.info(), "rig_config": _config_meta(cfg),
             "overrun_policy": overrun, "sample_time": rig.sample_time}
     log = RunLog(out, extra_columns=LOG_COLUMNS, meta=meta, overwrite=overwrite)
-    result = Loop(rig, ctl, plan, actuator, log=log, estimator=est, overrun=overrun,
-                  status=status).run()
+    try:
+        result = Loop(rig, ctl, plan, actuator, log=log, estimator=est, overrun=overrun,
+                      status=status).run()
+    except (OSError, RunLogError) as exc:  # the log itself failed (the loop stopped at 0 V)
+        if not log.closed:
+            try:
+                log.close("failed", error=f"writing the run log failed: {exc}")
+            except OSError:
+                pass
+        raise
     return result, out
 
 

@@ -10,6 +10,13 @@ flatness controller (``heli_lib/generated/controller_numpy.py``). The nominal ru
 (``ParameterBatch.perturbed(..., include_nominal=True)``, run 0) reproduces the scalar
 simulation; a test checks it.
 
+By default (``engine="auto"``) the batch runs on the compiled engine
+(:mod:`heli_lib.fast`): each rig's scalar loop compiled, the rigs spread over all cores of
+the machine; ``engine="python"`` runs the numpy code of this module. A study too large for
+one machine is split into batches with different seeds, and an existing engine such as Dask
+(``client.map(study, seeds)``, each task calling :func:`simulate_batch`) runs them on a
+cluster; the README shows the few lines. heli_lib has no scheduler of its own.
+
 Examples
 --------
 >>> import heli_lib
@@ -262,8 +269,9 @@ class BatchResult:
 def simulate_batch(batch: ParameterBatch, reference, duration: float | None = None,
                    Ts: float = 1e-3, friction: bool = True, noise_counts: float = 0.0,
                    seed: int = 0, cutoff_hz: float = 10.0, record_every: int = 10,
-                   gains=None, progress: bool = False, controller: str = "flatness",
-                   estimator: str = "observer", lqr_weights=None) -> BatchResult:
+                   gains=None, progress: bool = False, engine: str = "auto",
+                   controller: str = "flatness", estimator: str = "observer",
+                   lqr_weights=None) -> BatchResult:
     """Run the sampled closed loop for every run of ``batch`` at once, from steady hover.
 
     The controller and the estimator are designed on the nominal parameters
@@ -271,8 +279,31 @@ def simulate_batch(batch: ParameterBatch, reference, duration: float | None = No
     (with ``gains``) or "lqr" (with ``lqr_weights``), ``estimator`` "observer" (the
     model-based :class:`~heli_lib.control.observer.ModelObserver`, designed for
     ``noise_counts``) or "differentiator" (the filtered differentiator at ``cutoff_hz``), as
-    in :func:`heli_lib.sim.scenarios.make_scenario`.
+    in :func:`heli_lib.sim.scenarios.make_scenario`. ``engine="python"`` runs the numpy
+    code of this module; ``"compiled"`` and ``"auto"`` (default) run every rig's scalar
+    loop compiled, the rigs spread over the cores (:mod:`heli_lib.fast`), which supports
+    the flatness controller with the differentiator; ``"auto"`` falls back to numpy for
+    anything else or when Numba is missing.
     """
+    from ..fast import ENGINES, available
+
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r}: expected one of {ENGINES}")
+    if engine == "compiled" and available() is not None:
+        raise ValueError(f"engine='compiled': {available()}")
+    if engine != "python" and available() is None:
+        from ..fast.engine import batch_why_not, simulate_batch_compiled
+
+        why = batch_why_not(batch, reference, gains)
+        if why is None and (controller, estimator) != ("flatness", "differentiator"):
+            why = (f"the {controller} controller with the {estimator} (compiled: the flatness "
+                   "controller with the differentiator)")
+        if why is None:
+            return simulate_batch_compiled(batch, reference, duration, Ts, friction,
+                                           noise_counts, seed, cutoff_hz, record_every, gains,
+                                           progress)
+        if engine == "compiled":
+            raise ValueError(f"engine='compiled' cannot simulate {why}; use engine='python'")
     from ..control.batch import BatchFlatnessController
     from ..control.estimator import VelocityEstimator
     from ..control.observer import BatchModelObserver

@@ -22,13 +22,17 @@ from pathlib import Path
 from typing import Any
 
 from ..control.select import CONTROLLERS, ESTIMATORS, make_controller, make_estimator
+from ..fast.engine import simulate_scenario
 from ..runlog import BASE_COLUMNS
 from .closed_loop import COLUMNS, SimResult, simulate
 from .plant import ModelPlant, make_plant
 from .sensors import Encoders
 
-__all__ = ["Scenario", "make_scenario", "reference_for", "run_scenario", "make_controller",
-           "make_estimator", "CONTROLLERS", "ESTIMATORS"]
+__all__ = ["Scenario", "make_scenario", "reference_for", "run_scenario", "SAMPLE_TIME",
+           "make_controller", "make_estimator", "CONTROLLERS", "ESTIMATORS"]
+
+#: The controller's sample time, s: 1 ms as in the paper.
+SAMPLE_TIME = 1e-3
 
 
 def reference_for(name: str):
@@ -49,7 +53,7 @@ class Scenario:
     reference: Any
     encoders: Encoders
     estimator: Any
-    Ts: float = 1e-3
+    Ts: float = SAMPLE_TIME
     settings: dict = field(default_factory=dict)
 
     def meta(self) -> dict:
@@ -78,18 +82,38 @@ class Scenario:
         } | self.settings
 
     def run(self, duration: float | None = None, log_path: str | Path | None = None,
-            progress: bool = False, exact_state: bool = False) -> SimResult:
-        """Simulate from steady hover; with ``log_path`` write the run log as it goes."""
+            progress: bool = False, exact_state: bool = False,
+            engine: str = "auto") -> SimResult:
+        """Simulate from steady hover; with ``log_path`` write the run log as it goes.
+
+        ``engine``: ``"python"`` runs the readable loop
+        (:func:`~heli_lib.sim.closed_loop.simulate`), ``"compiled"`` the same loop compiled
+        (:mod:`heli_lib.fast`, equal to rounding), ``"auto"`` the compiled one when it
+        supports the scenario's parts and else the readable one; ``res.meta["engine"]``
+        says which ran.
+        """
+        from ..fast import resolve
+
+        used, why = resolve(engine, self.plant, self.controller, self.estimator, self.encoders)
         log = None
         if log_path is not None:
             from ..runlog import RunLog
 
             log = RunLog(log_path, extra_columns=COLUMNS[len(BASE_COLUMNS):],
-                         meta=self.meta() | {"duration": duration or self.reference.duration})
+                         meta=self.meta() | {"duration": duration or self.reference.duration,
+                                             "engine": used})
         try:
-            res = simulate(self.plant, self.controller, self.reference, duration=duration,
-                           Ts=self.Ts, encoders=self.encoders, estimator=self.estimator,
-                           exact_state=exact_state, log=log, progress=progress)
+            if used == "compiled":
+                res = simulate_scenario(self.plant, self.controller, self.reference, duration,
+                                        self.Ts, self.encoders, self.estimator,
+                                        exact_state=exact_state, log=log, progress=progress)
+            else:
+                res = simulate(self.plant, self.controller, self.reference, duration=duration,
+                               Ts=self.Ts, encoders=self.encoders, estimator=self.estimator,
+                               exact_state=exact_state, log=log, progress=progress)
+                res.meta["engine"] = "python"
+                if why is not None:
+                    res.meta["engine_fallback"] = f"compiled engine does not support {why}"
         except BaseException as exc:
             if log is not None:
                 log.close("failed", error=f"{type(exc).__name__}: {exc}")
@@ -104,7 +128,7 @@ class Scenario:
 
 def make_scenario(name: str, plant: str = "full", params=None, friction: bool | None = None,
                   noise_counts: float = 0.0, seed: int = 0, method: str = "bs3", gains=None,
-                  cutoff_hz: float = 10.0, Ts: float = 1e-3, approximate: bool = False,
+                  cutoff_hz: float = 10.0, Ts: float = SAMPLE_TIME, approximate: bool = False,
                   friction_compensation=None, controller: str = "flatness",
                   estimator: str = "observer", lqr_weights=None) -> Scenario:
     """Build a scenario.
@@ -150,10 +174,11 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
 
 def run_scenario(name: str, out: str | Path | None = None, plant: str = "full",
                  duration: float | None = None, plot: bool = True, progress: bool = False,
-                 **kw) -> tuple[SimResult, dict[str, Path]]:
+                 engine: str = "auto", **kw) -> tuple[SimResult, dict[str, Path]]:
     """Make and run a scenario; with ``out`` (a CSV path) write the log, sidecar and PNG.
 
-    Returns the result and the written files (``csv``, ``json``, ``png``).
+    ``engine`` as in :meth:`Scenario.run`. Returns the result and the written files
+    (``csv``, ``json``, ``png``).
 
     The outputs are written under temporary names and moved into place together when the
     run succeeded (:class:`heli_lib.outfiles.OutputSet`): a failed run leaves an earlier
@@ -168,16 +193,17 @@ def run_scenario(name: str, out: str | Path | None = None, plant: str = "full",
             raise ValueError(f"duration {duration!r} s: must lie between one sample "
                              f"({scn.Ts:g} s) and the {name} manoeuvre's {longest:g} s")
     if out is None:
-        return scn.run(duration=duration, progress=progress), {}
+        return scn.run(duration=duration, progress=progress, engine=engine), {}
     from ..outfiles import run_outputs
 
     outputs = run_outputs(out, figure=plot)
     try:
-        res = scn.run(duration=duration, log_path=outputs.staged("csv"), progress=progress)
+        res = scn.run(duration=duration, log_path=outputs.staged("csv"), progress=progress,
+                      engine=engine)
         if plot:
-            from ..plots import plot_run
+            from ..plots import plot_log
 
-            plot_run(outputs.staged("csv"), outputs.staged("png"))
+            plot_log(outputs.staged("csv"), outputs.staged("png"))
     except BaseException:
         outputs.keep_failed()
         raise

@@ -42,20 +42,28 @@ def _build():
     D2, D3 = Dv.diff(q[1]), Dv.diff(q[2])
     gv = [lump.rewrite(e) for e in g]
     Bv = [[lump.rewrite(B[i, j]) for j in range(2)] for i in range(3)]
-    v = sp.Matrix(dq)
+    dq = sp.Matrix(dq)
     Ddot = D2 * dq[1] + D3 * dq[2]
-    quad = [sp.Integer(0), (v.T * D2 * v)[0, 0], (v.T * D3 * v)[0, 0]]
-    h = [(Ddot * v)[i] - quad[i] / 2 + gv[i] for i in range(3)]
+    quad = [sp.Integer(0), (dq.T * D2 * dq)[0, 0], (dq.T * D3 * dq)[0, 0]]
+    h = [(Ddot * dq)[i] - quad[i] / 2 + gv[i] for i in range(3)]
     p = [P[n] for n in P]
     return p, lump.coefficients, lump.symbols, Dv, h, Bv
+
+
+def plant_exprs():
+    """``(p, consts, ksyms, out_exprs)``: parameter symbols, the monomial coefficients k in
+    p, their symbols, and the 15 outputs of ``plant_terms`` in k, q, q' (also printed as C
+    by :mod:`heli_lib.symbolic.c_codegen`)."""
+    p, consts, ksyms, Dv, h, Bv = _build()
+    out_exprs = [Dv[0, 0], Dv[0, 1], Dv[0, 2], Dv[1, 1], Dv[1, 2], Dv[2, 2],
+                 h[0], h[1], h[2], Bv[0][0], Bv[0][1], Bv[1][0], Bv[1][1], Bv[2][0], Bv[2][1]]
+    return p, consts, ksyms, out_exprs
 
 
 def generate() -> dict[str, str]:
     """Both plant modules: file name -> source."""
     q, dq = M.coordinates()
-    p, consts, ksyms, Dv, h, Bv = _build()
-    out_exprs = [Dv[0, 0], Dv[0, 1], Dv[0, 2], Dv[1, 1], Dv[1, 2], Dv[2, 2],
-                 h[0], h[1], h[2], Bv[0][0], Bv[0][1], Bv[1][0], Bv[1][1], Bv[2][0], Bv[2][1]]
+    p, consts, ksyms, out_exprs = plant_exprs()
     files = {}
     for module in ("math", "numpy"):
         kind = "scalars (math)" if module == "math" else "arrays (numpy, elementwise)"
