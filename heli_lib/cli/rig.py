@@ -1,7 +1,8 @@
 """``heli run``, ``heli plot``, ``heli replay``: experiments on the (simulated or lab) rig.
 
     heli run --rig sim|quanser --scenario travel|elevation [--config rig.toml]
-             [--duration S] [--out run.csv] [--speedup X] [--overrun log|stop] [--yes]
+             [--duration S] [--out run.csv] [--speedup X] [--overrun log|stop]
+             [--params P.toml] [--plant-params TRUE.toml] [--yes]
     heli plot run.csv [--out run.png]
     heli replay run.csv [--out run-replay.png]
 
@@ -36,6 +37,9 @@ def register(sub) -> None:
                    help="deadline-miss policy: log (fault after many in a row) or stop")
     p.add_argument("--params", default=None, metavar="params.toml",
                    help="model parameter file (default: heli_lib's default parameters)")
+    p.add_argument("--plant-params", default=None, metavar="TRUE.toml",
+                   help="sim rig only: the simulated plant's own parameter file; --params "
+                        "stays what the controller believes")
     p.add_argument("--yes", action="store_true",
                    help="do not ask before the real motors spin")
     p.add_argument("--quiet", action="store_true", help="no live status line")
@@ -126,9 +130,14 @@ def _run(args) -> int:
     if not args.speedup > 0:
         _err(f"run: --speedup {args.speedup}: must be positive")
         return 2
+    if args.plant_params and args.rig != "sim":
+        _err("run: --plant-params is for --rig sim only: a real rig is its own plant")
+        return 2
     try:
         params = Parameters.from_toml(args.params) if args.params else Parameters.default()
-        kw = {"speedup": args.speedup, "params": params} if args.rig == "sim" else {}
+        plant_params = Parameters.from_toml(args.plant_params) if args.plant_params else None
+        kw = {"speedup": args.speedup, "params": plant_params or params} \
+            if args.rig == "sim" else {}
         rig = connect(args.rig, args.config, **kw)
     except (ParameterError, RigConfigError) as exc:
         _err(f"run: {exc}")
@@ -144,7 +153,7 @@ def _run(args) -> int:
     try:
         result, path = run_experiment(args.rig, args.scenario, duration=args.duration, out=out,
                                       params=params, overrun=args.overrun, status=status,
-                                      rig_object=rig)
+                                      rig_object=rig, plant_params=plant_params)
     except ValueError as exc:  # e.g. a --duration longer than the preset
         rig.close()
         _err(f"run: {exc}")

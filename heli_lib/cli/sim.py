@@ -1,7 +1,8 @@
 """``heli sim``: simulate one of the paper's manoeuvres, write the run log and its figure.
 
     heli sim --scenario travel|elevation [--plant full|simplified] [--duration S]
-             [--noise COUNTS] [--seed N] [--params rig.toml] [--no-plot] --out run.csv
+             [--noise COUNTS] [--seed N] [--params rig.toml] [--plant-params TRUE.toml]
+             [--no-plot] --out run.csv
 
 writes ``run.csv`` (MODEL.md columns plus ``q1_meas..q3_meas`` and the velocity estimates),
 ``run.json`` (parameters, gains, trajectory, software version) and ``run.png`` (desired and
@@ -31,6 +32,9 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the encoder noise")
     p.add_argument("--params", default=None, metavar="rig.toml",
                    help="rig parameter file (default: heli_lib's default parameters)")
+    p.add_argument("--plant-params", default=None, metavar="TRUE.toml",
+                   help="the simulated plant's own parameter file; --params stays what the "
+                        "controller believes (default: the plant is --params)")
     p.add_argument("--no-plot", action="store_true", help="do not draw the PNG")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_run)
@@ -53,6 +57,7 @@ def _run(args) -> int:
         return 2
     try:
         params = Parameters.from_toml(args.params) if args.params else Parameters.default()
+        plant_params = Parameters.from_toml(args.plant_params) if args.plant_params else None
     except ParameterError as exc:
         print(f"heli sim: {exc}", file=sys.stderr)
         return 2
@@ -60,6 +65,7 @@ def _run(args) -> int:
         res, files = run_scenario(args.scenario, out=out, plant=args.plant,
                                   duration=args.duration, plot=not args.no_plot,
                                   progress=not args.quiet, params=params,
+                                  plant_params=plant_params,
                                   noise_counts=args.noise, seed=args.seed)
     except (ValueError, ArithmeticError) as exc:
         # e.g. an infeasible reference or a singular configuration: say what and where

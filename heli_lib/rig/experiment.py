@@ -45,7 +45,7 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
                    config: RigConfig | str | Path | None = None, duration: float | None = None,
                    out: str | Path = "run.csv", params=None, overrun: str = "log",
                    status: Callable[[dict], None] | None = None, takeoff_time: float = 6.0,
-                   landing_time: float = 6.0, rig_object=None, **rig_kw):
+                   landing_time: float = 6.0, rig_object=None, plant_params=None, **rig_kw):
     """Fly ``scenario`` on ``rig`` ("sim" or "quanser"); returns ``(RunResult, csv path)``.
 
     Parameters
@@ -61,7 +61,8 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
     out : path
         The run log (CSV; the JSON sidecar goes beside it).
     params : Parameters, optional
-        Model parameters of controller (and simulated plant); default ``Parameters.default()``.
+        What the controller believes (and, without ``plant_params``, the simulated plant);
+        default ``Parameters.default()``.
     overrun : {"log", "stop"}
         Deadline-miss policy of the loop.
     status : callable, optional
@@ -70,6 +71,9 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
         Lengths of the take-off and landing transitions, s.
     rig_object : Rig, optional
         An already connected rig.
+    plant_params : Parameters, optional
+        Sim rig only: the simulated plant's own parameters (a rig unlike the controller's
+        model); recorded in the sidecar as ``plant_params``.
     **rig_kw
         Passed to :func:`heli_lib.rig.connect` (e.g. ``speedup`` of the sim rig).
     """
@@ -85,7 +89,10 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
     ref = preset(scenario)  # before the rig: a bad scenario must not touch the board
     if rig_object is None:
         if rig == "sim":
-            rig_kw.setdefault("params", params)
+            rig_kw.setdefault("params", params if plant_params is None else plant_params)
+        elif plant_params is not None:
+            raise ValueError("plant_params is for the simulated rig only: a real rig is "
+                             "its own plant")
         rig_object = connect(rig, config, **rig_kw)
     cfg = rig_object.config
     plan = FlightPlan(ref, float(cfg.rest_angles[1]), duration_preset=duration,
@@ -98,6 +105,8 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
             "gains": controller.gains.to_dict(), "trajectory": plan.to_dict(),
             "rig": rig_object.info(), "rig_config": _config_meta(cfg),
             "overrun_policy": overrun, "sample_time": rig_object.sample_time}
+    if plant_params is not None:
+        meta["plant_params"] = params_meta(plant_params)
     log = RunLog(out, extra_columns=LOG_COLUMNS, meta=meta)
     result = Loop(rig_object, controller, plan, log=log, K_f=params.actuator.K_f,
                   overrun=overrun, status=status).run()

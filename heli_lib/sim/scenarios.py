@@ -48,6 +48,7 @@ class Scenario:
     estimator: Any
     Ts: float = 1e-3
     settings: dict = field(default_factory=dict)
+    plant_params: Any = None
 
     def meta(self) -> dict:
         """Sidecar content: what was simulated, with which parameters, gains and trajectory."""
@@ -71,7 +72,8 @@ class Scenario:
             "estimator": {"type": type(self.estimator).__name__,
                           "cutoff_hz": getattr(self.estimator, "cutoff_hz", None),
                           "damping": getattr(self.estimator, "damping", None)},
-        } | self.settings
+        } | ({} if self.plant_params is None else
+             {"plant_parameters": params_meta(self.plant_params)}) | self.settings
 
     def run(self, duration: float | None = None, log_path: str | Path | None = None,
             progress: bool = False, exact_state: bool = False) -> SimResult:
@@ -100,7 +102,7 @@ class Scenario:
 
 def make_scenario(name: str, plant: str = "full", params=None, friction: bool | None = None,
                   noise_counts: float = 0.0, seed: int = 0, method: str = "bs3", gains=None,
-                  cutoff_hz: float = 10.0, Ts: float = 1e-3) -> Scenario:
+                  cutoff_hz: float = 10.0, Ts: float = 1e-3, plant_params=None) -> Scenario:
     """Build a scenario.
 
     Parameters
@@ -110,7 +112,8 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
         The full plant has stick-slip friction unless ``friction=False``; the simplified
         plant has none unless ``friction=True``.
     params : Parameters, optional
-        Default ``Parameters.default()``.
+        What the controller believes (and, without ``plant_params``, the plant); default
+        ``Parameters.default()``.
     noise_counts, seed : float, int
         Encoder noise (counts, before rounding) and its seed.
     method : {"bs3", "rk4"}
@@ -118,6 +121,9 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
     gains : heli_lib.control.controller.Gains, optional
     cutoff_hz : float
         Cut-off of the velocity estimator.
+    plant_params : Parameters, optional
+        The plant's own parameters, for a plant unlike the controller's model (mismatch
+        studies); recorded in the sidecar as ``plant_parameters``.
     """
     from .. import Parameters
     from ..control.controller import FlatnessController
@@ -125,11 +131,12 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
 
     params = Parameters.default() if params is None else params
     ref = reference_for(name)
-    pl = make_plant(plant, params, friction, method=method)
+    pl = make_plant(plant, params if plant_params is None else plant_params, friction,
+                    method=method)
     ctl = FlatnessController(params, ref, gains)
     enc = Encoders(noise_counts=noise_counts, seed=seed)
     est = VelocityEstimator(Ts, cutoff_hz=cutoff_hz)
-    return Scenario(name, params, pl, ctl, ref, enc, est, Ts)
+    return Scenario(name, params, pl, ctl, ref, enc, est, Ts, plant_params=plant_params)
 
 
 def run_scenario(name: str, out: str | Path | None = None, plant: str = "full",
