@@ -26,6 +26,7 @@ GENERATORS: tuple[str, ...] = (
     "heli_lib.symbolic.model_codegen",
     "heli_lib.control.codegen",
     "heli_lib.sim.codegen",
+    "heli_lib.identify.codegen",
 )
 
 _NAMESPACES = {
