@@ -85,7 +85,8 @@ def params_meta(p: Any) -> dict[str, Any]:
     (0.66, 24.0, 1.5)
     """
     fr, act = p.friction, p.actuator
-    return {
+    lumped = getattr(p, "lumped", None)
+    return ({} if lumped is None else {"lumped": lumped.to_dict()}) | {
         "source": str(getattr(p, "source", "")),
         "values": {k: float(v) for k, v in p.values().items()},
         "friction": {"viscous": np.asarray(fr.viscous, float).tolist(),

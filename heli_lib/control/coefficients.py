@@ -43,7 +43,13 @@ class Coefficients:
         (27) assumes ``a_y4 = a_y5`` and ``y3 = 0``; a rig that differs is refused with
         :class:`ModelStructureError`, unless ``approximate=True`` (then a_y is the mean
         motor offset and the ``sin q3 cos q2`` potential term is dropped).
+
+        A parameter file with identified ``[lumped]`` coefficients
+        (:class:`~heli_lib.params.Lumped`) gives (27) directly: they are used as given.
         """
+        lumped = getattr(params, "lumped", None)
+        if lumped is not None:
+            return cls.from_lumped(lumped, approximate)
         p = [float(v) for v in params.vector()]
         c = [float(v) for v in _g.coefficients(p)]
         y3_term, dy = (float(v) for v in _g.structure_residual(p))
@@ -58,6 +64,23 @@ class Coefficients:
                     f"simplified model (27): motor offsets differ (a_y4 - a_y5 = {dy:.3g} m); "
                     f"(27) needs a_y4 = a_y5 (approximate=True uses their mean)")
         return cls(*c)
+
+    @classmethod
+    def from_lumped(cls, lumped, approximate: bool = False) -> "Coefficients":
+        """Coefficients as identified (:class:`~heli_lib.params.Lumped`), not composed.
+
+        >>> from heli_lib.params import Lumped
+        >>> Coefficients.from_lumped(Lumped(1.0, 2.0, 0.05, -0.7, 0.3, 0.15, 0.0, 0.66, 0.178)).d22
+        2.0
+        """
+        if lumped.a4 != 0.0 and not approximate:
+            scale = max(abs(lumped.a1), abs(lumped.a3), 1e-12)
+            if abs(lumped.a4) > _STRUCTURE_TOL * scale:
+                raise ModelStructureError(
+                    f"simplified model (27): the identified off-axis term a4 = g m3 y3 = "
+                    f"{lumped.a4:.3g} N m is not zero; (27) needs y3 = 0 "
+                    "(approximate=True drops it)")
+        return cls(**{f.name: float(getattr(lumped, f.name)) for f in fields(cls)})
 
     def as_tuple(self) -> tuple[float, ...]:
         """In the order the generated code takes (:data:`COEFFICIENT_NAMES`)."""

@@ -14,7 +14,7 @@ from ..tomlfile import finite_number, load_toml
 from .names import GEOMETRY, PARAM_NAMES
 from .parts import Part, RigidBody, compose, cylinder_x_inertia, sphere_inertia
 
-__all__ = ["Parameters", "ParameterError", "Friction", "Actuator"]
+__all__ = ["Parameters", "ParameterError", "Friction", "Actuator", "Lumped", "LUMPED_KEYS"]
 
 _MOTOR_TOL = 1e-6  # m: a motor part must sit where the geometry says, to a micrometre
 
@@ -47,6 +47,38 @@ class Actuator:
     dac_limit: float
 
 
+#: Keys of a parameter file's optional ``[lumped]`` section: the coefficients of (27) (d in
+#: kg m², a in N m, lengths in m) and a4 = g m3 y3 of an off-axis body, in the scale that the
+#: file's K_f sets (identification determines them only up to a common factor).
+LUMPED_KEYS = ("d11", "d22", "d33", "a1", "a2", "a3", "a4", "a_x", "a_y")
+
+
+@dataclass(frozen=True)
+class Lumped:
+    """Identified coefficients of the simplified model (27), used by the controller as given.
+
+    A parameter file from ``heli identify fit`` carries them in ``[lumped]``; the controller
+    then takes (27) from them instead of composing it from the bodies, which stay the
+    start file's (the full-plant simulator and the plots use those).
+
+    >>> Lumped(1.0, 2.0, 0.05, -0.7, 0.3, 0.15, 0.0, 0.66, 0.178).d22
+    2.0
+    """
+
+    d11: float
+    d22: float
+    d33: float
+    a1: float
+    a2: float
+    a3: float
+    a4: float
+    a_x: float
+    a_y: float
+
+    def to_dict(self) -> dict[str, float]:
+        return {k: float(getattr(self, k)) for k in LUMPED_KEYS}
+
+
 @dataclass(frozen=True)
 class Parameters:
     """All parameters of a rig.
@@ -77,6 +109,7 @@ class Parameters:
     actuator: Actuator
     parts: tuple[tuple[Part, ...], ...] = field(repr=False, default=())
     source: str = "default"
+    lumped: Lumped | None = None
 
     # -- construction -------------------------------------------------------------------
     @classmethod
@@ -119,7 +152,7 @@ class Parameters:
         return dataclasses.replace(self, **changes)
 
 
-_TOP = {"geometry", "environment", "actuator", "friction", "body1", "body2", "body3"}
+_TOP = {"geometry", "environment", "actuator", "friction", "body1", "body2", "body3", "lumped"}
 _SECTIONS = {
     "geometry": GEOMETRY[:-1],
     "environment": ("g",),
@@ -257,6 +290,7 @@ class _Reader:
         bodies = tuple(compose(list(ps)) for ps in parts)
         for i, b in enumerate(bodies, start=1):
             self.spd(f"body{i}", b.inertia)
+        lumped = self.lumped(data["lumped"]) if "lumped" in data else None
         return Parameters(
             **{k: vals[k] for k in GEOMETRY},
             bodies=bodies,
@@ -264,7 +298,28 @@ class _Reader:
             actuator=Actuator(vals["K_f"], vals["v_max"], vals["amp_gain"], vals["dac_limit"]),
             parts=tuple(parts),
             source=self.source,
+            lumped=lumped,
         )
+
+    def lumped(self, t: Any) -> Lumped:
+        """``[lumped]``: every key of :data:`LUMPED_KEYS` (a4 may be left out: 0)."""
+        if not isinstance(t, dict):
+            self.fail("lumped", f"expected a table, got {type(t).__name__}")
+        for k in t:
+            if k not in LUMPED_KEYS:
+                self.fail(f"lumped.{k}", f"unknown key (expected one of {list(LUMPED_KEYS)})")
+        vals = {}
+        for k in LUMPED_KEYS:
+            if k not in t:
+                if k == "a4":
+                    vals[k] = 0.0
+                    continue
+                self.fail(f"lumped.{k}", "missing key")
+            vals[k] = self.number(f"lumped.{k}", t[k])
+        for k in ("d11", "d22", "d33", "a_x", "a_y"):
+            if vals[k] <= 0:
+                self.fail(f"lumped.{k}", f"must be positive, got {vals[k]}")
+        return Lumped(**vals)
 
     def motors(self, parts, vals) -> None:
         """Motor parts must be in body 3, one of each, where the geometry puts them."""
