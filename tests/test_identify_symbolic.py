@@ -8,7 +8,7 @@ from heli_lib import Parameters
 from heli_lib.control.coefficients import Coefficients
 from heli_lib.generated import identify_numpy as G
 from heli_lib.generated import model_numpy as MN
-from heli_lib.identify import symbolic as S
+from heli_lib.symbolic import identify as S
 
 P = Parameters.default()
 
@@ -112,6 +112,6 @@ def test_controller_ratios_are_scale_free():
 
 
 def test_generated_identification_module_is_not_stale():
-    from heli_lib.identify.codegen import generate
+    from heli_lib.symbolic.identify_codegen import generate
     from heli_lib.symbolic.codegen import stale_files
     assert stale_files(generate()) == []

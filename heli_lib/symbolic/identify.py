@@ -39,8 +39,8 @@ from functools import cache
 
 import sympy as sp
 
-from ..control.simplified import coefficient_definitions, structure_coefficients
-from ..symbolic import model as M
+from . import model as M
+from .simplified import coefficient_definitions, structure_coefficients
 
 __all__ = ["signal_symbols", "friction_symbols", "thrust_symbol", "residual",
            "standard_regressor", "base_parameters", "BaseParameters", "controller_combinations",
@@ -226,7 +226,7 @@ def _as_combination(target: sp.Expr, base: BaseParameters) -> tuple[sp.Rational,
 def controller_combinations() -> dict[str, tuple[sp.Rational, ...]]:
     """Weights w with c = w · θ for each quantity the flatness controller (27)-(32) needs.
 
-    ``d11, d22, d33, a1, a2, a3`` are those of :func:`~heli_lib.control.simplified.coefficient_definitions`,
+    ``d11, d22, d33, a1, a2, a3`` are those of :func:`~heli_lib.symbolic.simplified.coefficient_definitions`,
     ``a4 = g m3 y3`` the off-axis potential term (U gets ``-a4 sin q3 cos q2``), ``Kf_ax = K_f a_x3``
     and ``Kf_ay = K_f (a_y4 + a_y5)/2`` the thrust levers.
     """

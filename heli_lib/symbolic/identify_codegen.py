@@ -2,7 +2,7 @@
 
 Build time (SymPy). The generated module gives the identification runtime, on numpy arrays:
 
-- ``BASE_NAMES``: the base parameters θ (:func:`~heli_lib.identify.symbolic.base_parameters`),
+- ``BASE_NAMES``: the base parameters θ (:func:`~heli_lib.symbolic.identify.base_parameters`),
 - ``base_parameters(p, K_f, fr)``: θ of a rig from its physical parameters,
 - ``regressor(q, dq, ddq, V, sgn)``: the rows of Y_b, with E = Y_b θ = 0 along a motion,
 - ``mass_matrix(q, th)``, ``bias_forces(q, dq, th)``, ``input_matrix(q, th)``: D(q),
@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..symbolic import model as M
-from ..symbolic.codegen import function_source, module_header
-from . import symbolic as S
+from . import identify as S
+from . import model as M
+from .codegen import function_source, module_header
 
 
 def _theta_symbols(n: int):
