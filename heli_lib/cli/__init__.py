@@ -13,7 +13,7 @@ import sys
 from .. import __version__
 
 # Modules that add subcommands, in the order they appear in ``heli --help``.
-SUBCOMMAND_MODULES = ("generate", "sim", "rig")
+SUBCOMMAND_MODULES = ("generate", "sim", "rig", "identify")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -54,8 +54,9 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
     ----------
     rig : {"sim", "quanser"}
         Which rig (ignored when ``rig_object`` is given).
-    scenario : {"travel", "elevation"}
-        The preset flown between take-off and landing.
+    scenario : {"travel", "elevation"} or Reference
+        The preset flown between take-off and landing, or a reference of one's own (from
+        hover at q = 0 to hover, e.g. an identification experiment; logged under its name).
     config : RigConfig or path, optional
         Rig file (required for "quanser"; the sim rig defaults to the shipped example).
     duration : float, optional
@@ -78,7 +79,7 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
         :class:`heli_lib.outfiles.OutputExistsError` before the rig is touched.
     plant_params : Parameters, optional
         Sim rig only: the simulated plant's own parameters (a rig unlike the controller's
-        model); recorded in the sidecar as ``plant_parameters``.
+        model). A sim rig's plant is recorded in the sidecar as ``plant_parameters``.
     **rig_kw
         Passed to :func:`heli_lib.rig.connect` (e.g. ``speedup`` of the sim rig).
     """
@@ -91,7 +92,9 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
     from .plan import FlightPlan
 
     params = Parameters.default() if params is None else params
-    ref = preset(scenario)  # before the rig: a bad scenario must not touch the board
+    # before the rig: a bad scenario must not touch the board
+    ref = preset(scenario) if isinstance(scenario, str) else scenario
+    scenario = ref.name if not isinstance(scenario, str) else scenario
     out = Path(out)
     if not overwrite:
         from ..outfiles import OutputExistsError
@@ -118,8 +121,10 @@ def run_experiment(rig: str = "sim", scenario: str = "travel",
             "gains": controller.gains.to_dict(), "trajectory": plan.to_dict(),
             "rig": rig_object.info(), "rig_config": _config_meta(cfg),
             "overrun_policy": overrun, "sample_time": rig_object.sample_time}
-    if plant_params is not None:
-        meta["plant_parameters"] = params_meta(plant_params)
+    if plant_params is not None or rig_object.kind == "sim":
+        # a simulated rig's plant is part of what the log is of (sidecars of one rig agree)
+        plant = plant_params if plant_params is not None else getattr(rig_object, "params", None)
+        meta["plant_parameters"] = params_meta(plant if plant is not None else params)
     log = RunLog(out, extra_columns=LOG_COLUMNS, meta=meta, overwrite=overwrite)
     result = Loop(rig_object, controller, plan, log=log, K_f=params.actuator.K_f,
                   overrun=overrun, status=status).run()

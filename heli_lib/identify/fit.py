@@ -1,0 +1,142 @@
+"""Estimation: weighted linear least squares on the regressor, then output-error refinement.
+
+**Linear step** (:func:`linear_fit`). At every filtered sample the three equations
+E = Y_φ φ = 0 hold; with the gauge Kf_ax and the held parameters moved to the right:
+
+    Y_est φ_est = -(Y_gauge Kf_ax + Y_held φ_held).
+
+A joint slower than ``v_stick`` may be stuck, so its friction is unknown there: its row is
+left out. Each equation is weighted by the inverse of its residual's standard deviation
+(two passes: ordinary, then weighted least squares), and the standard errors come from
+σ² (AᵀA)⁻¹ of the weighted problem. The filtered samples are correlated over the filter
+window, so these standard errors are optimistic by about √(window/decimation); the
+report says so.
+
+Before solving, the weighted regressor's columns (scaled to unit norm) must be well
+conditioned: a column that is (nearly) a combination of the others is a parameter the logs
+do not excite, and the fit stops, naming it (:class:`IdentificationError`).
+
+**Output-error step** (:func:`output_error_fit`): see :mod:`heli_lib.identify.output_error`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .data import IdentificationError, Prepared
+from .model import ESTIMATED, Coordinates
+
+__all__ = ["Estimate", "linear_fit", "RANK_TOL"]
+
+#: Smallest singular value of the column-scaled weighted regressor, relative to the largest,
+#: that still counts as excited.
+RANK_TOL = 1e-4
+
+
+@dataclass
+class Estimate:
+    """Estimated coordinates φ (all of them; the held ones at their start values)."""
+
+    coords: Coordinates
+    phi: np.ndarray
+    std: dict = field(default_factory=dict)     # standard errors of the estimated ones
+    start: np.ndarray | None = None
+    sigma: np.ndarray | None = None             # residual std per equation
+    rows: int = 0
+    method: str = "linear"
+
+    def value(self, name: str) -> float:
+        return float(self.phi[self.coords.names.index(name)])
+
+    def values(self) -> dict[str, float]:
+        return dict(zip(self.coords.names, self.phi.tolist()))
+
+
+def _problem(data: Prepared, coords: Coordinates, phi0: np.ndarray, v_stick: float, est):
+    sgn = np.sign(data.dq)
+    Y = coords.regressor(data.q, data.dq, data.ddq, data.V, sgn)       # (3, n, N)
+    other = [i for i in range(len(phi0)) if i not in est]
+    A = Y[:, est, :]                                                    # (3, m, N)
+    b = -np.einsum("ikn,k->in", Y[:, other, :], phi0[other])            # (3, N)
+    keep = np.abs(data.dq) >= v_stick                                   # (3, N)
+    return A, b, keep
+
+
+def _check_rank(A: np.ndarray, names: list[str]) -> None:
+    norms = np.linalg.norm(A, axis=0)
+    dead = [names[j] for j in np.flatnonzero(norms == 0)]
+    if dead:
+        raise IdentificationError(
+            "rank-deficient regressor: cannot identify " + ", ".join(dead) + " from these logs "
+            "(their regressor columns are zero: nothing excites them); add the experiments "
+            "that move them; nothing written")
+    As = A / norms
+    _, s, Vt = np.linalg.svd(As, full_matrices=False)
+    bad = np.flatnonzero(s < RANK_TOL * s[0])
+    if bad.size:
+        # the parameters that carry the (near) null directions
+        v = np.abs(Vt[bad]).max(axis=0)
+        who = [names[j] for j in np.argsort(-v) if v[j] > 0.3]
+        raise IdentificationError(
+            f"rank-deficient regressor: {bad.size} direction(s) not excited by these logs "
+            f"(singular value ratio {s[-1] / s[0]:.1e} < {RANK_TOL:g}); cannot identify "
+            + ", ".join(who) + " from them; add the experiments that excite them; nothing written")
+
+
+def linear_fit(data: Prepared, start, v_stick: float = 0.02, names=None) -> Estimate:
+    """Weighted linear least squares of the estimated coordinates; ``start`` a Parameters
+    (the gauges and the held coordinates are taken from it).
+
+    ``names`` estimates only some coordinates (default: all of
+    :data:`~heli_lib.identify.model.ESTIMATED`), holding the others at ``start``'s values;
+    an equation none of whose estimated coordinates appears in the data is left out.
+    """
+    coords = Coordinates()
+    phi0 = coords.phi_vector(start)
+    names = list(ESTIMATED if names is None else names)
+    for n in names:
+        if n not in ESTIMATED:
+            raise ValueError(f"linear_fit: {n!r} is not an estimated coordinate {ESTIMATED}")
+    est = [coords.names.index(n) for n in names]
+    A3, b3, keep = _problem(data, coords, phi0, v_stick, est)
+    for i in range(3):  # an equation without estimated unknowns carries no information
+        if not np.any(A3[i]):
+            keep[i] = False
+    sigma = np.ones(3)
+    for _ in range(2):  # ordinary, then weighted by each equation's residual spread
+        A = np.vstack([A3[i][:, keep[i]].T / sigma[i] for i in range(3)])
+        b = np.concatenate([b3[i][keep[i]] / sigma[i] for i in range(3)])
+        _check_rank(A, names)
+        x, *_ = np.linalg.lstsq(A, b, rcond=None)
+        sigma = np.array([max(float(np.std(A3[i][:, keep[i]].T @ x - b3[i][keep[i]])), 1e-12)
+                          if keep[i].any() else 1.0 for i in range(3)])
+    res = A @ x - b
+    dof = max(1, A.shape[0] - A.shape[1])
+    s2 = float(res @ res) / dof
+    cov = s2 * np.linalg.inv(A.T @ A)
+    phi = phi0.copy()
+    phi[est] = x
+    std = dict(zip(names, np.sqrt(np.diag(cov)).tolist()))
+    return Estimate(coords, phi, std, phi0, sigma, A.shape[0], "linear")
+
+
+
+def identified_parameters(estimate: Estimate, start, source: str = "identified"):
+    """``start`` with the estimate's (27) coefficients in ``[lumped]`` and its friction.
+
+    The scale is the start file's (gauges K_f a_x3 and K_f a_y), so a_x and a_y are the
+    start file's lengths and K_f its thrust constant; the bodies stay the start file's.
+    A friction coefficient estimated below zero (noise about a tiny true value) becomes 0.
+    """
+    import dataclasses
+
+    from ..params import Friction, Lumped
+
+    v = estimate.values()
+    K_f = float(start.actuator.K_f)
+    lumped = Lumped(v["d11"], v["d22"], v["d33"], v["a1"], v["a2"], v["a3"], v["a4"],
+                    v["Kf_ax"] / K_f, v["Kf_ay"] / K_f)
+    fr = Friction(np.maximum([v["b1"], v["b2"], v["b3"]], 0.0),
+                  np.maximum([v["c1"], v["c2"], v["c3"]], 0.0), start.friction.static_ratio)
+    return dataclasses.replace(start, lumped=lumped, friction=fr, source=source)

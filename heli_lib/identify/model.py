@@ -1,0 +1,102 @@
+"""The model in the coordinates that identification estimates (numeric, no SymPy).
+
+The base parameters θ (``heli_lib/generated/identify_numpy.py``) are changed to coordinates
+φ = W θ whose first entries are what the controller needs:
+
+=========  ==========================================  ==========
+name       meaning                                     role
+=========  ==========================================  ==========
+d11..d33   diag D(0) of (27)                           estimated
+a1..a4     gravity coefficients of (27) (a4 = g m3 y3) estimated
+Kf_dy      K_f (a_y4 - a_y5)/2, unequal motor arms     estimated
+b1..c3     viscous and Coulomb friction                estimated
+Kf_ax      K_f a_x3, elevation thrust lever            gauge: the start file's
+Kf_ay      K_f (a_y4 + a_y5)/2, pitch thrust lever     gauge: the start file's
+others     the remaining base parameters (products     held at the start file's
+           of inertia, the q-dependence of D, ...)     values
+=========  ==========================================  ==========
+
+E = Y_b θ = Y_b W⁻¹ φ, so the regressor in φ is Y_b W⁻¹.
+
+Two gauges. E = 0 is homogeneous, so the logs determine φ only up to a common factor:
+Kf_ax is fixed at the start file's K_f a_x3. And the pitch equation is nearly homogeneous
+on its own: it shares with the others only a3, which enters the elevation equation as
+``a3 sin q2 cos q3``, hardly distinguishable from ``a2 sin q2`` at the small pitch angles
+of a safe flight. So the pitch equation's scale is tied to the rest through the ratio of
+the thrust levers, K_f a_y / K_f a_x = a_y / a_x: arm lengths, measured on the rig with a
+ruler far better than any fit could give them. Kf_ay is fixed by it.
+
+>>> from heli_lib import Parameters
+>>> phi = Coordinates().phi(Parameters.default())
+>>> round(phi["d22"], 4), phi["Kf_dy"]
+(1.0531, 0.0)
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..generated import identify_numpy as G
+
+__all__ = ["Coordinates", "theta_of", "ESTIMATED", "GAUGE_NAMES", "CONTROLLER_NAMES"]
+
+CONTROLLER_NAMES = ("d11", "d22", "d33", "a1", "a2", "a3", "a4")
+ESTIMATED = CONTROLLER_NAMES + ("Kf_dy",) + G.FRICTION_NAMES
+GAUGE_NAMES = ("Kf_ax", "Kf_ay")
+
+
+def theta_of(params) -> np.ndarray:
+    """θ of a :class:`~heli_lib.params.Parameters` (friction from its file)."""
+    fr = list(params.friction.viscous) + list(params.friction.coulomb)
+    return np.array(G.base_parameters(params.vector(), [params.actuator.K_f], fr), float)
+
+
+class Coordinates:
+    """The change of coordinates φ = W θ (see the module docstring)."""
+
+    def __init__(self):
+        n = G.N_BASE
+        rows, names = [], []
+        w = {k: np.array(v) for k, v in G.CONTROLLER_WEIGHTS.items()}
+        i18, i19 = G.BASE_NAMES.index("K_f*a_y4"), G.BASE_NAMES.index("K_f*a_y5")
+        dy = np.zeros(n)
+        dy[i18], dy[i19] = 0.5, -0.5
+        w["Kf_dy"] = dy
+        for name in G.FRICTION_NAMES:
+            e = np.zeros(n)
+            e[G.BASE_NAMES.index(name)] = 1.0
+            w[name] = e
+        for name in ESTIMATED + GAUGE_NAMES:
+            rows.append(w[name])
+            names.append(name)
+        # complete to a basis with unit rows of the remaining base parameters
+        for j in range(n):
+            e = np.zeros(n)
+            e[j] = 1.0
+            if np.linalg.matrix_rank(np.vstack(rows + [e])) > len(rows):
+                rows.append(e)
+                names.append(G.BASE_NAMES[j])
+        self.W = np.vstack(rows)
+        if self.W.shape != (n, n):  # pragma: no cover - the weights are independent
+            raise RuntimeError("the controller's combinations are not independent")
+        self.Winv = np.linalg.inv(self.W)
+        self.names = tuple(names)
+        self.est = [self.names.index(k) for k in ESTIMATED]
+        self.gauge = [self.names.index(k) for k in GAUGE_NAMES]
+        self.fixed = [i for i in range(n) if i not in self.est and i not in self.gauge]
+
+    def phi(self, params) -> dict[str, float]:
+        """φ of a rig, by name."""
+        return dict(zip(self.names, (self.W @ theta_of(params)).tolist()))
+
+    def phi_vector(self, params) -> np.ndarray:
+        return self.W @ theta_of(params)
+
+    def theta(self, phi: np.ndarray) -> np.ndarray:
+        return self.Winv @ phi
+
+    def regressor(self, q, dq, ddq, V, sgn) -> np.ndarray:
+        """Y_φ, shape (3, N_BASE, N): E = Y_φ φ."""
+        n = q.shape[-1]
+        Yb = np.array([np.broadcast_arrays(*row, np.zeros(n))[:-1]
+                       for row in G.regressor(q, dq, ddq, V, sgn)], float)
+        return np.einsum("ikn,kj->ijn", Yb, self.Winv)

@@ -1,0 +1,191 @@
+"""Output-error refinement: simulate the full plant with friction on the logged voltages.
+
+The linear step fits accelerations, which filtering distorts a little; the output-error
+step compares what matters, the angles. The full model (D(q), C q' + g, B K_f written in the
+base parameters, ``heli_lib/generated/identify_numpy.py``) with viscous and Coulomb
+friction (the sign smoothed as tanh(v / v_eps), so the least squares sees a smooth
+problem) is simulated from the measured state over short windows (the open-loop plant
+drifts: a window must be short enough for the simulation to stay near the measurement)
+and the estimated coordinates are moved to make simulated and measured angles agree
+(:func:`scipy.optimize.least_squares`, trust region). All windows, and for the Jacobian
+all parameter perturbations, are one batch of arrays: one RK4 pass per Jacobian.
+
+Standard errors from the Jacobian at the optimum, σ² (JᵀJ)⁻¹; the residuals are
+correlated along a window, so these too are optimistic.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..generated import identify_numpy as G
+from .data import FLIGHT, IdentificationError
+from .fit import Estimate
+
+__all__ = ["Windows", "make_windows", "simulate_windows", "output_error_fit"]
+
+
+@dataclass
+class Windows:
+    """Measured windows: start states, voltages per step, measured angles at check points."""
+
+    q0: np.ndarray       # (3, S)
+    dq0: np.ndarray      # (3, S)
+    V: np.ndarray        # (steps, 2, S): voltage held over each step
+    q_meas: np.ndarray   # (checks, 3, S)
+    h: float             # integration step, s
+    every: int           # steps between check points
+    log: np.ndarray      # (S,) index of the log each window is from
+    t0: np.ndarray       # (S,) start time within its log
+
+
+def make_windows(logs, length_s: float = 2.0, stride_s: float = 3.0, h: float = 0.002,
+                 check_s: float = 0.02, cutoff_hz: float = 2.5) -> Windows:
+    """Cut the flight phases of ``logs`` into windows; start states from zero-phase filtering."""
+    from scipy.signal import butter, filtfilt, savgol_filter
+
+    q0s, dq0s, Vs, qms, li, t0s = [], [], [], [], [], []
+    for i, lg in enumerate(logs):
+        c = lg.columns
+        t = np.asarray(c["t"], float)
+        Ts = float(np.median(np.diff(t)))
+        sub = int(round(h / Ts))
+        if sub < 1 or not math.isclose(sub * Ts, h, rel_tol=1e-6):
+            raise IdentificationError(f"{lg.path}: step {h} s is not a multiple of the sample "
+                                      f"time {Ts} s")
+        idx = np.flatnonzero(np.asarray(c["phase"]) == FLIGHT)
+        a, b = idx[0], idx[-1] + 1
+        q = np.vstack([c["q1"][a:b], c["q2"][a:b], c["q3"][a:b]])
+        V = np.vstack([c["V_b"][a:b], c["V_f"][a:b]])
+        B, A = butter(4, cutoff_hz, fs=1.0 / Ts)
+        qf = filtfilt(B, A, q, axis=1)
+        dq = savgol_filter(qf, int(round(0.02 / Ts)) | 1, 3, deriv=1, delta=Ts, axis=1)
+        n_len, n_stride = int(round(length_s / Ts)), int(round(stride_s / Ts))
+        every = int(round(check_s / h))
+        edge = int(round(1.0 / Ts))
+        for s in range(edge, q.shape[1] - n_len - edge, n_stride):
+            q0s.append(qf[:, s])
+            dq0s.append(dq[:, s])
+            # the DAC holds sample k's voltage until k + 1: average over each step
+            v = V[:, s:s + n_len].reshape(2, -1, sub).mean(axis=2)
+            Vs.append(v.T)
+            # measured angles at the end of every `every` steps
+            k = np.arange(every, n_len // sub + 1, every) * sub
+            qms.append(q[:, s + k].T)
+            li.append(i)
+            t0s.append(t[a + s])
+    if not q0s:
+        raise IdentificationError("the logs' flight phases are too short for output-error "
+                                  f"windows of {length_s} s")
+    return Windows(np.array(q0s).T, np.array(dq0s).T, np.stack(Vs, axis=-1),
+                   np.stack(qms, axis=-1), h, every, np.array(li), np.array(t0s))
+
+
+def _acc(q, dq, V, th, v_eps):
+    one = np.ones(q.shape[1])
+    D = np.array([[np.broadcast_to(x, one.shape) for x in row] for row in G.mass_matrix(q, th)])
+    h = np.array([np.broadcast_to(x, one.shape) for x in G.bias_forces(q, dq, th)])
+    BK = np.array([[np.broadcast_to(x, one.shape) for x in row] for row in G.input_matrix(q, th)])
+    b = np.array([th[G.BASE_NAMES.index(n)] for n in G.FRICTION_NAMES[:3]])
+    c = np.array([th[G.BASE_NAMES.index(n)] for n in G.FRICTION_NAMES[3:]])
+    rhs = np.einsum("ijn,jn->in", BK, V) - h - b * dq - c * np.tanh(dq / v_eps)
+    return np.linalg.solve(D.transpose(2, 0, 1), rhs.T[..., None])[..., 0].T
+
+
+def simulate_windows(w: Windows, th: np.ndarray, v_eps: float = 0.01) -> np.ndarray:
+    """Simulated angles at the check points, (checks, 3, M) for θ of shape (27, M) where M
+    is a multiple of the number of windows (parameter sets repeat over the windows)."""
+    S = w.q0.shape[1]
+    M = th.shape[1]
+    rep = M // S
+    q = np.tile(w.q0, rep)
+    dq = np.tile(w.dq0, rep)
+    out = []
+    h = w.h
+    for k in range(w.V.shape[0]):
+        V = np.tile(w.V[k], rep)
+        k1v, k1a = dq, _acc(q, dq, V, th, v_eps)
+        k2v = dq + 0.5 * h * k1a
+        k2a = _acc(q + 0.5 * h * k1v, k2v, V, th, v_eps)
+        k3v = dq + 0.5 * h * k2a
+        k3a = _acc(q + 0.5 * h * k2v, k3v, V, th, v_eps)
+        k4v = dq + h * k3a
+        k4a = _acc(q + h * k3v, k4v, V, th, v_eps)
+        q = q + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        dq = dq + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
+        if (k + 1) % w.every == 0:
+            out.append(q)
+    return np.array(out)
+
+
+def output_error_fit(logs, linear: Estimate, max_nfev: int = 6, progress: bool = False,
+                     v_eps: float = 0.01, **window_kw) -> Estimate:
+    """Refine ``linear`` (a linear-step :class:`~heli_lib.identify.fit.Estimate`)."""
+    from scipy.optimize import least_squares
+
+    w = make_windows(logs, **window_kw)
+    coords = linear.coords
+    est = coords.est
+    phi_lin = linear.phi.copy()
+    scale = np.maximum(np.abs(phi_lin[est]), 1e-4 * np.abs(phi_lin[est]).max())
+    S = w.q0.shape[1]
+    weights = 1.0 / np.maximum(np.std(w.q_meas - w.q0[None], axis=(0, 2)), 1e-3)  # per angle
+
+    def thetas(X):  # X (m, P): scaled parameter sets -> θ (27, P * S) repeated per window
+        P = X.shape[1]
+        phi = np.repeat(phi_lin[:, None], P, axis=1)
+        phi[est] = X * scale[:, None]
+        th = coords.Winv @ phi
+        return np.repeat(th, S, axis=1)
+
+    def residual_sets(X):
+        sim = simulate_windows(w, thetas(X), v_eps)
+        P = X.shape[1]
+        r = (sim - np.tile(w.q_meas, P)) * weights[None, :, None]
+        r = np.nan_to_num(r, nan=1e3, posinf=1e3, neginf=-1e3)
+        return r.reshape(r.shape[0], 3, P, S).transpose(2, 0, 1, 3).reshape(P, -1)
+
+    cache = {}
+    t0 = time.perf_counter()
+
+    def fun(x):
+        key = x.tobytes()
+        if key not in cache:
+            cache.clear()
+            cache[key] = residual_sets(x[:, None])[0]
+        return cache[key]
+
+    def jac(x):
+        eps = 1e-4 * np.maximum(1.0, np.abs(x))
+        X = np.repeat(x[:, None], len(x) + 1, axis=1)
+        X[np.arange(len(x)), np.arange(1, len(x) + 1)] += eps
+        R = residual_sets(X)
+        if progress:
+            import sys
+            print(f"  output error: cost {0.5 * float(R[0] @ R[0]):.4g} "
+                  f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
+        return ((R[1:] - R[0]) / eps[:, None]).T
+
+    x0 = phi_lin[est] / scale
+    cost0 = 0.5 * float(fun(x0) @ fun(x0))
+    sol = least_squares(fun, x0, jac=jac, method="trf", max_nfev=max_nfev, x_scale="jac",
+                        ftol=1e-3, xtol=1e-6)
+    phi = phi_lin.copy()
+    phi[est] = sol.x * scale
+    J = sol.jac
+    dof = max(1, J.shape[0] - J.shape[1])
+    s2 = float(sol.fun @ sol.fun) / dof
+    try:
+        cov = s2 * np.linalg.inv(J.T @ J)
+        se = np.sqrt(np.abs(np.diag(cov))) * scale
+    except np.linalg.LinAlgError:
+        se = np.full(len(est), math.nan)
+    names = [coords.names[i] for i in est]
+    out = Estimate(coords, phi, dict(zip(names, se.tolist())), linear.start, linear.sigma,
+                   int(sol.fun.size), "output-error")
+    out.cost = (cost0, float(sol.cost))
+    out.windows = S
+    return out

@@ -1,0 +1,123 @@
+"""From logs to an identified parameter file: check, fit, refine, validate, write.
+
+Everything that can fail (the logs' checks, the rank of the regressor, the validation) runs
+before anything is written; :meth:`FitResult.write` then writes the report and the file.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .data import IdentificationError, load_logs, prepare
+from .fit import Estimate, identified_parameters, linear_fit
+
+__all__ = ["fit_logs", "FitResult"]
+
+
+@dataclass
+class FitResult:
+    """The estimates, the chosen one, the validations and the parameters to write."""
+
+    start: object
+    linear: Estimate
+    refined: Estimate | None
+    chosen: Estimate
+    params: object
+    validations: dict = field(default_factory=dict)
+    holdout: str | None = None
+    fitted: list = field(default_factory=list)
+    timings: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)
+
+    def summary(self) -> list[str]:
+        out = [f"fitted {', '.join(self.fitted)}; held out {self.holdout or 'nothing'}; "
+               f"using the {self.chosen.method} estimate"]
+        for name in ("d11", "d22", "d33", "a1", "a2", "a3", "a4", "b1", "b2", "b3",
+                     "c1", "c2", "c3"):
+            out.append(f"  {name:4s} = {self.chosen.value(name): .6g} ± "
+                       f"{self.chosen.std[name]:.2g}")
+        for m, v in self.validations.items():
+            out.append(f"validation ({m}): fit " + ", ".join(
+                f"{a} {x:.1f} %" for a, x in zip(("travel", "elevation", "pitch"), v.fit_percent)))
+        out.append("timings: " + ", ".join(f"{k} {v:.1f} s" for k, v in self.timings.items()))
+        return out
+
+    def write(self, out, report_dir=None) -> list[Path]:
+        from ..params.writer import write_toml
+        from .report import write_report
+
+        files = []
+        if report_dir is not None:
+            est = {"linear": self.linear}
+            if self.refined is not None:
+                est["output-error"] = self.refined
+            files += write_report(report_dir, est, self.linear.coords.phi(self.start),
+                                  self.validations, self.notes)
+        header = ["Identified by heli identify fit from " + ", ".join(self.fitted),
+                  f"start file: {getattr(self.start, 'source', '')}",
+                  f"estimate: {self.chosen.method}; [lumped] and [friction] are in the scale "
+                  "of this file's K_f and lengths",
+                  "the bodies are the start file's: the controller uses [lumped] as given"]
+        for m, v in self.validations.items():
+            header.append(f"validation on {self.holdout} ({m}): fit "
+                          + ", ".join(f"{x:.1f} %" for x in v.fit_percent)
+                          + " (travel, elevation, pitch)")
+        for name, se in self.chosen.std.items():
+            header.append(f"  {name} = {self.chosen.value(name):.6g} +- {se:.2g}")
+        write_toml(self.params, out, header="\n".join(header))
+        return files + [Path(out)]
+
+
+def fit_logs(paths, start, holdout: str | None = None, refine: bool = True,
+             progress: bool = False) -> FitResult:
+    """Fit ``start``'s estimated coordinates to the logs ``paths`` (files or folders)."""
+    from .report import validate
+
+    times = {}
+    t0 = time.perf_counter()
+    logs = load_logs(paths)
+    if holdout is None and len(logs) > 1:
+        names = [lg.name for lg in logs]
+        holdout = "validate" if "validate" in names else names[-1]
+    held = [lg for lg in logs if lg.name == holdout]
+    if holdout is not None and not held:
+        raise IdentificationError(f"--holdout {holdout!r}: no such log among "
+                                  f"{', '.join(lg.name for lg in logs)}")
+    fit = [lg for lg in logs if lg.name != holdout]
+    if not fit:
+        raise IdentificationError("no log left to fit after holding one out")
+    data = prepare(fit)
+    lin = linear_fit(data, start)
+    times["linear"] = time.perf_counter() - t0
+    notes = ["standard errors assume independent samples; the filtered samples are "
+             "correlated, so the true uncertainty is larger (about 3x)"]
+    refined = None
+    if refine:
+        from .output_error import output_error_fit
+
+        t1 = time.perf_counter()
+        refined = output_error_fit(fit, lin, progress=progress)
+        times["output-error"] = time.perf_counter() - t1
+    vals = {}
+    if held:
+        vals["linear"] = validate(held[0], lin)
+        if refined is not None:
+            vals["output-error"] = validate(held[0], refined)
+    chosen = lin
+    if refined is not None:
+        if held and np.mean(vals["output-error"].fit_percent) < np.mean(vals["linear"].fit_percent):
+            notes.append("the output-error refinement fitted the held-out log worse than the "
+                         "linear estimate, which is used")
+        else:
+            chosen = refined
+    for name in ("d11", "d22", "d33"):
+        if not chosen.value(name) > 0:
+            raise IdentificationError(f"the estimate of {name} = {chosen.value(name):.3g} is not "
+                                      "positive: the logs do not determine it; nothing written")
+    params = identified_parameters(chosen, start,
+                                   source="identified from " + ", ".join(lg.name for lg in fit))
+    return FitResult(start, lin, refined, chosen, params, vals, holdout,
+                     [lg.name for lg in fit], times, notes)

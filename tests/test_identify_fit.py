@@ -1,0 +1,146 @@
+"""Identification end to end on a hidden simulated rig, and the refusals of bad input."""
+from __future__ import annotations
+
+import json
+import math
+import shutil
+
+import numpy as np
+import pytest
+
+from heli_lib import Parameters
+from heli_lib.cli import main
+from heli_lib.identify.data import IdentificationError, load_logs, prepare
+from heli_lib.identify.experiments import (MAX_RIG_TIME, ExperimentError, check_envelope,
+                                           experiment_set, total_rig_time)
+from heli_lib.identify.fit import linear_fit
+from heli_lib.identify.hidden import hidden_rig, recovery_errors
+from heli_lib.identify.run import run_experiments
+from heli_lib.params.writer import write_toml
+from heli_lib.rig.config import RigConfig
+
+SEED = 0   # a rig 7 % lighter in hover than the defaults, heavier in travel, friction x0.7-x2
+
+
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ident")
+    true = hidden_rig(SEED)
+    write_toml(true, d / "true.toml")
+    rc = main(["identify", "run", "--rig", "sim", "--plant-params", str(d / "true.toml"),
+               "--out-dir", str(d / "logs")])
+    assert rc == 0
+    return d, true
+
+
+def test_the_experiment_set_fits_in_three_minutes_and_its_envelope():
+    refs = experiment_set()
+    assert total_rig_time(refs) <= MAX_RIG_TIME
+    check_envelope(refs, Parameters.default(), RigConfig.example())
+
+
+def test_an_experiment_that_would_leave_the_envelope_is_refused_before_anything_flies(tmp_path):
+    import dataclasses
+    cfg = RigConfig.example()
+    tight = dataclasses.replace(cfg, safety=dataclasses.replace(cfg.safety,
+                                                                elevation_min=math.radians(-21)))
+    with pytest.raises(ExperimentError, match="'balance' leaves the envelope: elevation -18"):
+        run_experiments(tmp_path / "logs", config=tight, progress=False)
+    assert not (tmp_path / "logs").exists()
+    tight = dataclasses.replace(cfg, safety=dataclasses.replace(cfg.safety,
+                                                                pitch_limit=math.radians(12)))
+    with pytest.raises(ExperimentError, match=r"'travel' leaves the envelope: .*pitch q3 .*\(pitch limit 12° less"):
+        run_experiments(tmp_path / "logs", config=tight, progress=False)
+
+
+def test_fit_recovers_the_hidden_rig_and_the_controller_flies_on_it(flown, capsys):
+    d, true = flown
+    out = d / "identified.toml"
+    rc = main(["identify", "fit", str(d / "logs"), "--out", str(out), "--report",
+               str(d / "report"), "--no-refine"])
+    printed = capsys.readouterr()
+    assert rc == 0, printed.err
+    ident = Parameters.from_toml(out)
+    err = recovery_errors(ident, true)
+    lumped = {k: v for k, v in err.items() if "/" in k}
+    friction = {k: v for k, v in err.items() if "/" not in k}
+    assert max(abs(v) for v in lumped.values()) < 0.03, lumped
+    assert max(abs(v) for v in friction.values()) < 0.25, friction
+    # the defaults are far off on this rig: identification is not a no-op
+    dflt = recovery_errors(dataclasses_with_lumped(Parameters.default()), true)
+    assert max(abs(dflt[k]) for k in lumped) > 0.10
+    report = (d / "report" / "report.md").read_text()
+    assert "| d22 |" in report and "held-out" in report
+    assert (d / "report" / "validation-linear.png").stat().st_size > 20000
+    fit = [float(x) for x in printed.out.split("validation (linear): fit travel ")[1]
+           .split("\n")[0].replace("elevation", "").replace("pitch", "").replace("%", "")
+           .split(",")]
+    assert min(fit) > 80.0
+
+
+def dataclasses_with_lumped(p):
+    import dataclasses
+    from heli_lib.control.coefficients import Coefficients
+    from heli_lib.params import Lumped
+    c = Coefficients.from_parameters(p)
+    return dataclasses.replace(p, lumped=Lumped(c.d11, c.d22, c.d33, c.a1, c.a2, c.a3, 0.0,
+                                                c.a_x, c.a_y))
+
+
+def _copy(flown, tmp_path):
+    d, _ = flown
+    dst = tmp_path / "logs"
+    shutil.copytree(d / "logs", dst)
+    return dst
+
+
+def _fit_refuses(tmp_path, logs, match, capsys):
+    out = tmp_path / "id.toml"
+    rc = main(["identify", "fit", *map(str, logs), "--out", str(out), "--report",
+               str(tmp_path / "rep"), "--no-refine"])
+    err = capsys.readouterr().err
+    assert rc == 1, err
+    assert match in err, err
+    assert not out.exists() and not (tmp_path / "rep").exists()
+    return err
+
+
+def test_rank_deficient_logs_name_the_parameters_they_cannot_give(flown, tmp_path, capsys):
+    logs = _copy(flown, tmp_path)
+    err = _fit_refuses(tmp_path, [logs / "balance.csv"], "cannot identify", capsys)
+    # hovering at four elevations says nothing of the travel joint
+    assert "rank-deficient regressor" in err and "d11" in err and "b1" in err
+
+
+def test_nan_truncated_fault_and_mixed_rigs_are_refused(flown, tmp_path, capsys):
+    logs = _copy(flown, tmp_path)
+    csv = logs / "excite.csv"
+    lines = csv.read_text().split("\n")
+    header = lines[0].split(",")
+    row = lines[500].split(",")
+    row[header.index("q2")] = "nan"
+    lines[500] = ",".join(row)
+    csv.write_text("\n".join(lines))
+    _fit_refuses(tmp_path, [logs], "excite.csv: line 501 (t = 0.499 s) has non-finite q2", capsys)
+
+    shutil.copy(flown[0] / "logs" / "excite.csv", csv)
+    text = csv.read_text()
+    csv.write_text(text[: len(text) - 25])
+    _fit_refuses(tmp_path, [logs], "cut off mid-row", capsys)
+
+    shutil.copy(flown[0] / "logs" / "excite.csv", csv)
+    side = logs / "travel.json"
+    meta = json.loads(side.read_text())
+    meta["status"] = "fault"
+    meta["reason"] = "pitch q3 = 30.06 deg left the envelope"
+    side.write_text(json.dumps(meta))
+    _fit_refuses(tmp_path, [logs], "recorded fault", capsys)
+
+    shutil.copy(flown[0] / "logs" / "travel.json", side)
+    meta = json.loads(side.read_text())
+    meta["plant_parameters"]["values"]["m2"] += 0.1
+    side.write_text(json.dumps(meta))
+    err = _fit_refuses(tmp_path, [logs], "logs of different rigs", capsys)
+    assert "values.m2" in err
+
+
