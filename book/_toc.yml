@@ -48,6 +48,9 @@ parts:
       - file: chapters/11_lab_rig
         sections:
           - file: chapters/exercises/ex11_lab_rig
+      - file: chapters/12_identify
+        sections:
+          - file: chapters/exercises/ex12_identify
   - caption: Back matter
     chapters:
       - file: book/paper_map

@@ -16,7 +16,7 @@ from heli_lib.exercises.compare import to_matrix
 
 CHAPTERS = ("01_rig", "02_rigid_motions", "03_kinematics", "04_dynamics", "05_simulation",
             "06_geometry", "07_non_flatness", "08_flat_modification", "09_trajectories",
-            "10_controller", "11_lab_rig")
+            "10_controller", "11_lab_rig", "12_identify")
 ALL = ids()
 # the kind is declared with each exercise, so these lists need no reference to be built
 SYMBOLIC = [e for e in ALL if get(e).kind == "symbolic"]

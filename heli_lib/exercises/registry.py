@@ -23,7 +23,7 @@ __all__ = ["Exercise", "exercise", "REGISTRY", "CHAPTER_MODULES", "load_all"]
 
 CHAPTER_MODULES = (
     "rig", "rigid_motions", "kinematics", "dynamics", "simulation", "geometry",
-    "non_flatness", "flat_modification", "trajectories", "controller", "lab_rig",
+    "non_flatness", "flat_modification", "trajectories", "controller", "lab_rig", "identify",
 )
 """Modules of heli_lib.exercises that hold the exercises, one per chapter, in book order."""
 

@@ -1,0 +1,118 @@
+"""Identification on hidden simulated rigs: accuracy, tracking with the result, fit times.
+
+For each of ``--rigs`` hidden rigs (:func:`heli_lib.identify.hidden.hidden_rig`: masses off
+by 5-10 %, centres of mass by up to 5 mm, K_f by 10 %, friction x0.5 to x2; encoder
+quantization and noise, 1 ms sampling) the script
+
+1. flies the experiment set on the simulated rig (``heli identify run``),
+2. fits the logs: the linear step and the output-error refinement, timed side by side
+   (goals: linear at most 10 s, refinement at most 2 min),
+3. reports the relative errors of what the controller uses (the scale-free ratios of (27))
+   and of the friction (goals: 3 % and 25 %),
+4. flies the travel and elevation presets on the rig with the controller given the true
+   parameters, the identified file and the default file, and reports the largest tracking
+   errors (goal: identified within 1.5x of true).
+
+On a rig whose body sits off the pitch axis (y3 != 0) the controller refuses the true
+parameters and the identified a4 unless told to approximate, so all three controllers
+here are built with ``approximate=True`` (a4 = g m3 y3 dropped); see the closing note.
+
+Run: ``python bench/bench_identify.py [--rigs N] [--seed0 S] [--no-tracking]``.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from heli_lib import Parameters
+from heli_lib.identify.data import load_logs, prepare
+from heli_lib.identify.fit import identified_parameters, linear_fit
+from heli_lib.identify.hidden import hidden_rig, recovery_errors
+from heli_lib.identify.output_error import output_error_fit
+from heli_lib.identify.run import run_experiments
+
+GOAL_LINEAR_S, GOAL_OE_S = 10.0, 120.0
+
+
+def track(ctl_params, true, scenario):
+    from heli_lib.control.controller import FlatnessController
+    from heli_lib.sim.scenarios import make_scenario
+
+    scn = make_scenario(scenario, params=Parameters.default(), plant_params=true,
+                        noise_counts=0.2)
+    scn.params = ctl_params
+    scn.controller = FlatnessController(ctl_params, scn.reference, approximate=True)
+    try:
+        return max(scn.run().max_errors_deg())
+    except (ValueError, ArithmeticError):  # a failed flight: singular or infeasible
+        return float("inf")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--rigs", type=int, default=3)
+    ap.add_argument("--seed0", type=int, default=0)
+    ap.add_argument("--no-tracking", action="store_true")
+    ap.add_argument("--no-refine", action="store_true")
+    args = ap.parse_args()
+    start = Parameters.default()
+    worst = {"lumped": 0.0, "friction": 0.0}
+    t_lin, t_oe, ratios = [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for seed in range(args.seed0, args.seed0 + args.rigs):
+            true = hidden_rig(seed)
+            d = Path(tmp) / f"rig{seed}"
+            t0 = time.perf_counter()
+            run_experiments(d, plant_params=true, progress=False)
+            t_fly = time.perf_counter() - t0
+            logs = [lg for lg in load_logs([d]) if lg.name != "validate"]
+            t0 = time.perf_counter()
+            lin = linear_fit(prepare(logs), start)
+            t_lin.append(time.perf_counter() - t0)
+            ident = identified_parameters(lin, start)
+            err = recovery_errors(ident, true)
+            lum = max(abs(v) for k, v in err.items() if "/" in k)
+            fri = max(abs(v) for k, v in err.items() if "/" not in k)
+            worst["lumped"], worst["friction"] = max(worst["lumped"], lum), max(worst["friction"], fri)
+            line = (f"rig {seed}: flown in {t_fly:.1f} s wall; linear fit {t_lin[-1]:.2f} s; "
+                    f"max error lumped {100 * lum:.2f} %, friction {100 * fri:.1f} % "
+                    f"(worst {max(err, key=lambda k: abs(err[k]))})")
+            if not args.no_refine:
+                t0 = time.perf_counter()
+                oe = output_error_fit(logs, lin)
+                t_oe.append(time.perf_counter() - t0)
+                e2 = recovery_errors(identified_parameters(oe, start), true)
+                line += (f"; output error {t_oe[-1]:.1f} s: lumped "
+                         f"{100 * max(abs(v) for k, v in e2.items() if '/' in k):.2f} %, friction "
+                         f"{100 * max(abs(v) for k, v in e2.items() if '/' not in k):.1f} %")
+            print(line, flush=True)
+            if not args.no_tracking:
+                dflt = dataclasses.replace(start, lumped=None)
+                for scenario in ("travel", "elevation"):
+                    e_true = track(true, true, scenario)
+                    e_id = track(ident, true, scenario)
+                    e_def = track(dflt, true, scenario)
+                    ratios.append(e_id / e_true)
+                    print(f"  {scenario}: max tracking error true {e_true:.3f}°, identified "
+                          f"{e_id:.3f}° ({e_id / e_true:.2f}x), default {e_def:.3f}° "
+                          f"({e_def / e_true:.2f}x)", flush=True)
+    print(f"\nworst over {args.rigs} rigs: lumped {100 * worst['lumped']:.2f} % (goal 3 %), "
+          f"friction {100 * worst['friction']:.1f} % (goal 25 %)")
+    print(f"linear step: median {np.median(t_lin):.2f} s, max {max(t_lin):.2f} s "
+          f"(goal {GOAL_LINEAR_S:g} s)")
+    if t_oe:
+        print(f"output-error step: median {np.median(t_oe):.1f} s, max {max(t_oe):.1f} s "
+              f"(goal {GOAL_OE_S:g} s); ratio to the linear step {np.median(t_oe) / np.median(t_lin):.0f}x")
+    if ratios:
+        print(f"tracking with the identified file: worst {max(ratios):.2f}x the true "
+              "parameters' error (goal 1.5x)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
