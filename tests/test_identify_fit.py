@@ -53,7 +53,7 @@ def test_an_experiment_that_would_leave_the_envelope_is_refused_before_anything_
         run_experiments(tmp_path / "logs", config=tight, progress=False)
 
 
-def test_fit_recovers_the_hidden_rig_and_the_controller_flies_on_it(flown, capsys):
+def test_fit_recovers_the_hidden_rig(flown, capsys):
     d, true = flown
     out = d / "identified.toml"
     rc = main(["identify", "fit", str(d / "logs"), "--out", str(out), "--report",
