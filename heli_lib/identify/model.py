@@ -3,18 +3,18 @@
 The base parameters θ (``heli_lib/generated/identify_numpy.py``) are changed to coordinates
 φ = W θ whose first entries are what the controller needs:
 
-=========  ==========================================  ==========
-name       meaning                                     role
-=========  ==========================================  ==========
-d11..d33   diag D(0) of (27)                           estimated
-a1..a4     gravity coefficients of (27) (a4 = g m3 y3) estimated
-Kf_dy      K_f (a_y4 - a_y5)/2, unequal motor arms     estimated
-b1..c3     viscous and Coulomb friction                estimated
-Kf_ax      K_f a_x3, elevation thrust lever            gauge: the start file's
-Kf_ay      K_f (a_y4 + a_y5)/2, pitch thrust lever     gauge: the start file's
-others     the remaining base parameters (products     held at the start file's
-           of inertia, the q-dependence of D, ...)     values
-=========  ==========================================  ==========
+========  ==========================================  =======================
+name      meaning                                     role
+========  ==========================================  =======================
+d11..d33  diag D(0) of (27)                           estimated
+a1..a4    gravity coefficients of (27), a4 = g m3 y3  estimated
+Kf_dy     K_f (a_y4 - a_y5)/2, unequal motor arms     estimated
+b1..c3    viscous and Coulomb friction                estimated
+Kf_ax     K_f a_x3, elevation thrust lever            gauge: the start file's
+Kf_ay     K_f (a_y4 + a_y5)/2, pitch thrust lever     gauge: the start file's
+others    the remaining base parameters (products of  held at the start
+          inertia, the q-dependence of D, ...)        file's values
+========  ==========================================  =======================
 
 E = Y_b θ = Y_b W⁻¹ φ, so the regressor in φ is Y_b W⁻¹.
 
