@@ -53,13 +53,39 @@ def track(ctl_params, true, scenario):
         return float("inf")
 
 
+def friction_case() -> int:
+    """The default rig with 1.8x its friction: the travel preset before and after."""
+    start = Parameters.default()
+    fr = start.friction
+    true = dataclasses.replace(start, friction=dataclasses.replace(
+        fr, viscous=1.8 * fr.viscous, coulomb=1.8 * fr.coulomb), source="1.8x friction")
+    with tempfile.TemporaryDirectory() as tmp:
+        run_experiments(Path(tmp), plant_params=true, progress=False)
+        logs = [lg for lg in load_logs([tmp]) if lg.name != "validate"]
+        ident = identified_parameters(linear_fit(prepare(logs), start), start)
+    err = recovery_errors(ident, true)
+    print("1.8x friction rig: friction errors " + ", ".join(
+        f"{k} {100 * v:+.1f} %" for k, v in err.items() if "/" not in k))
+    e_nom = track(start, start, "travel")
+    e_def = track(start, true, "travel")
+    e_id = track(ident, true, "travel")
+    print(f"travel preset: nominal rig {e_nom:.3f}°; 1.8x friction with the default file "
+          f"{e_def:.3f}°, with the identified file {e_id:.3f}° (no friction compensation in "
+          f"the feed-forward yet; goal: at most the nominal {e_nom:.3f}°)")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rigs", type=int, default=3)
     ap.add_argument("--seed0", type=int, default=0)
     ap.add_argument("--no-tracking", action="store_true")
     ap.add_argument("--no-refine", action="store_true")
+    ap.add_argument("--friction-case", action="store_true",
+                    help="only the rig with the default masses and 1.8x the default friction")
     args = ap.parse_args()
+    if args.friction_case:
+        return friction_case()
     start = Parameters.default()
     worst = {"lumped": 0.0, "friction": 0.0}
     t_lin, t_oe, ratios = [], [], []
