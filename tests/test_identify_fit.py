@@ -49,7 +49,7 @@ def test_an_experiment_that_would_leave_the_envelope_is_refused_before_anything_
     assert not (tmp_path / "logs").exists()
     tight = dataclasses.replace(cfg, safety=dataclasses.replace(cfg.safety,
                                                                 pitch_limit=math.radians(12)))
-    with pytest.raises(ExperimentError, match=r"'travel' leaves the envelope: .*pitch q3 .*\(pitch limit 12° less"):
+    with pytest.raises(ExperimentError, match=r"'excite' leaves the envelope: .*pitch q3 .*\(pitch limit 12° less"):
         run_experiments(tmp_path / "logs", config=tight, progress=False)
 
 

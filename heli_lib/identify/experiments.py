@@ -129,12 +129,12 @@ def _deg(x: float) -> float:
     return math.radians(x)
 
 
-def balance() -> Reference:
+def balance(scale: float = 1.0) -> Reference:
     """Hover at -20°, -10°, +10° and 0° elevation, 4 s each (4 s transitions).
 
     Gentle transitions: a rig lighter than the start file needs less thrust than the
     controller believes, and a quick descent would ask for (nearly) none."""
-    levels = (-20.0, -10.0, 10.0, 0.0)
+    levels = tuple(scale * x for x in (-20.0, -10.0, 10.0, 0.0))
     trs, t, prev = [], 2.0, 0.0
     for lv in levels:
         trs.append(Transition(t, 4.0, _deg(prev), _deg(lv)))
@@ -143,35 +143,38 @@ def balance() -> Reference:
     return Reference(Signal(0.0), Signal(0.0, tuple(trs)), t, "balance")
 
 
-def excite() -> Reference:
-    """Elevation and travel multisines around hover (phases by Schroeder's rule: low crest)."""
+def excite(scale: float = 1.0) -> Reference:
+    """Elevation and travel multisines around hover (phases by Schroeder's rule: low crest);
+    ``scale`` multiplies every amplitude."""
     def schroeder(n):
         return tuple(-math.pi * k * (k + 1) / n for k in range(1, n + 1))
 
     T = 45.0
     f2 = (0.12, 0.23, 0.41, 0.63, 0.9)
-    a2 = tuple(_deg(x) for x in (2.1, 1.4, 0.7, 0.3, 0.1))
-    f1 = (0.07, 0.13, 0.21, 0.3)
-    a1 = tuple(_deg(x) for x in (2.4, 1.8, 1.0, 0.5))
+    a2 = tuple(_deg(scale * x) for x in (2.1, 1.4, 0.7, 0.3, 0.1))
+    # the travel's acceleration needs pitch: its 0.55 Hz line makes pitch move quickly
+    # (±4°), which the pitch friction's viscous part needs
+    f1 = (0.07, 0.13, 0.21, 0.3, 0.55)
+    a1 = tuple(_deg(scale * x) for x in (2.4, 1.8, 1.0, 0.5, 0.25))
     y2 = ExcitedSignal(Signal(0.0), Multisine(a2, f2, schroeder(len(f2)), 1.0, T - 1.0, 4.0))
     y1 = ExcitedSignal(Signal(0.0), Multisine(a1, f1, schroeder(len(f1)), 1.0, T - 1.0, 4.0))
     return Reference(y1, y2, T, "excite")
 
 
-def validate() -> Reference:
+def validate(scale: float = 1.0) -> Reference:
     """Held out of the fit: elevation up 8° and back while travel turns by 40° (15 s)."""
-    e, a = _deg(-8.0), _deg(40.0)
+    e, a = _deg(-8.0 * scale), _deg(40.0 * scale)
     return Reference(Signal(0.0, (Transition(2.0, 10.0, 0.0, a),)),
                      Signal(0.0, (Transition(1.0, 5.0, 0.0, e), Transition(8.0, 5.0, e, 0.0))),
                      15.0, "validate")
 
 
-def travel() -> Reference:
+def travel(scale: float = 1.0) -> Reference:
     """Travel out by 160° in 16 s and back in 16 s, at hover elevation.
 
     Gentle: the pitch that the travel acceleration needs grows as d11 / (a_x u1), by half
     again on a rig that is heavier in travel and lighter in hover than the start file."""
-    a = _deg(160.0)
+    a = _deg(160.0 * scale)
     return Reference(Signal(0.0, (Transition(1.0, 16.0, 0.0, a), Transition(18.0, 16.0, a, 0.0))),
                      Signal(0.0), 35.0, "travel")
 
@@ -180,13 +183,14 @@ def travel() -> Reference:
 EXPERIMENTS = {"balance": balance, "excite": excite, "travel": travel, "validate": validate}
 
 
-def experiment_set(names=None) -> dict[str, Reference]:
-    """The references of the experiments ``names`` (default: all, in order)."""
+def experiment_set(names=None, scale: float = 1.0) -> dict[str, Reference]:
+    """The references of the experiments ``names`` (default: all, in order); ``scale``
+    multiplies their amplitudes (elevations, travel angles, multisines)."""
     names = list(EXPERIMENTS) if names is None else list(names)
     for n in names:
         if n not in EXPERIMENTS:
             raise ExperimentError(f"unknown experiment {n!r}: expected one of {', '.join(EXPERIMENTS)}")
-    return {n: EXPERIMENTS[n]() for n in names}
+    return {n: EXPERIMENTS[n](scale) for n in names}
 
 
 def total_rig_time(refs: dict[str, Reference]) -> float:

@@ -5,8 +5,8 @@ E = Y_φ φ = 0 hold; with the gauge Kf_ax and the held parameters moved to the 
 
     Y_est φ_est = -(Y_gauge Kf_ax + Y_held φ_held).
 
-A joint slower than ``v_stick`` may be stuck, so its friction is unknown there: its row is
-left out. Each equation is weighted by the inverse of its residual's standard deviation
+A joint slower than ``v_stick`` (:data:`V_STICK`) may be stuck, so its friction is unknown
+there: its row is left out. Each equation is weighted by the inverse of its residual's standard deviation
 (two passes: ordinary, then weighted least squares), and the standard errors come from
 σ² (AᵀA)⁻¹ of the weighted problem. The filtered samples are correlated over the filter
 window, so these standard errors are optimistic by about √(window/decimation); the
@@ -59,7 +59,7 @@ def _problem(data: Prepared, coords: Coordinates, phi0: np.ndarray, v_stick: flo
     other = [i for i in range(len(phi0)) if i not in est]
     A = Y[:, est, :]                                                    # (3, m, N)
     b = -np.einsum("ikn,k->in", Y[:, other, :], phi0[other])            # (3, N)
-    keep = np.abs(data.dq) >= v_stick                                   # (3, N)
+    keep = np.abs(data.dq) >= np.broadcast_to(np.asarray(v_stick, float), (3,))[:, None]
     return A, b, keep
 
 
@@ -84,7 +84,13 @@ def _check_rank(A: np.ndarray, names: list[str]) -> None:
             + ", ".join(who) + " from them; add the experiments that excite them; nothing written")
 
 
-def linear_fit(data: Prepared, start, v_stick: float = 0.02, names=None) -> Estimate:
+#: Per joint (travel, elevation, pitch), rad/s: slower rows are left out. Pitch turns back
+#: often and its friction is mostly Coulomb; near its turning points the stick-slip of the
+#: joint is not the viscous-plus-Coulomb law the regressor assumes.
+V_STICK = (0.02, 0.02, 0.1)
+
+
+def linear_fit(data: Prepared, start, v_stick=V_STICK, names=None) -> Estimate:
     """Weighted linear least squares of the estimated coordinates; ``start`` a Parameters
     (the gauges and the held coordinates are taken from it).
 

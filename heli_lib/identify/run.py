@@ -84,7 +84,7 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
         kw = ({"speedup": speedup, "params": plant_params or start, "seed": seed + k,
                "noise_counts": noise_counts} if rig == "sim" else {})
         if fly is not start:  # a new estimate: the next experiment must still be safe with it
-            check_envelope({name: ref}, fly, cfg)
+            ref = _safe_version(name, ref, fly, cfg)
         rig_obj = connect(rig, config, **kw)
         if k == 0 and confirm is not None and not confirm(rig_obj):
             rig_obj.close()
@@ -103,6 +103,24 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
         if staged and k < len(refs) - 1 and name in STAGES:
             fly = _stage_update([r.path for r in runs], start, STAGES[name], fly)
     return runs
+
+
+#: Amplitude factors tried, in order, when a refitted rig needs more pitch than allowed.
+SCALES = (1.0, 0.85, 0.7, 0.55)
+
+
+def _safe_version(name, ref, params, cfg):
+    """``ref``, or the largest of :data:`SCALES` of it that stays inside the envelope with
+    ``params``: a rig found lighter or heavier than believed needs gentler excitation."""
+    last = None
+    for s in SCALES:
+        cand = experiment_set([name], scale=s)[name] if s != 1.0 else ref
+        try:
+            check_envelope({name: cand}, params, cfg)
+            return cand
+        except ExperimentError as exc:
+            last = exc
+    raise last
 
 
 #: What the logs up to an experiment determine, refitted before the next one flies.
