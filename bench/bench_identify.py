@@ -89,6 +89,7 @@ def main() -> int:
     start = Parameters.default()
     worst = {"lumped": 0.0, "friction": 0.0}
     t_lin, t_oe, ratios = [], [], []
+    fails = {"true": 0, "identified": 0, "default": 0}
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(args.seed0, args.seed0 + args.rigs):
             true = hidden_rig(seed)
@@ -124,6 +125,8 @@ def main() -> int:
                     e_id = track(ident, true, scenario)
                     e_def = track(dflt, true, scenario)
                     ratios.append(e_id / e_true)
+                    for k, e in (("true", e_true), ("identified", e_id), ("default", e_def)):
+                        fails[k] += not np.isfinite(e)
                     print(f"  {scenario}: max tracking error true {e_true:.3f}°, identified "
                           f"{e_id:.3f}° ({e_id / e_true:.2f}x), default {e_def:.3f}° "
                           f"({e_def / e_true:.2f}x)", flush=True)
@@ -137,6 +140,8 @@ def main() -> int:
     if ratios:
         print(f"tracking with the identified file: worst {max(ratios):.2f}x the true "
               "parameters' error (goal 1.5x)")
+        print(f"failed flights of {2 * args.rigs} (travel and elevation presets): "
+              + ", ".join(f"{k} {v}" for k, v in fails.items()))
     return 0
 
 

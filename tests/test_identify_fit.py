@@ -78,6 +78,19 @@ def test_fit_recovers_the_hidden_rig(flown, capsys):
     assert min(fit) > 80.0
 
 
+def test_a_light_rig_is_excited_more_gently_after_the_balance_fit(flown):
+    """Refitted after balance, the rig needs more pitch than the defaults predict: the
+    excitation is scaled down to stay inside the envelope, and the log records it."""
+    from heli_lib.identify.experiments import excite
+    from heli_lib.runlog import read_run
+    d, _ = flown
+    _, meta = read_run(d / "logs" / "excite.csv")
+    flown_amp = meta["trajectory"]["preset"]["y1"]["multisine"]["amplitudes"]
+    nominal = excite().y1.excitation.amplitudes
+    assert 0.5 < flown_amp[0] / nominal[0] < 1.0
+    assert "lumped" in meta["parameters"]           # flown on the balance fit, not the defaults
+
+
 def dataclasses_with_lumped(p):
     import dataclasses
     from heli_lib.control.coefficients import Coefficients
