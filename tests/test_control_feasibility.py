@@ -40,7 +40,7 @@ def test_pitch_rates_by_finite_differences():
 def test_presets_are_feasible_with_margins():
     for ref in (travel_preset(), elevation_preset()):
         rep = check_reference(P, ref, dt=0.05)
-        assert rep.max_abs_voltage < 0.5 * P.actuator.v_max
+        assert rep.max_abs_voltage < 0.5 * P.actuator.voltage_limit
         assert rep.max_abs_pitch_deg < 10
         assert np.isfinite(rep.voltages).all()
 
@@ -60,7 +60,7 @@ def test_infeasible_references_are_refused_with_time_and_limit(ref, exc, pattern
 def test_near_vertical_pitch_is_singular_even_without_pitch_limit():
     ref = travel_preset(duration=2.0)
     with pytest.raises(SingularityError, match=r"at t = \d+\.\d+ s: cos q3") as info:
-        check_reference(P, ref, dt=0.01, pitch_limit_deg=90.0, v_max=1e6, min_w_ratio=0.0)
+        check_reference(P, ref, dt=0.01, pitch_limit_deg=90.0, voltage_limit=1e6, min_w_ratio=0.0)
     _check_info(info, ref)
 
 

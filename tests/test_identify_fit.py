@@ -19,7 +19,7 @@ from heli_lib.identify.run import run_experiments
 from heli_lib.params.writer import write_toml
 from heli_lib.rig.config import RigConfig
 
-SEED = 0   # a rig 7 % lighter in hover than the defaults, heavier in travel, friction x0.7-x2
+SEED = 2   # a rig lighter in hover than the defaults, heavier in travel, friction x0.5-x2
 
 
 @pytest.fixture(scope="module")
@@ -78,17 +78,27 @@ def test_fit_recovers_the_hidden_rig(flown, capsys):
     assert min(fit) > 80.0
 
 
-def test_a_light_rig_is_excited_more_gently_after_the_balance_fit(flown):
-    """Refitted after balance, the rig needs more pitch than the defaults predict: the
-    excitation is scaled down to stay inside the envelope, and the log records it."""
+def test_later_experiments_fly_on_the_refit_and_a_light_rig_is_excited_more_gently(flown):
+    """After balance the experiments fly on the refitted rig; one found lighter in hover
+    needs more pitch for the same travel, so the excitation is scaled down to stay inside
+    the envelope."""
+    import dataclasses
     from heli_lib.identify.experiments import excite
+    from heli_lib.identify.run import _safe_version
     from heli_lib.runlog import read_run
     d, _ = flown
     _, meta = read_run(d / "logs" / "excite.csv")
-    flown_amp = meta["trajectory"]["preset"]["y1"]["multisine"]["amplitudes"]
-    nominal = excite().y1.excitation.amplitudes
-    assert 0.5 < flown_amp[0] / nominal[0] < 1.0
     assert "lumped" in meta["parameters"]           # flown on the balance fit, not the defaults
+    light = dataclasses_with_lumped(Parameters.default())
+    light = dataclasses.replace(light, lumped=dataclasses.replace(light.lumped,
+                                                                  a1=0.6 * light.lumped.a1))
+    cfg = RigConfig.example()
+    with pytest.raises(ExperimentError, match="pitch"):
+        check_envelope({"excite": excite()}, light, cfg)
+    gentle = _safe_version("excite", excite(), light, cfg)
+    ratio = gentle.y1.excitation.amplitudes[0] / excite().y1.excitation.amplitudes[0]
+    assert 0.5 < ratio < 1.0
+    check_envelope({"excite": gentle}, light, cfg)
 
 
 def dataclasses_with_lumped(p):
@@ -151,7 +161,7 @@ def test_nan_truncated_fault_and_mixed_rigs_are_refused(flown, tmp_path, capsys)
 
     shutil.copy(flown[0] / "logs" / "travel.json", side)
     meta = json.loads(side.read_text())
-    meta["plant_parameters"]["values"]["m2"] += 0.1
+    meta["rig"]["plant_parameters"]["values"]["m2"] += 0.1
     side.write_text(json.dumps(meta))
     err = _fit_refuses(tmp_path, [logs], "logs of different rigs", capsys)
     assert "values.m2" in err

@@ -50,9 +50,9 @@ def test_a_common_scale_of_the_lumped_values_and_K_f_changes_no_voltage():
         t = float(rng.uniform(0, 60))
         q, dq = rng.uniform(-0.2, 0.2, 3), rng.uniform(-0.3, 0.3, 3)
         a, b = FlatnessController(base, ref), FlatnessController(scaled, ref)
-        a.step(t, q, dq)
-        b.step(t, q, dq)
-        assert np.allclose(a.last_voltages, b.last_voltages, rtol=1e-12)
+        ca, cb = a.sample(t, q, dq), b.sample(t, q, dq)
+        assert np.allclose((ca.V_b, ca.V_f), (cb.V_b, cb.V_f), rtol=1e-12)
+        assert not np.allclose((ca.F_b, ca.F_f), (cb.F_b, cb.F_f))  # thrusts scale, volts do not
 
 
 def test_bad_lumped_sections_are_refused():

@@ -45,7 +45,8 @@ def test_heli_run_sim_plant_params_and_refusal_on_the_lab_rig(tmp_path, capsys):
     assert rc == 0, capsys.readouterr().err
     _, meta = read_run(out)
     assert meta["parameters"]["values"]["m2"] == Parameters.default().bodies[1].mass
-    assert abs(meta["plant_parameters"]["values"]["m2"] - meta["parameters"]["values"]["m2"] - 0.02) < 1e-9
+    plant = meta["rig"]["plant_parameters"]["values"]["m2"]
+    assert abs(plant - meta["parameters"]["values"]["m2"] - 0.02) < 1e-9
     out2 = tmp_path / "q.csv"
     assert main(["run", "--rig", "quanser", "--scenario", "elevation", "--yes",
                  "--plant-params", str(true), "--out", str(out2)]) == 2

@@ -70,8 +70,8 @@ def _rig_identity(meta: dict) -> dict:
     ident = {"kind": meta.get("kind"), "board": rig.get("board"),
              "identifier": rig.get("identifier"),
              "encoders": cfg.get("encoders"), "motors": cfg.get("motors")}
-    if meta.get("kind") == "rig-sim":
-        plant = meta.get("plant_parameters") or {}
+    if meta.get("kind") == "rig-sim":   # the simulated rig records its true plant
+        plant = rig.get("plant_parameters") or {}
         ident["plant"] = {k: plant.get(k) for k in ("values", "friction", "actuator")}
     return ident
 

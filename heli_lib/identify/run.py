@@ -92,10 +92,14 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
         if progress:
             print(f"experiment {k + 1}/{len(refs)}: {name} ({ref.duration:.0f} s + take-off "
                   f"and landing)", file=sys.stderr)
-        result, path = run_experiment(rig, ref, out=out_dir / f"{name}.csv", params=fly,
-                                      status=status, takeoff_time=TAKEOFF_TIME,
-                                      landing_time=LANDING_TIME, rig_object=rig_obj,
-                                      overwrite=overwrite, plant_params=plant_params)
+        from ..rig.supervisor import PlanError
+
+        try:
+            result, path = run_experiment(rig_obj, ref, out=out_dir / f"{name}.csv", params=fly,
+                                          status=status, takeoff_time=TAKEOFF_TIME,
+                                          landing_time=LANDING_TIME, overwrite=overwrite)
+        except PlanError as exc:   # refused before the rig started
+            raise ExperimentError(f"experiment {name!r}: {exc}") from None
         runs.append(ExperimentRun(name, result, Path(path)))
         if result.status != "complete":
             raise ExperimentError(f"experiment {name!r} ended by {result.status}: "

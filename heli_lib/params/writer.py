@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from ..actuator import LIMIT_KEYS
 from .names import GEOMETRY
 
 __all__ = ["to_dict", "write_toml"]
@@ -33,8 +34,8 @@ def to_dict(p) -> dict[str, Any]:
     out: dict[str, Any] = {
         "geometry": {k: float(getattr(p, k)) for k in GEOMETRY[:-1]},
         "environment": {"g": float(p.g)},
-        "actuator": {"K_f": p.actuator.K_f, "v_max": p.actuator.v_max,
-                     "amp_gain": p.actuator.amp_gain, "dac_limit": p.actuator.dac_limit},
+        "actuator": {"K_f": float(p.actuator.K_f)}
+        | {k: float(getattr(p.actuator, k)) for k in LIMIT_KEYS},
         "friction": {"viscous": _floats(p.friction.viscous), "coulomb": _floats(p.friction.coulomb),
                      "static_ratio": float(p.friction.static_ratio)},
     }

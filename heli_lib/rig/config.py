@@ -28,11 +28,13 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ..actuator import dac_volts, read_limits
+from ..stand import ELEVATION_RANGE_DEG, PITCH_STOP_DEG
 from ..tomlfile import finite_number, load_toml
 
 __all__ = [
     "RigConfigError", "BoardType", "BoardConfig", "EncoderConfig", "MotorConfig", "SafetyConfig",
-    "RigConfig", "AXES", "BOARDS",
+    "SupervisorConfig", "StandConfig", "RigConfig", "AXES", "BOARDS",
 ]
 
 #: Model axes in the order of q = [q1, q2, q3].
@@ -110,7 +112,11 @@ class EncoderConfig:
 
 @dataclass(frozen=True)
 class MotorConfig:
-    """Analog outputs of the two motors and the amplifier between DAC and motor."""
+    """Analog outputs of the two motors and the amplifier between DAC and motor.
+
+    The limits have the names of :data:`heli_lib.actuator.LIMIT_KEYS` and are read by the
+    same :func:`heli_lib.actuator.read_limits` as the parameter file's ``[actuator]``.
+    """
 
     front_channel: int
     back_channel: int
@@ -134,6 +140,43 @@ class SafetyConfig:
 
 
 @dataclass(frozen=True)
+class StandConfig:
+    """The mechanical stops of the stand: the optional ``[stand]`` table of a rig file.
+
+    The table under the body is at the rest elevation (``encoders.elevation.offset_deg``);
+    the elevation travels ``elevation_range`` from it up to its upper stop, the pitch is
+    stopped at ``±pitch_stop`` (rad). The defaults are Quanser's 3-DOF helicopter
+    (:mod:`heli_lib.stand`). The
+    simulated rig stands on these stops (:meth:`RigConfig.end_stops`).
+    """
+
+    elevation_range: float = math.radians(ELEVATION_RANGE_DEG)
+    pitch_stop: float = math.radians(PITCH_STOP_DEG)
+
+
+@dataclass(frozen=True)
+class SupervisorConfig:
+    """What the flight supervisor (:mod:`heli_lib.rig.supervisor`) tolerates.
+
+    The optional ``[supervisor]`` table of a rig file; angles in rad, times in s.
+    """
+
+    #: the body has left the table once its elevation is this far from the rest angle ...
+    liftoff_angle: float = math.radians(2.0)
+    #: ... which must happen within this time after the plan's elevation has left it so far
+    liftoff_time: float = 2.0
+    #: the voltage limit may hold this long without a break
+    saturation_time: float = 1.0
+    #: tracking errors of travel and elevation allowed once airborne
+    travel_error: float = math.radians(15.0)
+    elevation_error: float = math.radians(8.0)
+    #: a soft landing ramps the voltages from the command to 0 V over this time
+    soft_landing_time: float = 3.0
+    #: plan check before flight: the hover voltage along the plan may use at most this share of the limit
+    hover_margin: float = 0.8
+
+
+@dataclass(frozen=True)
 class RigConfig:
     """A validated rig configuration (read it with :meth:`from_toml`)."""
 
@@ -142,6 +185,22 @@ class RigConfig:
     motors: MotorConfig
     safety: SafetyConfig
     source: str = "<dict>"
+    supervisor: SupervisorConfig = SupervisorConfig()
+    stand: StandConfig = StandConfig()
+
+    def end_stops(self):
+        """The stand's stops as a plant takes them (:class:`heli_lib.sim.plant.EndStops`):
+        the table at the rest elevation, the upper elevation stop, the pitch stops.
+
+        >>> s = RigConfig.example().end_stops()
+        >>> [round(math.degrees(x), 1) for x in s.elevation + s.pitch]
+        [-36.0, 27.5, -32.0, 32.0]
+        """
+        from ..sim.plant import EndStops
+
+        rest = float(self.encoders[1].offset)
+        p = self.stand.pitch_stop
+        return EndStops((rest - self.stand.elevation_range, rest), (-p, p))
 
     @classmethod
     def from_toml(cls, path: str | Path) -> "RigConfig":
@@ -196,9 +255,12 @@ class RigConfig:
         return np.rint((np.asarray(q, dtype=float) - self.rest_angles) / gains).astype(np.int64)
 
     def motor_to_dac(self, volts) -> np.ndarray:
-        """Motor voltages to DAC volts (divide by the amplifier gain, clip to the DAC range)."""
-        v = np.asarray(volts, dtype=float) / self.motors.amplifier_gain
-        return np.clip(v, -self.motors.dac_limit, self.motors.dac_limit)
+        """Motor voltages to DAC volts (divide by the amplifier gain, clip to the DAC range;
+        :func:`heli_lib.actuator.dac_volts`)."""
+        m = self.motors
+        v = np.asarray(volts, dtype=float)
+        return np.array([dac_volts(float(x), m.amplifier_gain, m.dac_limit)
+                         for x in v.ravel()]).reshape(v.shape)
 
 
 # -- validation ------------------------------------------------------------------------------
@@ -209,6 +271,9 @@ _SECTIONS = {
     "motors": {"front_channel", "back_channel", "amplifier_gain", "dac_limit", "voltage_limit"},
     "safety": {"elevation_min_deg", "elevation_max_deg", "pitch_limit_deg", "max_rate_deg_s",
                "slew_rate", "max_jump_deg", "rest_tolerance_deg", "max_overruns"},
+    "supervisor": {"liftoff_deg", "liftoff_time_s", "saturation_time_s", "travel_error_deg",
+                   "elevation_error_deg", "soft_landing_time_s", "hover_margin"},
+    "stand": {"elevation_range_deg", "pitch_stop_deg"},
 }
 _ENCODER_KEYS = {"channel", "counts_per_rev", "quanser_sign", "sign", "offset_deg"}
 
@@ -279,7 +344,46 @@ class _Reader:
         motors = self.read_motors(self.table(data, "motors", _SECTIONS["motors"]), n_ao)
         safety = self.read_safety(self.table(data, "safety", _SECTIONS["safety"]), encoders,
                                   board.sample_rate)
-        return RigConfig(board, encoders, motors, safety, self.source)  # type: ignore[arg-type]
+        sup = self.read_supervisor(self.table(data, "supervisor", _SECTIONS["supervisor"])
+                                   if "supervisor" in data else {})
+        stand = self.read_stand(self.table(data, "stand", _SECTIONS["stand"])
+                                if "stand" in data else {}, safety)
+        return RigConfig(board, encoders, motors, safety, self.source, sup,  # type: ignore[arg-type]
+                         stand)
+
+    def read_stand(self, t, safety: SafetyConfig) -> StandConfig:
+        d = StandConfig()
+        rng = math.radians(self.number(t, "stand", "elevation_range_deg", positive=True)) \
+            if "elevation_range_deg" in t else d.elevation_range
+        pitch = math.radians(self.number(t, "stand", "pitch_stop_deg", positive=True)) \
+            if "pitch_stop_deg" in t else d.pitch_stop
+        if not rng < math.pi:
+            self.fail("stand.elevation_range_deg", f"must be below 180, got {math.degrees(rng)}")
+        if not safety.pitch_limit < pitch < math.pi / 2:
+            self.fail("stand.pitch_stop_deg", f"must lie between safety.pitch_limit_deg "
+                      f"({math.degrees(safety.pitch_limit):g}) and 90, got {math.degrees(pitch)}")
+        return StandConfig(rng, pitch)
+
+    def read_supervisor(self, t) -> SupervisorConfig:
+        d = SupervisorConfig()
+        s = "supervisor"
+
+        def get(key, default, convert=lambda x: x, hi=None):
+            if key not in t:
+                return default
+            v = self.number(t, s, key, positive=True)
+            if hi is not None and v > hi:
+                self.fail(f"{s}.{key}", f"must be at most {hi}, got {v}")
+            return convert(v)
+
+        return SupervisorConfig(
+            liftoff_angle=get("liftoff_deg", d.liftoff_angle, math.radians, 20.0),
+            liftoff_time=get("liftoff_time_s", d.liftoff_time, hi=30.0),
+            saturation_time=get("saturation_time_s", d.saturation_time, hi=30.0),
+            travel_error=get("travel_error_deg", d.travel_error, math.radians, 180.0),
+            elevation_error=get("elevation_error_deg", d.elevation_error, math.radians, 60.0),
+            soft_landing_time=get("soft_landing_time_s", d.soft_landing_time, hi=30.0),
+            hover_margin=get("hover_margin", d.hover_margin, hi=1.0))
 
     def read_board(self, t) -> BoardConfig:
         kind = self.get(t, "board", "type")
@@ -345,13 +449,9 @@ class _Reader:
             chans.append(c)
         if chans[0] == chans[1]:
             self.fail("motors.back_channel", f"front and back motor share analog output {chans[0]}")
-        gain = self.number(t, "motors", "amplifier_gain", positive=True)
-        dac = self.number(t, "motors", "dac_limit", positive=True)
-        vlim = self.number(t, "motors", "voltage_limit", positive=True)
-        if vlim > gain * dac + 1e-12:
-            self.fail("motors.voltage_limit", f"{vlim} V exceeds what the amplifier can give "
-                      f"(amplifier_gain * dac_limit = {gain * dac} V)")
-        return MotorConfig(chans[0], chans[1], gain, dac, vlim)
+        lim = read_limits(t, "motors", lambda v, key: finite_number(v, key, self.fail), self.fail)
+        return MotorConfig(chans[0], chans[1], lim["amplifier_gain"], lim["dac_limit"],
+                           lim["voltage_limit"])
 
     def read_safety(self, t, encoders, rate: float) -> SafetyConfig:
         s = "safety"
