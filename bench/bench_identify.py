@@ -31,6 +31,7 @@ import numpy as np
 
 from heli_lib import Parameters
 from heli_lib.identify.data import load_logs, prepare
+from heli_lib.identify.experiments import ExperimentError
 from heli_lib.identify.fit import identified_parameters, linear_fit
 from heli_lib.identify.hidden import hidden_rig, recovery_errors
 from heli_lib.identify.output_error import output_error_fit
@@ -89,13 +90,18 @@ def main() -> int:
     start = Parameters.default()
     worst = {"lumped": 0.0, "friction": 0.0}
     t_lin, t_oe, ratios = [], [], []
-    fails = {"true": 0, "identified": 0, "default": 0}
+    fails = {"true": 0, "identified": 0, "default": 0, "experiments": 0}
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(args.seed0, args.seed0 + args.rigs):
             true = hidden_rig(seed)
             d = Path(tmp) / f"rig{seed}"
             t0 = time.perf_counter()
-            run_experiments(d, plant_params=true, progress=False)
+            try:
+                run_experiments(d, plant_params=true, progress=False)
+            except ExperimentError as exc:
+                fails["experiments"] += 1
+                print(f"rig {seed}: the experiments failed: {exc}", flush=True)
+                continue
             t_fly = time.perf_counter() - t0
             logs = [lg for lg in load_logs([d]) if lg.name != "validate"]
             t0 = time.perf_counter()

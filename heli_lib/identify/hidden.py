@@ -8,12 +8,13 @@ body's parts give y3 ≠ 0, as on real rigs.
 
 Two restrictions keep the rigs flyable by the start controller, which does not know them:
 
-- the body must rest on the table with the motors off and need at least 75 % of the
-  default hover voltage; other draws are discarded and redrawn. A rig whose counterweight
+- the body must rest on the table with the motors off and need between 75 % and 133 %
+  of the default hover voltage; other draws are discarded and redrawn. A rig whose counterweight
   lifts the body is not a rig one flies; on a much lighter one the start controller's
   take-off from the table, answering single encoder counts with a thrust it overestimates,
   drives the thrust to zero (the controller's singularity w = 0) before the integrator
-  has learnt the hover;
+  has learnt the hover; on a much heavier one it lifts too little and pitch runs off
+  before the integrator catches up;
 - with ``equal_motors=True`` (default) both motors' masses change by one factor. Unequal
   motors (5-10 % of 0.5 kg at ±0.178 m) move the body's centre of mass by about 10 mm
   sideways; the pitch torque g m3 y3 then needs several volts of thrust difference, which
@@ -36,7 +37,7 @@ import numpy as np
 
 __all__ = ["hidden_rig", "recovery_errors", "MIN_HOVER_RATIO"]
 
-#: Least hover voltage of a hidden rig, relative to the start file's.
+#: Least hover voltage of a hidden rig relative to the start file's (the most is its inverse).
 MIN_HOVER_RATIO = 0.75
 
 
@@ -51,7 +52,7 @@ def hidden_rig(seed: int, base=None, mass=(0.05, 0.10), com_m: float = 0.005,
     for _ in range(100):
         p = _draw(base, rng, mass, com_m, K_f, friction, equal_motors, seed)
         v = _hover_voltage(p)
-        if v >= MIN_HOVER_RATIO * v0:
+        if MIN_HOVER_RATIO * v0 <= v <= v0 / MIN_HOVER_RATIO:
             return p
     raise RuntimeError(f"hidden_rig({seed}): no rig that rests on its table in 100 draws")
 
