@@ -13,9 +13,10 @@ quantization and noise, 1 ms sampling) the script
    parameters, the identified file and the default file, and reports the largest tracking
    errors (goal: identified within 1.5x of true).
 
-On a rig whose body sits off the pitch axis (y3 != 0) the controller refuses the true
-parameters and the identified a4 unless told to approximate, so all three controllers
-here are built with ``approximate=True`` (a4 = g m3 y3 dropped); see the closing note.
+The controller carries an off-axis body (a4 = g m3 y3) and unequal motor arms exactly, for
+the true, the identified and the default parameters alike. ``--friction-case`` flies the
+default rig with 1.8x its friction, identified, with the identified friction compensated
+in the feed-forward.
 
 Run: ``python bench/bench_identify.py [--rigs N] [--seed0 S] [--no-tracking]``.
 """
@@ -40,14 +41,15 @@ from heli_lib.identify.run import run_experiments
 GOAL_LINEAR_S, GOAL_OE_S = 10.0, 120.0
 
 
-def track(ctl_params, true, scenario):
+def track(ctl_params, true, scenario, compensate=False):
     from heli_lib.control.controller import FlatnessController
     from heli_lib.sim.scenarios import make_scenario
 
     scn = make_scenario(scenario, params=Parameters.default(), plant_params=true,
                         noise_counts=0.2)
     scn.params = ctl_params
-    scn.controller = FlatnessController(ctl_params, scn.reference, approximate=True)
+    scn.controller = FlatnessController(ctl_params, scn.reference,
+                                        friction_compensation=True if compensate else None)
     try:
         return max(scn.run().max_errors_deg())
     except (ValueError, ArithmeticError):  # a failed flight: singular or infeasible
@@ -70,9 +72,10 @@ def friction_case() -> int:
     e_nom = track(start, start, "travel")
     e_def = track(start, true, "travel")
     e_id = track(ident, true, "travel")
+    e_comp = track(ident, true, "travel", compensate=True)
     print(f"travel preset: nominal rig {e_nom:.3f}°; 1.8x friction with the default file "
-          f"{e_def:.3f}°, with the identified file {e_id:.3f}° (no friction compensation in "
-          f"the feed-forward yet; goal: at most the nominal {e_nom:.3f}°)")
+          f"{e_def:.3f}°, with the identified file {e_id:.3f}°, with it and its friction "
+          f"compensated {e_comp:.3f}° (goal: at most the nominal {e_nom:.3f}°)")
     return 0
 
 

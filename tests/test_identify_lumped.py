@@ -9,7 +9,6 @@ import pytest
 from heli_lib import Parameters
 from heli_lib.control.coefficients import Coefficients
 from heli_lib.control.controller import FlatnessController
-from heli_lib.control.errors import ModelStructureError
 from heli_lib.control.reference import travel_preset
 from heli_lib.params import Lumped, ParameterError
 from heli_lib.params.writer import to_dict, write_toml
@@ -66,7 +65,8 @@ def test_bad_lumped_sections_are_refused():
     d["lumped"] = _lumped_of(P).to_dict() | {"m3": 1.0}
     with pytest.raises(ParameterError, match="lumped.m3: unknown key"):
         Parameters.from_dict(d, "x.toml")
-    d["lumped"] = _lumped_of(P).to_dict() | {"a4": 0.05}
+    d["lumped"] = _lumped_of(P).to_dict() | {"a4": 0.05, "a_dy": 0.002}
     q = Parameters.from_dict(d, "x.toml")
-    with pytest.raises(ModelStructureError, match="off-axis term a4"):
-        Coefficients.from_parameters(q)
+    c = Coefficients.from_parameters(q)               # an off-axis rig, carried exactly
+    assert (c.a4, c.a_dy) == (0.05, 0.002) and not c.is_symmetric
+    assert Coefficients.from_parameters(q, approximate=True).is_symmetric

@@ -2,6 +2,7 @@
 
     heli sim --scenario travel|elevation [--plant full|simplified] [--duration S]
              [--noise COUNTS] [--seed N] [--params params.toml] [--plant-params TRUE.toml]
+             [--compensate-friction]
              [--no-plot] --out run.csv
 
 writes ``run.csv`` (the run-log columns plus ``q1_meas..q3_meas`` and the velocity
@@ -39,6 +40,9 @@ def register(sub) -> None:
     p.add_argument("--plant-params", default=None, metavar="TRUE.toml",
                    help="the simulated plant's own parameter file; --params stays what the "
                         "controller believes (default: the plant is --params)")
+    p.add_argument("--compensate-friction", action="store_true",
+                   help="cancel the parameter file's viscous and Coulomb friction in the "
+                        "controller's feed-forward (travel, elevation, pitch)")
     p.add_argument("--no-plot", action="store_true", help="do not draw the PNG")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_run)
@@ -84,7 +88,8 @@ def _run(args) -> int:
                                   duration=args.duration, plot=not args.no_plot,
                                   progress=not args.quiet, params=params,
                                   plant_params=plant_params,
-                                  noise_counts=args.noise, seed=args.seed)
+                                  noise_counts=args.noise, seed=args.seed,
+                                  friction_compensation=True if args.compensate_friction else None)
     except (ValueError, ArithmeticError, RunLogError, OSError) as exc:
         # e.g. an infeasible reference, a singular configuration, a full disk
         _failed(out, exc, before)

@@ -39,6 +39,7 @@ from ..actuator import Actuator, Command
 from ..generated import controller_math as _g
 from ..params import Parameters
 from .coefficients import Coefficients
+from .compensation import FrictionCompensation
 from .errors import SingularityError
 
 __all__ = ["Gains", "FlatnessController", "LawOutput"]
@@ -150,25 +151,44 @@ class FlatnessController:
         Refuse configurations with ``|cos q2|``, ``|cos q3|`` below it, or with
         ``|w| = |a_x u1 + a3 sin q2 sin² q3|`` below ``singular_tol`` times the hover value.
     approximate : bool
-        Passed to :meth:`Coefficients.from_parameters`.
+        Passed to :meth:`Coefficients.from_parameters`: drop the asymmetry of the rig
+        (``a4``, ``a_dy``), which is otherwise carried exactly.
     actuator : Actuator, optional
         K_f and the voltage limit; default ``params.actuator`` (on a rig: that with the rig
         file's limits, :meth:`Actuator.on_rig`).
+    friction_compensation : FrictionCompensation or bool, optional
+        Cancel this joint friction in the law (feed-forward at the reference velocity);
+        ``True``: the friction of ``params``, all three joints.
+
+    A symmetric rig without friction compensation runs the laws of the paper's (27), an
+    asymmetric rig or one with compensation those of the extended (27); both from
+    :mod:`heli_lib.symbolic.controller`.
     """
 
     def __init__(self, params: Parameters, reference, gains: Gains | None = None,
                  anti_windup: bool = True, singular_tol: float = 1e-3, approximate: bool = False,
-                 actuator: Actuator | None = None):
+                 actuator: Actuator | None = None,
+                 friction_compensation: FrictionCompensation | bool | None = None):
         self.params = params
         self.reference = reference
         self.gains = Gains.default() if gains is None else gains
         self.coefficients = Coefficients.from_parameters(params, approximate)
         self.anti_windup = anti_windup
         self.singular_tol = float(singular_tol)
+        if friction_compensation is True:
+            friction_compensation = FrictionCompensation.from_parameters(params)
+        self.friction_compensation = friction_compensation or None
+        self.extended = self.friction_compensation is not None or not self.coefficients.is_symmetric
         self._c = self.coefficients.as_tuple()
         self._k = self.gains.as_tuple()
-        self._kc = tuple(float(v) for v in _g.control_constants(self._c, self._k))
+        if self.extended:
+            self._kc = tuple(float(v) for v in _g.control_constants_ext(
+                self.coefficients.as_extended_tuple(), self._k))
+        else:
+            self._kc = tuple(float(v) for v in _g.control_constants(self._c, self._k))
         self.actuator = params.actuator if actuator is None else actuator
+        self._w_name = ("w = a_x u1 + sin q2 sin q3 (a3 sin q3 - a4 cos q3)" if self.extended
+                        else "w = a_x u1 + a3 sin q2 sin² q3")
         self._w_min = self.singular_tol * abs(self.coefficients.a_x * self.coefficients.hover_thrust())
         self.reset()
 
@@ -204,17 +224,26 @@ class FlatnessController:
             dq = dq.tolist()
         return q, dq, r1, r2
 
+    def torques(self, r1, r2, dq) -> tuple:
+        """The known joint torques (with derivatives) the extended law cancels (0 without
+        friction compensation)."""
+        fc = self.friction_compensation
+        return (0.0,) * 7 if fc is None else fc.torques(r1, r2, dq[2])
+
     def _raw(self, t, q, dq, xi, r1, r2):
         try:
-            out = _g.control_law_fast(q, dq, xi, r1, r2, self._kc)
+            if self.extended:
+                out = _g.control_law_fast_ext(q, dq, xi, r1, r2, self.torques(r1, r2, dq), self._kc)
+            else:
+                out = _g.control_law_fast(q, dq, xi, r1, r2, self._kc)
         except ZeroDivisionError:  # exactly singular: cos q3 = 0, cos q2 = 0 or w = 0
             self._check_angles(t, math.cos(q[1]), math.cos(q[2]))
-            raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", 0.0, "w != 0",
+            raise SingularityError(t, self._w_name, 0.0, "w != 0",
                                    "the coefficient of u2 in q1⁽⁴⁾ vanishes") from None
         u1, u2, w, e1dd, e1ddd, c2, c3 = out       # _g.CONTROL_OUTPUTS, checked at import
         self._check_angles(t, c2, c3)
         if not abs(w) >= self._w_min or not math.isfinite(u2):
-            raise SingularityError(t, "w = a_x u1 + a3 sin q2 sin² q3", w,
+            raise SingularityError(t, self._w_name, w,
                                    f"|w| >= {self._w_min:.3g} N m",
                                    "the coefficient of u2 in q1⁽⁴⁾ vanishes")
         return out
@@ -311,7 +340,9 @@ class FlatnessController:
 
     def to_dict(self) -> dict:
         """Settings for a run log's sidecar."""
+        fc = self.friction_compensation
         return {"gains": self.gains.to_dict(), "anti_windup": self.anti_windup,
                 "singular_tol": self.singular_tol, "actuator": self.actuator.to_dict(),
                 "coefficients": asdict(self.coefficients),
+                "friction_compensation": None if fc is None else fc.to_dict(),
                 "reference": self.reference.to_dict()}

@@ -142,7 +142,7 @@ def identified_parameters(estimate: Estimate, start, source: str = "identified")
     v = estimate.values()
     K_f = float(start.actuator.K_f)
     lumped = Lumped(v["d11"], v["d22"], v["d33"], v["a1"], v["a2"], v["a3"], v["a4"],
-                    v["Kf_ax"] / K_f, v["Kf_ay"] / K_f)
+                    v["Kf_ax"] / K_f, v["Kf_ay"] / K_f, v["Kf_dy"] / K_f)
     fr = Friction(np.maximum([v["b1"], v["b2"], v["b3"]], 0.0),
                   np.maximum([v["c1"], v["c2"], v["c3"]], 0.0), start.friction.static_ratio)
     return dataclasses.replace(start, lumped=lumped, friction=fr, source=source)

@@ -39,9 +39,10 @@ class Friction:
 
 
 #: Keys of a parameter file's optional ``[lumped]`` section: the coefficients of (27) (d in
-#: kg m², a in N m, lengths in m) and a4 = g m3 y3 of an off-axis body, in the scale that the
+#: kg m², a in N m, lengths in m), a4 = g m3 y3 of an off-axis body and a_dy = (a_y4 - a_y5)/2
+#: of unequal motor arms, in the scale that the
 #: file's K_f sets (identification determines them only up to a common factor).
-LUMPED_KEYS = ("d11", "d22", "d33", "a1", "a2", "a3", "a4", "a_x", "a_y")
+LUMPED_KEYS = ("d11", "d22", "d33", "a1", "a2", "a3", "a4", "a_x", "a_y", "a_dy")
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,7 @@ class Lumped:
     a4: float
     a_x: float
     a_y: float
+    a_dy: float = 0.0
 
     def to_dict(self) -> dict[str, float]:
         return {k: float(getattr(self, k)) for k in LUMPED_KEYS}
@@ -303,7 +305,7 @@ class _Reader:
         )
 
     def lumped(self, t: Any) -> Lumped:
-        """``[lumped]``: every key of :data:`LUMPED_KEYS` (a4 may be left out: 0)."""
+        """``[lumped]``: every key of :data:`LUMPED_KEYS` (a4 and a_dy may be left out: 0)."""
         if not isinstance(t, dict):
             self.fail("lumped", f"expected a table, got {type(t).__name__}")
         for k in t:
@@ -312,7 +314,7 @@ class _Reader:
         vals = {}
         for k in LUMPED_KEYS:
             if k not in t:
-                if k == "a4":
+                if k in ("a4", "a_dy"):
                     vals[k] = 0.0
                     continue
                 self.fail(f"lumped.{k}", "missing key")

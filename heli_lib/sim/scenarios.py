@@ -103,7 +103,8 @@ class Scenario:
 
 def make_scenario(name: str, plant: str = "full", params=None, friction: bool | None = None,
                   noise_counts: float = 0.0, seed: int = 0, method: str = "bs3", gains=None,
-                  cutoff_hz: float = 10.0, Ts: float = 1e-3, plant_params=None) -> Scenario:
+                  cutoff_hz: float = 10.0, Ts: float = 1e-3, approximate: bool = False,
+                  friction_compensation=None, plant_params=None) -> Scenario:
     """Build a scenario.
 
     Parameters
@@ -122,6 +123,8 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
     gains : heli_lib.control.controller.Gains, optional
     cutoff_hz : float
         Cut-off of the velocity estimator.
+    approximate, friction_compensation
+        Passed to :class:`~heli_lib.control.controller.FlatnessController`.
     plant_params : Parameters, optional
         The plant's own parameters, for a plant unlike the controller's model (mismatch
         studies); recorded in the sidecar as ``plant_parameters``.
@@ -134,7 +137,8 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
     ref = reference_for(name)
     pl = make_plant(plant, params if plant_params is None else plant_params, friction,
                     method=method)
-    ctl = FlatnessController(params, ref, gains)
+    ctl = FlatnessController(params, ref, gains, approximate=approximate,
+                             friction_compensation=friction_compensation)
     enc = Encoders(noise_counts=noise_counts, seed=seed)
     est = VelocityEstimator(Ts, cutoff_hz=cutoff_hz)
     return Scenario(name, params, pl, ctl, ref, enc, est, Ts, plant_params=plant_params)
