@@ -158,7 +158,7 @@ def _run(args) -> int:
     from ..rig import RigConfigError, RigError, connect
     from ..rig.experiment import run_experiment
     from ..rig.supervisor import PlanError
-    from ..runlog import sidecar_path
+    from ..runlog import RunLogError, sidecar_path
 
     out = Path(args.out)
     try:
@@ -211,10 +211,18 @@ def _run(args) -> int:
     except OutputError as exc:  # the log appeared meanwhile (the rig is closed)
         _err(f"run: --out {out}: already exists; choose another --out or pass --overwrite")
         return 2
+    except RunLogError as exc:  # the log could not be written (the loop stopped the motors)
+        rig.close()
+        _err(f"run: {exc}")
+        return 1
     except ValueError as exc:  # e.g. a --duration longer than the preset
         rig.close()
         _err(f"run: {exc}")
         return 2
+    except OSError as exc:  # e.g. the disk filled up under the log
+        rig.close()
+        _err(f"run: --out {out}: writing the run log failed: {exc.strerror or exc}")
+        return 1
     finally:
         if status is not None:
             status.end()
@@ -356,7 +364,7 @@ def _plot(args) -> int:
         if cols["t"].size == 0:
             raise RunLogError(f"{log}: no samples (only the header); nothing to plot")
         meta = {**meta, "file": log.name}          # the title names the log
-        _write_figure(lambda png: plot_run((cols, meta), png), out)
+        _write_figure(lambda png: plot_run(cols, png, meta=meta), out)
     except (OutputError, RunLogError) as exc:
         _err(f"plot: {exc}")
         return 2

@@ -14,7 +14,7 @@ from dataclasses import astuple, dataclass, fields
 
 import numpy as np
 
-from ..generated import controller_math as _g
+from ..generated import controller_math
 from ..params import Parameters
 
 __all__ = ["Coefficients", "SimplifiedModel", "COEFFICIENT_NAMES", "ASYMMETRY_NAMES",
@@ -76,10 +76,10 @@ class Coefficients:
         if lumped is not None:
             return cls.from_lumped(lumped, approximate)
         p = [float(v) for v in params.vector()]
-        c = [float(v) for v in _g.coefficients(p)]
+        c = [float(v) for v in controller_math.coefficients(p)]
         if approximate:
             return cls(*c)
-        a4, a_dy = (float(v) for v in _g.asymmetry_coefficients(p))
+        a4, a_dy = (float(v) for v in controller_math.asymmetry_coefficients(p))
         return cls(*c, a4=a4, a_dy=a_dy)
 
     @classmethod
@@ -112,8 +112,8 @@ class Coefficients:
     def accelerations(self, q, u, tau=None) -> list[float]:
         """q'' of (27) at q = (q1, q2, q3), u = (u1, u2), with joint torques ``tau`` (3)."""
         if tau is None and self.is_symmetric:
-            return _g.simplified_rhs(q, u, self.as_tuple())
-        return _g.simplified_rhs_ext(q, u, self.as_extended_tuple(),
+            return controller_math.simplified_rhs(q, u, self.as_tuple())
+        return controller_math.simplified_rhs_ext(q, u, self.as_extended_tuple(),
                                      (0.0, 0.0, 0.0) if tau is None else tau)
 
     def hover_thrust(self, q2: float = 0.0, q3: float = 0.0) -> float:
@@ -148,7 +148,7 @@ class SimplifiedModel:
     def accelerations(self, q, u, tau=None) -> list[float]:
         """q'' for q = (q1, q2, q3) and u = (u1, u2) (and joint torques ``tau``, extended)."""
         if tau is None and self.coefficients.is_symmetric:
-            return _g.simplified_rhs(q, u, self._c)
+            return controller_math.simplified_rhs(q, u, self._c)
         return self.coefficients.accelerations(q, u, tau)
 
     def rhs(self, t: float, x, u) -> np.ndarray:

@@ -36,7 +36,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..actuator import Actuator, Command
-from ..generated import controller_math as _g
+from ..generated import controller_math
 from ..params import Parameters
 from .coefficients import Coefficients
 from .compensation import FrictionCompensation
@@ -45,21 +45,25 @@ from .errors import SingularityError
 __all__ = ["Gains", "FlatnessController", "LawOutput"]
 
 # The generated law's outputs, in the order FlatnessController._raw unpacks them.
-if _g.CONTROL_OUTPUTS != ("u1", "u2", "w", "e1dd", "e1ddd", "c2", "c3"):  # pragma: no cover
-    raise ImportError(f"generated control law outputs {_g.CONTROL_OUTPUTS} are not those "
+if controller_math.CONTROL_OUTPUTS != ("u1", "u2", "w", "e1dd", "e1ddd", "c2", "c3"):  # pragma: no cover
+    raise ImportError(f"generated control law outputs {controller_math.CONTROL_OUTPUTS} are not those "
                       "the controller unpacks: regenerate or update controller.py")
 
 
 def _place(poles) -> tuple[float, ...]:
-    """Gains (k_0, ..., k_{n-1}) of e⁽ⁿ⁾ = -Σ k_j e⁽ʲ⁻¹⁾ with ∫e as first state (Ackermann)."""
-    import control  # python-control; Ackermann allows repeated poles (place() does not)
+    """Gains (k_0, ..., k_{n-1}) of e⁽ⁿ⁾ = -Σ k_j e⁽ʲ⁻¹⁾ with ∫e as first state.
 
-    n = len(poles)
-    A = np.diag(np.ones(n - 1), 1)   # chain of integrators: (∫e, e, e', ..., e⁽ⁿ⁻²⁾)
-    B = np.zeros((n, 1))
-    B[-1, 0] = 1.0
-    K = np.asarray(control.acker(A, B, list(poles)), dtype=float).ravel()
-    return tuple(float(k) for k in K)
+    The error system is a chain of integrators, so its characteristic polynomial is
+    sⁿ + k_{n-1} sⁿ⁻¹ + ... + k_0: the gains are the coefficients of Π (s - p_i)
+    (:func:`numpy.poly`), lowest power first.
+
+    >>> _place([-2.5] * 3)                  # (s + 2.5)³ = s³ + 7.5 s² + 18.75 s + 15.625
+    (15.625, 18.75, 7.5)
+    """
+    c = np.poly(np.asarray(poles, dtype=complex))
+    if np.abs(c.imag).max() > 1e-9 * max(1.0, np.abs(c).max()):
+        raise ValueError(f"Gains: complex poles {list(poles)} must come in conjugate pairs")
+    return tuple(float(k) for k in c.real[:0:-1])
 
 
 @dataclass(frozen=True)
@@ -85,7 +89,7 @@ class Gains:
 
     @classmethod
     def from_poles(cls, travel=(-1.5,) * 5, elevation=(-2.5,) * 3) -> "Gains":
-        """Pole placement of both error systems (python-control, Ackermann's formula)."""
+        """Pole placement of both error systems: the gains are the coefficients of Π (s - p)."""
         for name, poles, n in (("travel", travel, 5), ("elevation", elevation, 3)):
             if len(poles) != n:
                 raise ValueError(f"Gains: the {name} error system has order {n}, got {len(poles)} poles")
@@ -182,10 +186,10 @@ class FlatnessController:
         self._c = self.coefficients.as_tuple()
         self._k = self.gains.as_tuple()
         if self.extended:
-            self._kc = tuple(float(v) for v in _g.control_constants_ext(
+            self._kc = tuple(float(v) for v in controller_math.control_constants_ext(
                 self.coefficients.as_extended_tuple(), self._k))
         else:
-            self._kc = tuple(float(v) for v in _g.control_constants(self._c, self._k))
+            self._kc = tuple(float(v) for v in controller_math.control_constants(self._c, self._k))
         self.actuator = params.actuator if actuator is None else actuator
         self._w_name = ("w = a_x u1 + sin q2 sin q3 (a3 sin q3 - a4 cos q3)" if self.extended
                         else "w = a_x u1 + a3 sin q2 sin² q3")
@@ -233,14 +237,14 @@ class FlatnessController:
     def _raw(self, t, q, dq, xi, r1, r2):
         try:
             if self.extended:
-                out = _g.control_law_fast_ext(q, dq, xi, r1, r2, self.torques(r1, r2, dq), self._kc)
+                out = controller_math.control_law_fast_ext(q, dq, xi, r1, r2, self.torques(r1, r2, dq), self._kc)
             else:
-                out = _g.control_law_fast(q, dq, xi, r1, r2, self._kc)
+                out = controller_math.control_law_fast(q, dq, xi, r1, r2, self._kc)
         except ZeroDivisionError:  # exactly singular: cos q3 = 0, cos q2 = 0 or w = 0
             self._check_angles(t, math.cos(q[1]), math.cos(q[2]))
             raise SingularityError(t, self._w_name, 0.0, "w != 0",
                                    "the coefficient of u2 in q1⁽⁴⁾ vanishes") from None
-        u1, u2, w, e1dd, e1ddd, c2, c3 = out       # _g.CONTROL_OUTPUTS, checked at import
+        u1, u2, w, e1dd, e1ddd, c2, c3 = out       # controller_math.CONTROL_OUTPUTS, checked at import
         self._check_angles(t, c2, c3)
         if not abs(w) >= self._w_min or not math.isfinite(u2):
             raise SingularityError(t, self._w_name, w,

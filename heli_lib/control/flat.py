@@ -18,9 +18,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
-from ..generated import controller_math as _g
+from ..generated import controller_math
 from ..params import Parameters
 from .coefficients import Coefficients
 from .errors import NoPitchSolutionError, SingularityError
@@ -80,12 +79,12 @@ class FlatParametrization:
         self.coefficients = coefficients
         if coefficients.is_symmetric:
             self._c = coefficients.as_tuple()
-            self._residual, self._state = _g.flat_residual, _g.flat_state
+            self._residual, self._state = controller_math.flat_residual, controller_math.flat_state
         else:  # the extended (27), without joint torques
             self._c = coefficients.as_extended_tuple()
             tau = (0.0,) * 7
-            self._residual = lambda q3, r1, r2, c: _g.flat_residual_ext(q3, r1, r2, c, tau)
-            self._state = lambda q3, r1, r2, c: _g.flat_state_ext(q3, r1, r2, c, tau)
+            self._residual = lambda q3, r1, r2, c: controller_math.flat_residual_ext(q3, r1, r2, c, tau)
+            self._state = lambda q3, r1, r2, c: controller_math.flat_state_ext(q3, r1, r2, c, tau)
 
     @classmethod
     def from_parameters(cls, params: Parameters, approximate: bool = False) -> "FlatParametrization":
@@ -125,6 +124,8 @@ class FlatParametrization:
         i = best[1]
         if vals[i] == 0.0:
             return _GRID[i]
+        from scipy.optimize import brentq   # loaded when a root is refined: it is slow to import
+
         return brentq(R, _GRID[i], _GRID[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
 
     def point(self, yjet, t: float = float("nan")) -> FlatPoint:

@@ -15,6 +15,10 @@ It lies outside ``book/_build``, so ``make clean`` does not delete it, and it is
 the exercise sources are ``chapters/exercises/*.md``, and a student's answers are theirs,
 not part of the project (``git pull`` never collides with them).
 
+In a source checkout the pages are read from ``chapters/exercises``; an installed package
+(``pip install .``) carries a copy of them in ``heli_lib/exercises/pages`` and writes the
+notebooks to ``./exercises`` in the current folder unless ``--out`` says otherwise.
+
 Examples
 --------
 >>> text = "Intro\\n\\n````{solution} chk-a\\n:class: dropdown\\n\\n```python\\nanswer = 1\\n```\\n````\\nAfter"
@@ -32,12 +36,29 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable
 
-__all__ = ["ROOT", "SOURCE", "OUTPUT", "exercise_pages", "read_page", "strip_solutions", "plain_markdown",
-           "solution_code", "checked_ids", "student_notebook", "write_notebooks", "Written", "main"]
+__all__ = ["ROOT", "SOURCE", "OUTPUT", "PACKAGED", "exercise_pages", "read_page",
+           "strip_solutions", "plain_markdown", "solution_code", "checked_ids",
+           "student_notebook", "write_notebooks", "Written", "main"]
 
-ROOT = Path(__file__).resolve().parents[2]
-SOURCE = ROOT / "chapters" / "exercises"
-OUTPUT = ROOT / "exercises"
+
+def _checkout() -> Path | None:
+    """The source checkout this module runs from, or None for an installed copy.
+
+    In a checkout the package sits beside ``chapters/`` and ``pyproject.toml``; installed
+    (``pip install .``), it sits in ``site-packages`` and carries the pages itself.
+    """
+    top = Path(__file__).resolve().parents[2]
+    if (top / "chapters" / "exercises").is_dir() and (top / "pyproject.toml").is_file():
+        return top
+    return None
+
+
+#: The exercise pages shipped inside an installed package (copied there at build time).
+PACKAGED = Path(__file__).resolve().parent / "pages"
+#: The checkout, when running from one; None when installed.
+ROOT = _checkout()
+SOURCE = ROOT / "chapters" / "exercises" if ROOT is not None else PACKAGED
+OUTPUT = ROOT / "exercises" if ROOT is not None else Path("exercises")
 
 # A solution directive fenced by four (or more) backticks or colons, up to its closing fence.
 _SOLUTION = re.compile(r"^(?P<fence>`{4,}|:{3,})\{solution\}[^\n]*\n.*?^(?P=fence)[ \t]*(?:\n|$)",

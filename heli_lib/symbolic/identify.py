@@ -1,7 +1,7 @@
 """What the rig's own logs can tell: the regressor form of the model and its base parameters.
 
 Build time only (SymPy). The equations of motion of :mod:`heli_lib.symbolic.model`, with the
-thrusts ``F = K_f V`` of the motor voltages and the joint friction of MODEL.md (viscous
+thrusts ``F = K_f V`` of the motor voltages and the joint friction of the notation page (viscous
 ``b_i q'_i``, Coulomb ``c_i sgn q'_i`` while a joint slips), are written as a residual
 
     E(q, q', q'', V, sgn) = D(q) q'' + C(q, q') q' + g(q) + b q' + c sgn - B(q) K_f V = 0.
