@@ -48,12 +48,15 @@ parts:
       - file: chapters/11_lab_rig
         sections:
           - file: chapters/exercises/ex11_lab_rig
+      - file: chapters/12_identify
+        sections:
+          - file: chapters/exercises/ex12_identify
   - caption: Beyond the paper
     numbered: true
     chapters:
-      - file: chapters/12_lqr_observer
+      - file: chapters/13_lqr_observer
         sections:
-          - file: chapters/exercises/ex12_lqr_observer
+          - file: chapters/exercises/ex13_lqr_observer
   - caption: API reference
     chapters:
       - file: book/api/index
@@ -67,6 +70,7 @@ parts:
           - file: book/api/sim
           - file: book/api/fast
           - file: book/api/rig
+          - file: book/api/identify
           - file: book/api/exercises
           - file: book/api/cli
   - caption: Back matter

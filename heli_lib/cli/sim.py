@@ -1,9 +1,9 @@
 """``heli sim``: simulate one of the paper's manoeuvres, write the run log and its figure.
 
     heli sim --scenario travel|elevation [--plant full|simplified] [--duration S]
-             [--noise COUNTS] [--seed N] [--params params.toml] [--compensate-friction]
-             [--no-plot] [--engine auto|compiled|python] [--controller flatness|lqr]
-             [--estimator observer|differentiator] --out run.csv
+             [--noise COUNTS] [--seed N] [--params params.toml] [--plant-params TRUE.toml]
+             [--compensate-friction] [--no-plot] [--engine auto|compiled|python]
+             [--controller flatness|lqr] [--estimator observer|differentiator] --out run.csv
 
 writes ``run.csv`` (the run-log columns plus ``q1_meas..q3_meas`` and the velocity
 estimates), ``run.json`` (parameters, gains, trajectory, software version) and ``run.png``
@@ -39,6 +39,9 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the encoder noise")
     p.add_argument("--params", default=None, metavar="params.toml",
                    help="model parameter file (default: heli_lib's default parameters)")
+    p.add_argument("--plant-params", default=None, metavar="TRUE.toml",
+                   help="the simulated plant's own parameter file; --params stays what the "
+                        "controller believes (default: the plant is --params)")
     p.add_argument("--compensate-friction", action="store_true",
                    help="cancel the parameter file's viscous and Coulomb friction in the "
                         "controller's feed-forward (travel, elevation, pitch)")
@@ -87,6 +90,7 @@ def _run(args) -> int:
         return 2
     try:
         params = Parameters.from_toml(args.params) if args.params else Parameters.default()
+        plant_params = Parameters.from_toml(args.plant_params) if args.plant_params else None
     except ParameterError as exc:
         print(f"heli sim: {exc}", file=sys.stderr)
         return 2
@@ -95,6 +99,7 @@ def _run(args) -> int:
         res, files = run_scenario(args.scenario, out=out, plant=args.plant,
                                   duration=args.duration, plot=not args.no_plot,
                                   progress=not args.quiet, params=params,
+                                  plant_params=plant_params,
                                   noise_counts=args.noise, seed=args.seed,
                                   friction_compensation=True if args.compensate_friction else None,
                                   engine=args.engine, controller=args.controller,

@@ -68,13 +68,33 @@ class Coefficients:
         A lateral centre-of-mass offset of the body (``y3 != 0``) and unequal motor offsets
         (``a_y4 != a_y5``) are carried exactly as ``a4`` and ``a_dy``. ``approximate=True``
         drops them (the paper's (27) with the mean motor offset), for comparison.
+
+        A parameter file with identified ``[lumped]`` coefficients
+        (:class:`~heli_lib.params.Lumped`) gives them directly: they are used as given.
         """
+        lumped = getattr(params, "lumped", None)
+        if lumped is not None:
+            return cls.from_lumped(lumped, approximate)
         p = [float(v) for v in params.vector()]
         c = [float(v) for v in controller_math.coefficients(p)]
         if approximate:
             return cls(*c)
         a4, a_dy = (float(v) for v in controller_math.asymmetry_coefficients(p))
         return cls(*c, a4=a4, a_dy=a_dy)
+
+    @classmethod
+    def from_lumped(cls, lumped, approximate: bool = False) -> "Coefficients":
+        """Coefficients as identified (:class:`~heli_lib.params.Lumped`), not composed;
+        ``approximate=True`` drops a4 and a_dy as for composed ones.
+
+        >>> from heli_lib.params import Lumped
+        >>> Coefficients.from_lumped(Lumped(1.0, 2.0, 0.05, -0.7, 0.3, 0.15, 0.01, 0.66, 0.178)).a4
+        0.01
+        """
+        vals = {f.name: float(getattr(lumped, f.name)) for f in fields(cls)}
+        if approximate:
+            vals.update(a4=0.0, a_dy=0.0)
+        return cls(**vals)
 
     @property
     def is_symmetric(self) -> bool:

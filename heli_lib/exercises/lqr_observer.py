@@ -1,4 +1,4 @@
-"""Exercises of chapter 12, the LQR and the observer: the hover linearisation, Bryson's
+"""Exercises of chapter 13, the LQR and the observer: the hover linearisation, Bryson's
 weights, one step of the observer."""
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import numpy as np
 from .compare import Mistake, Spec
 from .registry import exercise
 
-CH = "12_lqr_observer"
+CH = "13_lqr_observer"
 
 #: Observer state (q1, q2, q3, q1', q2', q3', d1, d2, d3) before the step of the exercise.
 OBSERVER_STATE = (0.10, -0.05, 0.02, 0.05, -0.02, 0.01, 0.0, 0.01, 0.0)

@@ -57,8 +57,9 @@ def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
     ----------
     rig : Rig
         A rig from :func:`heli_lib.rig.connect`, not yet started (closed when done).
-    scenario : {"travel", "elevation"}
-        The preset flown between take-off and landing.
+    scenario : {"travel", "elevation"} or Reference
+        The preset flown between take-off and landing, or a reference of one's own (from
+        hover at q = 0 to hover, e.g. an identification experiment; logged under its name).
     duration : float, optional
         Fly only the first ``duration`` seconds of the preset.
     out : path
@@ -94,7 +95,9 @@ def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
     params = Parameters.default() if params is None else params
     out = Path(out)
     try:
-        ref = preset(scenario)  # before the rig: a bad scenario must not touch the board
+        # before the rig: a bad scenario must not touch the board
+        ref = preset(scenario) if isinstance(scenario, str) else scenario
+        scenario = scenario if isinstance(scenario, str) else ref.name
         if not overwrite:
             from ..outfiles import OutputExistsError
             from ..runlog import sidecar_path

@@ -55,6 +55,7 @@ class Scenario:
     estimator: Any
     Ts: float = SAMPLE_TIME
     settings: dict = field(default_factory=dict)
+    plant_params: Any = None
 
     def meta(self) -> dict:
         """Sidecar content: what was simulated, with which parameters, gains and trajectory."""
@@ -79,7 +80,8 @@ class Scenario:
                           {"type": type(self.estimator).__name__,
                            "cutoff_hz": getattr(self.estimator, "cutoff_hz", None),
                            "damping": getattr(self.estimator, "damping", None)}),
-        } | self.settings
+        } | ({} if self.plant_params is None else
+             {"plant_parameters": params_meta(self.plant_params)}) | self.settings
 
     def run(self, duration: float | None = None, log_path: str | Path | None = None,
             progress: bool = False, exact_state: bool = False,
@@ -129,7 +131,7 @@ class Scenario:
 def make_scenario(name: str, plant: str = "full", params=None, friction: bool | None = None,
                   noise_counts: float = 0.0, seed: int = 0, method: str = "bs3", gains=None,
                   cutoff_hz: float = 10.0, Ts: float = SAMPLE_TIME, approximate: bool = False,
-                  friction_compensation=None, controller: str = "flatness",
+                  friction_compensation=None, plant_params=None, controller: str = "flatness",
                   estimator: str = "observer", lqr_weights=None) -> Scenario:
     """Build a scenario.
 
@@ -140,7 +142,8 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
         The full plant has stick-slip friction unless ``friction=False``; the simplified
         plant has none unless ``friction=True``.
     params : Parameters, optional
-        Default ``Parameters.default()``.
+        What the controller believes (and, without ``plant_params``, the plant); default
+        ``Parameters.default()``.
     noise_counts, seed : float, int
         Encoder noise (counts, before rounding) and its seed.
     method : {"bs3", "rk4"}
@@ -158,18 +161,22 @@ def make_scenario(name: str, plant: str = "full", params=None, friction: bool | 
         :class:`~heli_lib.control.observer.ModelObserver` (designed for the encoders'
         quantization and ``noise_counts``) or the filtered differentiator
         :class:`~heli_lib.control.estimator.VelocityEstimator`.
+    plant_params : Parameters, optional
+        The plant's own parameters, for a plant unlike the controller's model (mismatch
+        studies); recorded in the sidecar as ``plant_parameters``.
     """
     from .. import Parameters
 
     params = Parameters.default() if params is None else params
     ref = reference_for(name)
-    pl = make_plant(plant, params, friction, method=method)
+    pl = make_plant(plant, params if plant_params is None else plant_params, friction,
+                    method=method)
     ctl = make_controller(controller, params, ref, gains=gains, lqr_weights=lqr_weights,
                           approximate=approximate, friction_compensation=friction_compensation)
     enc = Encoders(noise_counts=noise_counts, seed=seed)
     est = make_estimator(estimator, params, Ts, noise_counts=noise_counts, cutoff_hz=cutoff_hz,
                          counts_per_rev=enc.counts_per_rev)
-    return Scenario(name, params, pl, ctl, ref, enc, est, Ts)
+    return Scenario(name, params, pl, ctl, ref, enc, est, Ts, plant_params=plant_params)
 
 
 def run_scenario(name: str, out: str | Path | None = None, plant: str = "full",

@@ -26,6 +26,7 @@ GENERATORS: tuple[str, ...] = (
     "heli_lib.symbolic.model_codegen",
     "heli_lib.symbolic.controller_codegen",
     "heli_lib.symbolic.plant_codegen",
+    "heli_lib.symbolic.identify_codegen",
     "heli_lib.symbolic.c_codegen",
 )
 
