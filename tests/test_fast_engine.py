@@ -25,8 +25,8 @@ from heli_lib.sim.sensors import Encoders
 P = heli_lib.Parameters.default()
 
 
-# The compiled loop mirrors the filtered differentiator (the model observer, the default
-# estimator, runs on the readable loop): these tests pick it.
+# Most tests here check the kernels' branches with the filtered differentiator (the
+# batch mirrors only it); the default estimator, the model observer, has its own tests.
 def make_scenario(*args, **kw):
     kw.setdefault("estimator", "differentiator")
     return scenarios.make_scenario(*args, **kw)
@@ -60,6 +60,42 @@ def test_preset_errors_equal_the_readable_loop(name, duration):
     np.testing.assert_allclose(scn.plant.q, ref.plant.q, atol=1e-9)
     assert scn.plant.stuck == ref.plant.stuck
     np.testing.assert_allclose(scn.controller.xi, ref.controller.xi, atol=1e-9)
+
+
+@pytest.mark.parametrize("name, duration", [("travel", None), ("elevation", 12.0)])
+def test_the_default_observer_runs_compiled_as_the_readable_loop(name, duration):
+    # the default scenario (model observer, predicting with the applied voltages) runs on
+    # the compiled engine and gives the readable loop's numbers
+    py = scenarios.make_scenario(name).run(duration=duration, engine="python")
+    scn = scenarios.make_scenario(name)
+    assert type(scn.estimator).__name__ == "ModelObserver"
+    fast = scn.run(duration=duration)
+    assert fast.meta["engine"] == "compiled" and "engine_fallback" not in fast.meta
+    np.testing.assert_allclose(fast.errors, py.errors, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fast.V, py.V, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fast.V_cmd, py.V_cmd, rtol=0, atol=1e-9)
+    _columns_equal(fast, py, atol=1e-9)
+    assert np.ptp(py.q[0 if name == "travel" else 1]) > 0.1      # the manoeuvre happened
+    # the observer is left where the readable loop leaves it (estimate and disturbances)
+    ref = scenarios.make_scenario(name)
+    ref.run(duration=duration, engine="python")
+    np.testing.assert_allclose(scn.estimator.x, ref.estimator.x, rtol=0, atol=1e-9)
+    assert scn.estimator._start == ref.estimator._start == 2
+    np.testing.assert_allclose(scn.controller.xi, ref.controller.xi, rtol=0, atol=1e-9)
+
+
+def test_observer_with_noise_and_a_saturating_start_as_in_the_readable_loop():
+    # encoder noise enters the observer's innovation; a 5 kg body saturates the voltages,
+    # so the observer's own clip and the applied (clipped) voltages are both exercised
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_rig_sim import heavy_params
+
+    for kw in ({"noise_counts": 1.0, "seed": 4}, {"params": heavy_params(5.0)}):
+        a = scenarios.make_scenario("elevation", **kw).run(duration=3.0, engine="python")
+        b = scenarios.make_scenario("elevation", **kw).run(duration=3.0, engine="compiled")
+        _columns_equal(a, b, atol=1e-9)
 
 
 def test_simplified_plant_rk4_noise_and_exact_state():
@@ -145,7 +181,7 @@ def test_kernels_are_cached_on_disk_and_runtime_never_imports_sympy():
         from heli_lib.control.reference import elevation_preset
         from heli_lib.fast._jit import cache_dir
         import heli_lib
-        res = make_scenario("travel", estimator="differentiator").run(duration=0.1)
+        res = make_scenario("travel").run(duration=0.1)          # the default: observer
         b = simulate_batch(ParameterBatch.perturbed(heli_lib.Parameters.default(), 3),
                            elevation_preset(), duration=0.1, estimator="differentiator")
         assert res.meta["engine"] == "compiled"
@@ -159,7 +195,7 @@ def test_kernels_are_cached_on_disk_and_runtime_never_imports_sympy():
 
     index = {p.name.split("-")[0] for p in Path(out[1]).rglob("*.nbi")}
     for fn in ("_kernels.run_single", "_kernels.run_batch", "plant_math.plant_terms",
-               "controller_math.control_law_fast"):
+               "controller_math.control_law_fast", "controller_math.simplified_rhs"):
         assert fn in index, (fn, sorted(index))
 
 
@@ -171,8 +207,7 @@ def test_cli_engine_option_is_recorded_in_the_sidecar(tmp_path):
     for engine in ("python", "auto"):
         out = tmp_path / f"{engine}.csv"
         assert main(["sim", "--scenario", "elevation", "--duration", "0.05", "--engine", engine,
-                     "--estimator", "differentiator", "--no-plot", "--quiet",
-                     "--out", str(out)]) == 0
+                     "--no-plot", "--quiet", "--out", str(out)]) == 0
         meta = json.loads(out.with_suffix(".json").read_text())
         assert meta["engine"] == ("python" if engine == "python" else "compiled")
 

@@ -53,6 +53,7 @@ plant_terms = _tuple_returning(_pm.plant_terms)
 gravity_vector = _tuple_returning(_mm.gravity_vector)
 input_matrix_modified = _tuple_returning(_mm.input_matrix_modified)
 control_law_fast = _tuple_returning(_cm.control_law_fast)
+simplified_rhs = _tuple_returning(_cm.simplified_rhs)
 
 # lengths of the constant vectors (compile-time constants: the kernels take them as tuples,
 # which live in registers, where arrays would be reference-counted at every call)
@@ -73,7 +74,9 @@ EX1, EX2 = 19, 22                        # velocity filter states per joint
 FAILED, VB, VF, SAT, EVENTS = 25, 26, 27, 28, 29
 TERMS, TVALID = 30, 45                   # model terms at the current state (first same as last)
 QC, DQC = 46, 49                         # controller inputs of the last sample (for errors)
-NS = 52
+OX, OSTART = 52, 61                      # model observer: state (q, q', d), start counter
+PVB, PVF = 62, 63                        # voltages applied over the previous sample
+NS = 64
 
 # -- layout of the plant parameters fp ------------------------------------------------------
 F_ACTIVE, F_VISC, F_COUL, F_STATIC, F_VSTICK, F_TAU, F_KF, F_VMAX, F_KIND, F_METHOD = (
@@ -85,7 +88,12 @@ METHOD_BS3, METHOD_RK4 = 0, 1
 
 # -- controller cp, estimator ep, encoders en -----------------------------------------------
 C_KF, C_VMAX, C_TOL, C_WMIN, C_AW = 0, 1, 2, 3, 4
+# ep: the filter's constants, then which estimator, then the model observer's constants
+# (K_f, v_max, dt, the 8 coefficients of (27), the gain L (9, 3) row by row)
 E_A11, E_A12, E_A21, E_A22, E_B1, E_B2, E_C21, E_C22, E_D2 = range(9)
+E_KIND, E_KF, E_VMAX, E_DT, E_C, E_L = 9, 10, 11, 12, 13, 21
+NE = 48
+EST_FILTER, EST_OBSERVER = 0, 1
 
 # status of a run
 OK, SINGULAR = 0, 1
@@ -528,6 +536,58 @@ def estimate(S, qm, ep):
 
 
 @jit(inline="always")
+def observer_settle(S, vb, vf, ep):
+    """``ModelObserver._settle``: disturbances that hold the model at rest under (vb, vf)."""
+    kf = ep[E_KF]
+    c = (ep[E_C], ep[E_C + 1], ep[E_C + 2], ep[E_C + 3], ep[E_C + 4], ep[E_C + 5],
+         ep[E_C + 6], ep[E_C + 7])
+    a = simplified_rhs((S[OX], S[OX + 1], S[OX + 2]), (kf * (vb + vf), kf * (vb - vf)), c)
+    S[OX + 6] = -a[0]
+    S[OX + 7] = -a[1]
+    S[OX + 8] = -a[2]
+
+
+@jit
+def observe(S, qm, vb, vf, ep):
+    """``ModelObserver.update``: predict with the voltages (vb, vf) applied over the
+    previous sample, correct with the angles ``qm``; returns (angles, rates)."""
+    if S[OSTART] < 2.0:
+        if S[OSTART] == 0.0:         # the start: correct the angles only
+            S[OSTART] = 1.0
+            e1, e2, e3 = qm[0] - S[OX], qm[1] - S[OX + 1], qm[2] - S[OX + 2]
+            for i in range(9):
+                r = E_L + 3 * i
+                S[OX + i] = S[OX + i] + ep[r] * e1 + ep[r + 1] * e2 + ep[r + 2] * e3
+            for i in range(3, 9):
+                S[OX + i] = 0.0
+            return (S[OX], S[OX + 1], S[OX + 2]), (S[OX + 3], S[OX + 4], S[OX + 5])
+        S[OSTART] = 2.0
+        vm = ep[E_VMAX]         # Actuator.clip: NaN is 0 V
+        sb = 0.0 if vb != vb else (vm if vb > vm else (-vm if vb < -vm else vb))
+        sf = 0.0 if vf != vf else (vm if vf > vm else (-vm if vf < -vm else vf))
+        observer_settle(S, sb, sf, ep)
+    vm, kf, T = ep[E_VMAX], ep[E_KF], ep[E_DT]
+    vb = vm if vb > vm else (-vm if vb < -vm else vb)
+    vf = vm if vf > vm else (-vm if vf < -vm else vf)
+    c = (ep[E_C], ep[E_C + 1], ep[E_C + 2], ep[E_C + 3], ep[E_C + 4], ep[E_C + 5],
+         ep[E_C + 6], ep[E_C + 7])
+    x0, x1, x2, x3, x4, x5, x6, x7, x8 = (S[OX], S[OX + 1], S[OX + 2], S[OX + 3], S[OX + 4],
+                                          S[OX + 5], S[OX + 6], S[OX + 7], S[OX + 8])
+    a1, a2, a3 = simplified_rhs((x0, x1, x2), (kf * (vb + vf), kf * (vb - vf)), c)
+    c1, c2, c3 = a1 + x6, a2 + x7, a3 + x8
+    h2 = 0.5 * T * T
+    p1 = x0 + T * x3 + h2 * c1
+    p2 = x1 + T * x4 + h2 * c2
+    p3 = x2 + T * x5 + h2 * c3
+    e1, e2, e3 = qm[0] - p1, qm[1] - p2, qm[2] - p3
+    pred = (p1, p2, p3, x3 + T * c1, x4 + T * c2, x5 + T * c3, x6, x7, x8)
+    for i in range(9):
+        r = E_L + 3 * i
+        S[OX + i] = pred[i] + ep[r] * e1 + ep[r + 1] * e2 + ep[r + 2] * e3
+    return (S[OX], S[OX + 1], S[OX + 2]), (S[OX + 3], S[OX + 4], S[OX + 5])
+
+
+@jit(inline="always")
 def jets(yd, k):
     """The reference jets (y, ..., y⁽⁴⁾) of both outputs at sample k."""
     return ((yd[0, 0, k], yd[0, 1, k], yd[0, 2, k], yd[0, 3, k], yd[0, 4, k]),
@@ -553,10 +613,11 @@ def run_single(S, k0, k1, Ts, n_sub, yd, noise, use_noise, exact, en, ep, cp, kc
     """
     fp, K, L, dg = (to_fixed_tuple(fp, NF), to_fixed_tuple(K, NK), to_fixed_tuple(L, NL),
                     to_fixed_tuple(dg, 3))
-    en, ep, cp, kc = (to_fixed_tuple(en, 6), to_fixed_tuple(ep, 9), to_fixed_tuple(cp, 5),
+    en, ep, cp, kc = (to_fixed_tuple(en, 6), to_fixed_tuple(ep, NE), to_fixed_tuple(cp, 5),
                       to_fixed_tuple(kc, NKC))
     vm, kf = fp[F_VMAX], fp[F_KF]
     h = Ts / n_sub
+    observer = ep[E_KIND] == EST_OBSERVER
     for k in range(k0, k1):
         t = k * Ts
         q = (S[Q], S[Q + 1], S[Q + 2])
@@ -564,6 +625,8 @@ def run_single(S, k0, k1, Ts, n_sub, yd, noise, use_noise, exact, en, ep, cp, kc
         qm = measure(q, noise, k - k0, use_noise, en)
         if exact:
             qc, dqc = q, v
+        elif observer:
+            qc, dqc = observe(S, qm, S[PVB], S[PVF], ep)
         else:
             dqc = estimate(S, qm, ep)
             qc = qm
@@ -575,6 +638,8 @@ def run_single(S, k0, k1, Ts, n_sub, yd, noise, use_noise, exact, en, ep, cp, kc
         Vb, Vf = plant_volts(S[VB], S[VF], vm)
         if Vb != S[VB] or Vf != S[VF]:
             S[HOLD] = 1.0
+        S[PVB] = Vb           # what the estimator hears at the next sample
+        S[PVF] = Vf
         Fpb = kf * min(max(Vb, -vm), vm)
         Fpf = kf * min(max(Vf, -vm), vm)
         row = (t, q[0], q[1], q[2], v[0], v[1], v[2], yd[0, 0, k], yd[1, 0, k], Fpb, Fpf, Vb,
@@ -593,7 +658,7 @@ def batch_run(S, k, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, fp, K, L, dg, 
     """One run of ``simulate_batch`` over samples k <= sample < k1 (noise rows from k)."""
     fp, K, L, dg = (to_fixed_tuple(fp, NF), to_fixed_tuple(K, NK), to_fixed_tuple(L, NL),
                     to_fixed_tuple(dg, 3))
-    en, ep, cp, kc = (to_fixed_tuple(en, 6), to_fixed_tuple(ep, 9), to_fixed_tuple(cp, 5),
+    en, ep, cp, kc = (to_fixed_tuple(en, 6), to_fixed_tuple(ep, NE), to_fixed_tuple(cp, 5),
                       to_fixed_tuple(kc, NKC))
     vm, kf = fp[F_VMAX], fp[F_KF]
     k0 = k

@@ -21,6 +21,7 @@ def supports(plant, controller, estimator, encoders) -> str | None:
     """None if the compiled loop reproduces these parts, else what it cannot do."""
     from ..control.controller import FlatnessController
     from ..control.estimator import VelocityEstimator
+    from ..control.observer import ModelObserver
     from ..sim.plant import FullPlant, SimplifiedPlant
     from ..sim.sensors import Encoders
 
@@ -39,8 +40,15 @@ def supports(plant, controller, estimator, encoders) -> str | None:
     for who, act in (("plant", plant.actuator), ("controller", controller.actuator)):
         if type(act) is not Actuator:
             return f"{who} actuator {type(act).__name__} (compiled: Actuator)"
-    if estimator is not None and not (type(estimator) is VelocityEstimator and estimator.n == 3):
-        return f"estimator {type(estimator).__name__} (compiled: VelocityEstimator of 3 joints)"
+    if type(estimator) is ModelObserver:
+        if type(estimator.actuator) is not Actuator:
+            return f"observer actuator {type(estimator.actuator).__name__} (compiled: Actuator)"
+        if len(estimator._c) != 8 or np.shape(estimator.L) != (9, 3):
+            return "a model observer other than (27) with 3 disturbances"
+    elif estimator is not None and not (type(estimator) is VelocityEstimator
+                                        and estimator.n == 3):
+        return (f"estimator {type(estimator).__name__} (compiled: VelocityEstimator of 3 "
+                "joints, ModelObserver)")
     if type(encoders) is not Encoders:
         return f"encoders {type(encoders).__name__} (compiled: Encoders)"
     return None
@@ -82,15 +90,27 @@ def _controller_params(ctl):
 
 
 def _estimator_params(est, q0):
-    """Filter constants and its state after ``reset(q0)``, as the readable loop starts it."""
+    """Estimator constants ``ep`` and its state after ``reset(q0)``, as the readable loop
+    starts it: (ep, filter state (2, 3), observer state (9,))."""
+    from . import _kernels as kn
+    from ..control.observer import ModelObserver
+
+    ep = np.zeros(kn.NE)
     if est is None:
-        return np.zeros(9), np.zeros((2, 3))
+        return ep, np.zeros((2, 3)), np.zeros(9)
     est.reset(list(q0))
+    if type(est) is ModelObserver:
+        ep[kn.E_KIND] = kn.EST_OBSERVER
+        ep[kn.E_KF], ep[kn.E_VMAX], ep[kn.E_DT] = est.K_f, est.v_max, est.dt
+        ep[kn.E_C:kn.E_C + 8] = est._c
+        ep[kn.E_L:kn.E_L + 27] = np.asarray(est._Lrows, float).ravel()
+        return ep, np.zeros((2, 3)), np.array(est.x, float)
     (a11, a12), (a21, a22) = est.Ad.tolist()
     b1, b2 = est.Bd.tolist()
     c21, c22 = est.Cd[1].tolist()
-    return (np.array([a11, a12, a21, a22, b1, b2, c21, c22, float(est.Dd[1])]),
-            np.array(est.x, float))
+    ep[kn.E_KIND] = kn.EST_FILTER
+    ep[:9] = [a11, a12, a21, a22, b1, b2, c21, c22, float(est.Dd[1])]
+    return ep, np.array(est.x, float), np.zeros(9)
 
 
 def _encoder_params(enc):
@@ -105,7 +125,7 @@ def _noise(enc, rows, n_runs=None):
     return enc._rng.normal(scale=enc.noise_counts, size=size), True
 
 
-def _initial_state(plant, ctl, xe, q0, dq0):
+def _initial_state(plant, ctl, xe, q0, dq0, xo=None):
     from . import _kernels as kn
 
     S = np.zeros(kn.NS)
@@ -115,6 +135,8 @@ def _initial_state(plant, ctl, xe, q0, dq0):
     S[kn.DIRS:kn.DIRS + 3] = [1.0 if x >= 0 else -1.0 for x in dq0]
     S[kn.XI:kn.XI + 2] = ctl.xi
     S[kn.EX1:kn.EX1 + 3], S[kn.EX2:kn.EX2 + 3] = xe[0], xe[1]
+    if xo is not None:
+        S[kn.OX:kn.OX + 9] = xo        # the observer after reset: its first update to come
     return S
 
 
@@ -147,9 +169,9 @@ def simulate_scenario(plant, controller, reference, duration, Ts, encoders, esti
     yd = np.ascontiguousarray(reference.evaluate_array(t_arr, 4), dtype=float)
     fp, K, L, dg = _plant_params(plant)
     cp, kc = _controller_params(controller)
-    ep, xe = _estimator_params(None if exact_state else estimator, q0)
+    ep, xe, xo = _estimator_params(None if exact_state else estimator, q0)
     en = _encoder_params(encoders)
-    S = _initial_state(plant, controller, xe, q0, dq0)
+    S = _initial_state(plant, controller, xe, q0, dq0, xo)
     out = np.empty((kn.NCOL, n))
     step = n if (log is None and not progress and not encoders.noise_counts) else CHUNK
     bar = None
@@ -176,6 +198,9 @@ def simulate_scenario(plant, controller, reference, duration, Ts, encoders, esti
         if bar is not None:
             bar.close()
         _sync_objects(plant, controller, S)
+        if not exact_state and ep[kn.E_KIND] == kn.EST_OBSERVER:
+            estimator.x = S[kn.OX:kn.OX + 9].tolist()
+            estimator._start = int(S[kn.OSTART])
     o = dict(zip(COLUMNS, out))
 
     def rows_of(*names):
@@ -256,7 +281,7 @@ def simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_coun
     est = VelocityEstimator(Ts, cutoff_hz=cutoff_hz)
     enc = Encoders(noise_counts=noise_counts, seed=seed)
     cp, kc = _controller_params(ctl)
-    ep, xe = _estimator_params(est, [0.0, 0.0, 0.0])
+    ep, xe, _ = _estimator_params(est, [0.0, 0.0, 0.0])
     en = _encoder_params(enc)
     # one parameter row per run: the nominal plant's layout with the run's values
     FP = np.empty((N, kn.NF))
