@@ -35,7 +35,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ..generated import plant_numpy as _plant
+from ..generated import plant_numpy
 from ..params import PARAM_NAMES
 from .friction import settle_modes_batch, solve3
 from .sensors import Encoders
@@ -114,7 +114,7 @@ class BatchPlant:
         self.batch = batch
         n = batch.n
         self.k = [np.broadcast_to(np.asarray(c, float), (n,)).copy()
-                  for c in _plant.plant_constants(batch.p)]
+                  for c in plant_numpy.plant_constants(batch.p)]
         z = np.zeros((3, n))
         self.viscous = batch.viscous if friction else z
         self.coulomb = batch.coulomb if friction else z
@@ -134,7 +134,7 @@ class BatchPlant:
         self.events = 0
 
     def terms(self, q, v):
-        return _plant.plant_terms(q, v, self.k)
+        return plant_numpy.plant_terms(q, v, self.k)
 
     @staticmethod
     def _D(t):

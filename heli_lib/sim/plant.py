@@ -55,8 +55,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..generated import model_math as _model
-from ..generated import plant_math as _plant
+from ..generated import model_math
+from ..generated import plant_math
 from .friction import StickSlip, settle_modes, solve3
 
 __all__ = ["ModelPlant", "FullPlant", "SimplifiedPlant", "EndStops", "make_plant", "METHODS"]
@@ -456,15 +456,15 @@ class FullPlant(ModelPlant):
                  tau_ext: Sequence[float] = (0.0, 0.0, 0.0), method: str = "bs3",
                  stops: EndStops | None = None):
         p = tuple(float(x) for x in params.vector())
-        self.k = tuple(_plant.plant_constants(p))
-        self._lumped = tuple(_model.lumped_parameters(p))
+        self.k = tuple(plant_math.plant_constants(p))
+        self._lumped = tuple(model_math.lumped_parameters(p))
         super().__init__(params, friction, tau_ext, method, stops)
-        k, pt = self.k, _plant.plant_terms
+        k, pt = self.k, plant_math.plant_terms
         self._pt, self._k = pt, k               # the integrators call pt(q, v, k) directly
         self.terms = lambda q, v: pt(q, v, k)
 
     def potential_energy(self, q) -> float:
-        return float(_model.potential_energy(tuple(q), self._lumped))
+        return float(model_math.potential_energy(tuple(q), self._lumped))
 
 
 class SimplifiedPlant(ModelPlant):
@@ -480,13 +480,13 @@ class SimplifiedPlant(ModelPlant):
                  tau_ext: Sequence[float] = (0.0, 0.0, 0.0), method: str = "bs3",
                  stops: EndStops | None = None):
         p = tuple(float(x) for x in params.vector())
-        L = tuple(_model.lumped_parameters(p))
+        L = tuple(model_math.lumped_parameters(p))
         self._lumped = L
-        D0 = _model.mass_matrix((0.0, 0.0, 0.0), L)
+        D0 = model_math.mass_matrix((0.0, 0.0, 0.0), L)
         d11, d22, d33 = float(D0[0][0]), float(D0[1][1]), float(D0[2][2])
         self.diag = (d11, d22, d33)
         super().__init__(params, friction, tau_ext, method, stops)
-        gv, Bm = _model.gravity_vector, _model.input_matrix_modified
+        gv, Bm = model_math.gravity_vector, model_math.input_matrix_modified
 
         def terms(q, v):
             g1, g2, g3 = gv(q, L)
@@ -497,7 +497,7 @@ class SimplifiedPlant(ModelPlant):
         self._pt, self._k = (lambda q, v, k: terms(q, v)), None
 
     def potential_energy(self, q) -> float:
-        return float(_model.potential_energy(tuple(q), self._lumped))
+        return float(model_math.potential_energy(tuple(q), self._lumped))
 
 
 def make_plant(kind: str, params, friction: bool | None = None,
