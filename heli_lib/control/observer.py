@@ -56,8 +56,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..generated import controller_math as _g
-from ..generated import controller_numpy as _gn
+from ..generated import controller_math
+from ..generated import controller_numpy
 from ..params import Parameters
 from .coefficients import Coefficients
 
@@ -107,14 +107,14 @@ def _design(c: tuple, K_f: float, v_hover: float, dt: float, tuning: ObserverTun
     u_h = (2 * K_f * v_hover, 0.0)
 
     def step(x):
-        a = _g.simplified_rhs(x[0:3], u_h, c)
+        a = controller_math.simplified_rhs(x[0:3], u_h, c)
         q, v, d = x[0:3], x[3:6], x[6:9]
         acc = [a[j] + d[j] for j in range(3)]
         return np.array([q[j] + dt * v[j] + 0.5 * dt * dt * acc[j] for j in range(3)]
                         + [v[j] + dt * acc[j] for j in range(3)] + list(d))
 
     x0 = np.zeros(9)
-    x0[6:9] = -np.asarray(_g.simplified_rhs([0.0, 0.0, 0.0], u_h, c))  # rest exactly
+    x0[6:9] = -np.asarray(controller_math.simplified_rhs([0.0, 0.0, 0.0], u_h, c))  # rest exactly
     A = np.empty((9, 9))
     h = 1e-6
     for i in range(9):
@@ -209,7 +209,7 @@ class ModelObserver:
     def _settle(self, V) -> None:
         """Disturbances that hold the model at rest at the current angles under ``V``."""
         vb, vf = float(V[0]), float(V[1])
-        a = _g.simplified_rhs(self.x[0:3], (self.K_f * (vb + vf), self.K_f * (vb - vf)), self._c)
+        a = controller_math.simplified_rhs(self.x[0:3], (self.K_f * (vb + vf), self.K_f * (vb - vf)), self._c)
         self.x[6:9] = [-a[0], -a[1], -a[2]]
 
     @property
@@ -239,7 +239,7 @@ class ModelObserver:
         vb, vf = float(applied_V[0]), float(applied_V[1])
         vb = vm if vb > vm else (-vm if vb < -vm else vb)
         vf = vm if vf > vm else (-vm if vf < -vm else vf)
-        a1, a2, a3 = _g.simplified_rhs(x[0:3], (kf * (vb + vf), kf * (vb - vf)), self._c)
+        a1, a2, a3 = controller_math.simplified_rhs(x[0:3], (kf * (vb + vf), kf * (vb - vf)), self._c)
         c1, c2, c3 = a1 + x[6], a2 + x[7], a3 + x[8]
         h2 = 0.5 * T * T
         p1 = x[0] + T * x[3] + h2 * c1
@@ -285,7 +285,7 @@ class BatchModelObserver:
     def _settle(self, V) -> None:
         s = self.scalar
         u = (s.K_f * (V[0] + V[1]), s.K_f * (V[0] - V[1]))
-        a = np.asarray(_gn.simplified_rhs(self.x[0:3], u, s._c), dtype=float)
+        a = np.asarray(controller_numpy.simplified_rhs(self.x[0:3], u, s._c), dtype=float)
         self.x[6:9] = -np.broadcast_to(a, (3, self.n))
 
     def update(self, q_meas: np.ndarray, applied_V=None) -> tuple[np.ndarray, np.ndarray]:
@@ -303,7 +303,7 @@ class BatchModelObserver:
             self._settle(V)
         x, T = self.x, s.dt
         u = (s.K_f * (V[0] + V[1]), s.K_f * (V[0] - V[1]))
-        a = np.asarray(_gn.simplified_rhs(x[0:3], u, s._c), dtype=float)
+        a = np.asarray(controller_numpy.simplified_rhs(x[0:3], u, s._c), dtype=float)
         c = a + x[6:9]
         pred = np.vstack([x[0:3] + T * x[3:6] + 0.5 * T * T * c, x[3:6] + T * c, x[6:9]])
         self.x = pred + self.L @ (q_meas - pred[0:3])

@@ -25,13 +25,13 @@ def fit_data() -> tuple[np.ndarray, np.ndarray]:
 
 @exercise("identify.base_parameters", CH, "How many numbers the logs can give", kind="integer")
 def _base() -> Spec:
-    from heli_lib.generated import identify_numpy as G
+    from heli_lib.generated import identify_numpy
 
-    return Spec(G.N_BASE, kind="integer", mistakes=[
+    return Spec(identify_numpy.N_BASE, kind="integer", mistakes=[
         Mistake("standard parameters", 47,
                 "47 is the number of parameter monomials; several columns of Y are "
                 "combinations of others, so fewer numbers are identifiable: the rank."),
-        Mistake("no friction", G.N_BASE - 6,
+        Mistake("no friction", identify_numpy.N_BASE - 6,
                 "friction (viscous and Coulomb on three joints) is in the regressor too."),
     ])
 

@@ -71,12 +71,12 @@ def _step() -> Spec:
     obs.update(MEASURED, VOLTAGES)
     new = np.array(obs.x)
     # the typical mistakes, from the same pieces
-    from heli_lib.generated import controller_math as g
+    from heli_lib.generated import controller_math
 
     x = np.array(OBSERVER_STATE)
     T, K_f = obs.dt, obs.K_f
     vb, vf = VOLTAGES
-    a = np.array(g.simplified_rhs(x[:3], (K_f * (vb + vf), K_f * (vb - vf)), obs._c)) + x[6:]
+    a = np.array(controller_math.simplified_rhs(x[:3], (K_f * (vb + vf), K_f * (vb - vf)), obs._c)) + x[6:]
     pred = np.concatenate([x[:3] + T * x[3:6] + 0.5 * T * T * a, x[3:6] + T * a, x[6:]])
     no_pred = x + obs.L @ (np.array(MEASURED) - x[:3])
     return Spec(new, kind="numeric", rtol=1e-9, atol=1e-12, what="new observer state", mistakes=[

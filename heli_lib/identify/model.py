@@ -35,35 +35,35 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..generated import identify_numpy as G
+from ..generated import identify_numpy
 
 __all__ = ["Coordinates", "theta_of", "ESTIMATED", "GAUGE_NAMES", "CONTROLLER_NAMES"]
 
 CONTROLLER_NAMES = ("d11", "d22", "d33", "a1", "a2", "a3", "a4")
-ESTIMATED = CONTROLLER_NAMES + ("Kf_dy",) + G.FRICTION_NAMES
+ESTIMATED = CONTROLLER_NAMES + ("Kf_dy",) + identify_numpy.FRICTION_NAMES
 GAUGE_NAMES = ("Kf_ax", "Kf_ay")
 
 
 def theta_of(params) -> np.ndarray:
     """θ of a :class:`~heli_lib.params.Parameters` (friction from its file)."""
     fr = list(params.friction.viscous) + list(params.friction.coulomb)
-    return np.array(G.base_parameters(params.vector(), [params.actuator.K_f], fr), float)
+    return np.array(identify_numpy.base_parameters(params.vector(), [params.actuator.K_f], fr), float)
 
 
 class Coordinates:
     """The change of coordinates φ = W θ (see the module docstring)."""
 
     def __init__(self):
-        n = G.N_BASE
+        n = identify_numpy.N_BASE
         rows, names = [], []
-        w = {k: np.array(v) for k, v in G.CONTROLLER_WEIGHTS.items()}
-        i18, i19 = G.BASE_NAMES.index("K_f*a_y4"), G.BASE_NAMES.index("K_f*a_y5")
+        w = {k: np.array(v) for k, v in identify_numpy.CONTROLLER_WEIGHTS.items()}
+        i18, i19 = identify_numpy.BASE_NAMES.index("K_f*a_y4"), identify_numpy.BASE_NAMES.index("K_f*a_y5")
         dy = np.zeros(n)
         dy[i18], dy[i19] = 0.5, -0.5
         w["Kf_dy"] = dy
-        for name in G.FRICTION_NAMES:
+        for name in identify_numpy.FRICTION_NAMES:
             e = np.zeros(n)
-            e[G.BASE_NAMES.index(name)] = 1.0
+            e[identify_numpy.BASE_NAMES.index(name)] = 1.0
             w[name] = e
         for name in ESTIMATED + GAUGE_NAMES:
             rows.append(w[name])
@@ -74,7 +74,7 @@ class Coordinates:
             e[j] = 1.0
             if np.linalg.matrix_rank(np.vstack(rows + [e])) > len(rows):
                 rows.append(e)
-                names.append(G.BASE_NAMES[j])
+                names.append(identify_numpy.BASE_NAMES[j])
         self.W = np.vstack(rows)
         if self.W.shape != (n, n):  # pragma: no cover - the weights are independent
             raise RuntimeError("the controller's combinations are not independent")
@@ -98,5 +98,5 @@ class Coordinates:
         """Y_φ, shape (3, N_BASE, N): E = Y_φ φ."""
         n = q.shape[-1]
         Yb = np.array([np.broadcast_arrays(*row, np.zeros(n))[:-1]
-                       for row in G.regressor(q, dq, ddq, V, sgn)], float)
+                       for row in identify_numpy.regressor(q, dq, ddq, V, sgn)], float)
         return np.einsum("ikn,kj->ijn", Yb, self.Winv)

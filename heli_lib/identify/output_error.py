@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..generated import identify_numpy as G
+from ..generated import identify_numpy
 from .data import FLIGHT, IdentificationError
 from .fit import Estimate
 
@@ -86,11 +86,11 @@ def make_windows(logs, length_s: float = 2.0, stride_s: float = 3.0, h: float = 
 
 def _acc(q, dq, V, th, v_eps):
     one = np.ones(q.shape[1])
-    D = np.array([[np.broadcast_to(x, one.shape) for x in row] for row in G.mass_matrix(q, th)])
-    h = np.array([np.broadcast_to(x, one.shape) for x in G.bias_forces(q, dq, th)])
-    BK = np.array([[np.broadcast_to(x, one.shape) for x in row] for row in G.input_matrix(q, th)])
-    b = np.array([th[G.BASE_NAMES.index(n)] for n in G.FRICTION_NAMES[:3]])
-    c = np.array([th[G.BASE_NAMES.index(n)] for n in G.FRICTION_NAMES[3:]])
+    D = np.array([[np.broadcast_to(x, one.shape) for x in row] for row in identify_numpy.mass_matrix(q, th)])
+    h = np.array([np.broadcast_to(x, one.shape) for x in identify_numpy.bias_forces(q, dq, th)])
+    BK = np.array([[np.broadcast_to(x, one.shape) for x in row] for row in identify_numpy.input_matrix(q, th)])
+    b = np.array([th[identify_numpy.BASE_NAMES.index(n)] for n in identify_numpy.FRICTION_NAMES[:3]])
+    c = np.array([th[identify_numpy.BASE_NAMES.index(n)] for n in identify_numpy.FRICTION_NAMES[3:]])
     rhs = np.einsum("ijn,jn->in", BK, V) - h - b * dq - c * np.tanh(dq / v_eps)
     return np.linalg.solve(D.transpose(2, 0, 1), rhs.T[..., None])[..., 0].T
 
