@@ -16,9 +16,11 @@ def main() -> int:
 
     from ._jit import cache_dir
 
-    res = make_scenario("elevation").run(duration=0.01, engine="compiled")
+    # the kernels the compiled engine has: the flatness law with the filtered differentiator
+    res = make_scenario("elevation", estimator="differentiator").run(duration=0.01,
+                                                                     engine="compiled")
     simulate_batch(ParameterBatch.perturbed(heli_lib.Parameters.default(), 2),
-                   elevation_preset(), duration=0.01, engine="compiled")
+                   elevation_preset(), duration=0.01, engine="compiled", estimator="differentiator")
     where = cache_dir()
     print(f"heli_lib.fast: kernels ready in {time.perf_counter() - t0:.1f} s "
           f"({res.meta['engine']}); cache: {where if where else 'none (not writable)'}")
