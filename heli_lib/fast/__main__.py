@@ -16,9 +16,9 @@ def main() -> int:
 
     from ._jit import cache_dir
 
-    # the kernels the compiled engine has: the flatness law with the filtered differentiator
-    res = make_scenario("elevation", estimator="differentiator").run(duration=0.01,
-                                                                     engine="compiled")
+    # the kernels the default runs use: a single run with the model observer, the batch
+    # with the filtered differentiator (the only estimator the batch kernel mirrors)
+    res = make_scenario("elevation").run(duration=0.01, engine="compiled")
     simulate_batch(ParameterBatch.perturbed(heli_lib.Parameters.default(), 2),
                    elevation_preset(), duration=0.01, engine="compiled", estimator="differentiator")
     where = cache_dir()
