@@ -25,8 +25,8 @@ from heli_lib.sim.sensors import Encoders
 P = heli_lib.Parameters.default()
 
 
-# Most tests here check the kernels' branches with the filtered differentiator (the
-# batch mirrors only it); the default estimator, the model observer, has its own tests.
+# Most tests here check the kernels' branches with the filtered differentiator; the
+# default estimator, the model observer, has its own tests.
 def make_scenario(*args, **kw):
     kw.setdefault("estimator", "differentiator")
     return scenarios.make_scenario(*args, **kw)
@@ -125,9 +125,10 @@ def test_singular_start_raises_the_controllers_error():
     assert errs[0] == errs[1] and "cos q3" in errs[0]
 
 
-def test_batch_engines_agree_with_noise():
+@pytest.mark.parametrize("estimator", ["observer", "differentiator"])
+def test_batch_engines_agree_with_noise(estimator):
     batch = ParameterBatch.perturbed(P, 5, seed=2)
-    kw = dict(duration=8.0, noise_counts=1.0, seed=7, record_every=5)
+    kw = dict(duration=8.0, noise_counts=1.0, seed=7, record_every=5, estimator=estimator)
     py = simulate_batch(batch, elevation_preset(), engine="python", **kw)
     fast = simulate_batch(batch, elevation_preset(), **kw)
     np.testing.assert_allclose(fast.q, py.q, rtol=0, atol=1e-9)
@@ -183,7 +184,7 @@ def test_kernels_are_cached_on_disk_and_runtime_never_imports_sympy():
         import heli_lib
         res = make_scenario("travel").run(duration=0.1)          # the default: observer
         b = simulate_batch(ParameterBatch.perturbed(heli_lib.Parameters.default(), 3),
-                           elevation_preset(), duration=0.1, estimator="differentiator")
+                           elevation_preset(), duration=0.1)          # observer too
         assert res.meta["engine"] == "compiled"
         print(sorted(m for m in sys.modules if m.split(".")[0] == "sympy"))
         print(cache_dir())

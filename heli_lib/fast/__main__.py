@@ -16,11 +16,10 @@ def main() -> int:
 
     from ._jit import cache_dir
 
-    # the kernels the default runs use: a single run with the model observer, the batch
-    # with the filtered differentiator (the only estimator the batch kernel mirrors)
+    # the kernels of the default runs (model observer); the same kernels run the filter
     res = make_scenario("elevation").run(duration=0.01, engine="compiled")
     simulate_batch(ParameterBatch.perturbed(heli_lib.Parameters.default(), 2),
-                   elevation_preset(), duration=0.01, engine="compiled", estimator="differentiator")
+                   elevation_preset(), duration=0.01, engine="compiled")
     where = cache_dir()
     print(f"heli_lib.fast: kernels ready in {time.perf_counter() - t0:.1f} s "
           f"({res.meta['engine']}); cache: {where if where else 'none (not writable)'}")

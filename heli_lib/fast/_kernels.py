@@ -661,14 +661,19 @@ def batch_run(S, k, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, fp, K, L, dg, 
     en, ep, cp, kc = (to_fixed_tuple(en, 6), to_fixed_tuple(ep, NE), to_fixed_tuple(cp, 5),
                       to_fixed_tuple(kc, NKC))
     vm, kf = fp[F_VMAX], fp[F_KF]
+    observer = ep[E_KIND] == EST_OBSERVER
     k0 = k
     for kk in range(k, k1):
         t = kk * Ts
         q = (S[Q], S[Q + 1], S[Q + 2])
         qm = measure(q, noise, kk - k0, use_noise, en)
-        dqc = estimate(S, qm, ep)
+        if observer:
+            qc, dqc = observe(S, qm, S[PVB], S[PVF], ep)
+        else:
+            dqc = estimate(S, qm, ep)
+            qc = qm
         r1, r2 = jets(yd, kk)
-        Fb, Ff, status = controller_step(S, t, qm, dqc, r1, r2, cp, kc)
+        Fb, Ff, status = controller_step(S, t, qc, dqc, r1, r2, cp, kc)
         if status != OK:
             S[FAILED] = 1.0
         if S[FAILED] != 0.0:
@@ -676,8 +681,8 @@ def batch_run(S, k, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, fp, K, L, dg, 
             # batched controller (integrators grow with the error, nothing saturates)
             S[TPREV] = t
             S[HASPREV] = 1.0
-            S[EPREV] = qm[0] - yd[0, 0, kk]
-            S[EPREV + 1] = qm[1] - yd[1, 0, kk]
+            S[EPREV] = qc[0] - yd[0, 0, kk]
+            S[EPREV + 1] = qc[1] - yd[1, 0, kk]
             S[HOLD] = 0.0
             S[SAT] = 0.0
             S[VB] = 0.0
@@ -697,6 +702,8 @@ def batch_run(S, k, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, fp, K, L, dg, 
             for i in range(3):
                 q_rec[i, j] = q[i]
         Vb, Vf = plant_volts(Vb, Vf, vm)
+        S[PVB] = Vb           # what the estimator hears at the next sample
+        S[PVF] = Vf
         plant_step(S, kf * Vb, kf * Vf, Ts, fp, K, L, dg)
         apply_stops(S, fp)
 

@@ -261,12 +261,12 @@ def batch_why_not(batch, reference, gains) -> str | None:
 
 
 def simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_counts, seed,
-                            cutoff_hz, record_every, gains, progress):
+                            cutoff_hz, record_every, gains, progress, estimator="differentiator"):
     """:func:`heli_lib.sim.batched.simulate_batch` on the compiled kernels, runs spread over
     the cores; same :class:`~heli_lib.sim.batched.BatchResult`."""
     from . import _kernels as kn
     from ..control.controller import FlatnessController
-    from ..control.estimator import VelocityEstimator
+    from ..control.select import make_estimator
     from ..sim.batched import BatchResult
     from ..sim.friction import StickSlip
     from ..sim.plant import FullPlant
@@ -278,10 +278,12 @@ def simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_coun
     n_steps = int(round(duration / Ts))
     N = batch.n
     ctl = FlatnessController(batch.nominal, reference, gains)
-    est = VelocityEstimator(Ts, cutoff_hz=cutoff_hz)
     enc = Encoders(noise_counts=noise_counts, seed=seed)
+    # the estimator designed on the nominal rig, as the readable batch designs it
+    est = make_estimator(estimator, batch.nominal, Ts, noise_counts, cutoff_hz,
+                         enc.counts_per_rev)
     cp, kc = _controller_params(ctl)
-    ep, xe, _ = _estimator_params(est, [0.0, 0.0, 0.0])
+    ep, xe, xo = _estimator_params(est, [0.0, 0.0, 0.0])
     en = _encoder_params(enc)
     # one parameter row per run: the nominal plant's layout with the run's values
     FP = np.empty((N, kn.NF))
@@ -291,7 +293,7 @@ def simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_coun
         rp = batch.run_params(i)
         pl = FullPlant(rp, friction=StickSlip.from_params(rp) if friction else StickSlip.none())
         FP[i], K[i], _, _ = _plant_params(pl)
-        S[i] = _initial_state(pl, ctl, xe, [0.0] * 3, [0.0] * 3)
+        S[i] = _initial_state(pl, ctl, xe, [0.0] * 3, [0.0] * 3, xo)
     t_arr = np.arange(n_steps) * Ts
     yd = np.ascontiguousarray(reference.evaluate_array(t_arr, 4), dtype=float)
     n_rec = len(range(0, n_steps, record_every))

@@ -282,8 +282,8 @@ def simulate_batch(batch: ParameterBatch, reference, duration: float | None = No
     in :func:`heli_lib.sim.scenarios.make_scenario`. ``engine="python"`` runs the numpy
     code of this module; ``"compiled"`` and ``"auto"`` (default) run every rig's scalar
     loop compiled, the rigs spread over the cores (:mod:`heli_lib.fast`), which supports
-    the flatness controller with the differentiator; ``"auto"`` falls back to numpy for
-    anything else or when Numba is missing.
+    the flatness controller with the observer or the differentiator; ``"auto"`` falls back
+    to numpy for anything else or when Numba is missing.
     """
     from ..fast import ENGINES, available
 
@@ -295,13 +295,14 @@ def simulate_batch(batch: ParameterBatch, reference, duration: float | None = No
         from ..fast.engine import batch_why_not, simulate_batch_compiled
 
         why = batch_why_not(batch, reference, gains)
-        if why is None and (controller, estimator) != ("flatness", "differentiator"):
+        if why is None and (controller != "flatness"
+                            or estimator not in ("observer", "differentiator")):
             why = (f"the {controller} controller with the {estimator} (compiled: the flatness "
-                   "controller with the differentiator)")
+                   "controller with the observer or the differentiator)")
         if why is None:
             return simulate_batch_compiled(batch, reference, duration, Ts, friction,
                                            noise_counts, seed, cutoff_hz, record_every, gains,
-                                           progress)
+                                           progress, estimator)
         if engine == "compiled":
             raise ValueError(f"engine='compiled' cannot simulate {why}; use engine='python'")
     from ..control.batch import BatchFlatnessController
