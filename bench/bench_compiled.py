@@ -1,10 +1,10 @@
 """The compiled engine against the readable Python loop, side by side in one run.
 
 1. One 70 s run of each preset, full plant with stick-slip friction, quantized encoders,
-   velocity estimator, flatness controller at 1 kHz with zero-order hold, in process, after
-   a warm-up, on one core: wall and CPU seconds, times real time, and the largest
-   difference of the tracking errors between the engines. Goal: >= 100x real time, errors
-   equal to 1e-9 rad.
+   model observer (the default estimator), flatness controller at 1 kHz with zero-order
+   hold, in process, after a warm-up, on one core: wall and CPU seconds, times real time,
+   and the largest difference of the tracking errors between the engines. Goal: >= 100x
+   real time, errors equal to 1e-9 rad.
 2. The batched Monte Carlo: 1000 perturbed rigs x 70 s on the compiled engine (runs spread
    over the cores) against the numpy batch on 1000 rigs x 5 s. Goal: >= 10,000 simulated
    seconds per wall second on 2 cores.
