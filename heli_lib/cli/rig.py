@@ -32,6 +32,8 @@ import math
 import sys
 from pathlib import Path
 
+from .options import add_controller_options
+
 
 def register(sub) -> None:
     p = sub.add_parser("run", help="fly a manoeuvre on the simulated or the lab rig",
@@ -62,12 +64,7 @@ def register(sub) -> None:
                    help="do not ask before the real motors spin")
     p.add_argument("--noise", type=float, default=None, metavar="COUNTS",
                    help="sim rig only: encoder noise, standard deviation in counts (default 0.2)")
-    p.add_argument("--controller", default="flatness", choices=("flatness", "lqr"),
-                   help="flatness: the paper's controller (default); lqr: LQR with integral "
-                        "action on the hover linearisation")
-    p.add_argument("--estimator", default="observer", choices=("observer", "differentiator"),
-                   help="observer: model-based Kalman observer on the applied voltages "
-                        "(default); differentiator: filtered differentiation of the angles")
+    add_controller_options(p)
     p.add_argument("--quiet", action="store_true", help="no live status line")
     p.set_defaults(func=_run)
 

@@ -20,6 +20,8 @@ import math
 import sys
 from pathlib import Path
 
+from .options import add_controller_options
+
 
 def register(sub) -> None:
     p = sub.add_parser("sim", help="simulate a manoeuvre (full or simplified plant)",
@@ -46,12 +48,7 @@ def register(sub) -> None:
                    help="cancel the parameter file's viscous and Coulomb friction in the "
                         "controller's feed-forward (travel, elevation, pitch)")
     p.add_argument("--no-plot", action="store_true", help="do not draw the PNG")
-    p.add_argument("--controller", default="flatness", choices=("flatness", "lqr"),
-                   help="flatness: the paper's controller (default); lqr: LQR with integral "
-                        "action on the hover linearisation")
-    p.add_argument("--estimator", default="observer", choices=("observer", "differentiator"),
-                   help="observer: model-based Kalman observer on the applied voltages "
-                        "(default); differentiator: filtered differentiation of the angles")
+    add_controller_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--engine", default="auto", choices=("auto", "compiled", "python"),
                    help="auto (default): the compiled loop; python: the readable loop the "
