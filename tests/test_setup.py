@@ -3,6 +3,7 @@ missing in one line, and install with apt-get only as root on Debian/Ubuntu."""
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -82,7 +83,8 @@ def test_make_venv_without_python3_venv_stops_with_one_line(tmp_path):
                           f"VENV={venv}"], capture_output=True, text=True,
                          env=os.environ | {"MAKEFLAGS": ""})
     assert out.returncode != 0
-    lines = [ln for ln in out.stderr.splitlines() if not ln.startswith("make: ***")]
+    # make's own closing line; "make[1]: ***" when the suite itself runs under make test
+    lines = [ln for ln in out.stderr.splitlines() if not re.match(r"make(\[\d+\])?: \*\*\*", ln)]
     assert len(lines) == 1 and "install python3-venv" in lines[0], out.stderr
     assert "sudo apt-get install python3-venv" in lines[0]
     assert not venv.exists()                       # no half-made environment left
