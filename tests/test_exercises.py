@@ -337,7 +337,7 @@ def test_student_copies_promise_no_solutions_they_lack(tmp_path):
         assert not re.search(r"drop-?down", text, re.I), f"{p.name} promises dropdown solutions"
 
 
-def test_exercise_folder_is_outside_the_build_and_git_ignored():
+def test_exercise_folder_is_outside_the_build_and_git_ignored(tmp_path):
     """exercises/ survives `make clean` (which removes book/_build) and is no project file."""
     import subprocess
 
@@ -345,12 +345,15 @@ def test_exercise_folder_is_outside_the_build_and_git_ignored():
     assert not nbs.OUTPUT.is_relative_to(nbs.ROOT / "book" / "_build")
     clean = re.search(r"^clean:.*\n((?:\t.*\n)+)", (nbs.ROOT / "Makefile").read_text(), re.M)
     assert clean and "exercises" not in clean.group(1), "make clean must not delete exercises/"
-    if subprocess.run(["git", "rev-parse", "--git-dir"], cwd=nbs.ROOT,
-                      capture_output=True).returncode != 0:
-        pytest.skip("not a git checkout")
+    # the repository's own .gitignore, asked of git in a fresh repository, so that the check
+    # runs the same in a checkout and in an unpacked source tree
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    subprocess.run(["git", "init", "-q", str(repo)], check=True)
+    (repo / ".gitignore").write_text((nbs.ROOT / ".gitignore").read_text())
     # the whole folder, not only its .ipynb files: a student's notes and data stay theirs too
     for path in ("exercises/ex01_rig.ipynb", "exercises/notes.md"):
-        res = subprocess.run(["git", "check-ignore", "-q", path], cwd=nbs.ROOT)
+        res = subprocess.run(["git", "check-ignore", "-q", "--no-index", path], cwd=repo)
         assert res.returncode == 0, f"{path} should be git-ignored (students' work)"
 
 

@@ -54,7 +54,7 @@ def register(sub) -> None:
     f.add_argument("--params", default=None, metavar="P.toml",
                    help="the start file: scale, lengths and held values (default: defaults)")
     f.add_argument("--report", default=None, metavar="DIR",
-                   help="write report.md and residual plots there")
+                   help="write the Markdown report and the residual plots into DIR")
     f.add_argument("--holdout", default=None, metavar="NAME",
                    help="log held out for validation (default: 'validate' if given, "
                         "else the last log)")

@@ -86,9 +86,14 @@ def estimate_table(estimate, start_phi: dict, true_phi: dict | None = None) -> l
     return rows
 
 
+# the Markdown page that write_report writes (an output of ours, named once)
+REPORT_NAME = "report.md"
+
+
 def write_report(out_dir, estimates: dict, start_phi: dict, validations: dict,
                  notes: list[str] = ()) -> list[Path]:
-    """``report.md`` (tables and fit %) and ``validation-<method>.png`` in ``out_dir``."""
+    """Write the report into ``out_dir``: a Markdown page (:data:`REPORT_NAME`: tables and
+    fit %) and one validation figure per method (``validation-<method>.png``)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     files = []
@@ -111,6 +116,6 @@ def write_report(out_dir, estimates: dict, start_phi: dict, validations: dict,
         v.plot(png)
         files.append(png)
     lines += [""] + [f"- {n}" for n in notes] + [""]
-    md = out_dir / "report.md"
+    md = out_dir / REPORT_NAME
     md.write_text("\n".join(lines))
     return [md] + files
