@@ -5,8 +5,9 @@ this package runs the same loop, statement for statement, as machine code:
 
 - the generated model and controller functions (``heli_lib/generated/*_math.py``) are
   compiled as they are, so there is one source of truth for every formula;
-- ``_kernels`` mirrors the plant's step with located stick/slip events, the encoders,
-  the velocity filter, the model observer, the controller and the sampled loop;
+- ``_plant_kernels`` mirrors the plant's step with located stick/slip events and end
+  stops; ``_kernels`` the encoders, the velocity filter, the model observer, the
+  controller and the sampled loop;
 - :mod:`.engine` reads the constants off the readable objects, runs the kernels and
   returns the same result types;
 - batches spread their runs over the cores (``numba.prange``);

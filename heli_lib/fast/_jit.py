@@ -32,6 +32,7 @@ _HERE = Path(__file__).resolve().parent
 _SOURCES = (
     _HERE / "_jit.py",          # the compile options below
     _HERE / "_kernels.py",
+    _HERE / "_plant_kernels.py",
     _HERE.parent / "generated" / "plant_math.py",
     _HERE.parent / "generated" / "model_math.py",
     _HERE.parent / "generated" / "controller_math.py",
