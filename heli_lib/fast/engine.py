@@ -146,7 +146,7 @@ def simulate_scenario(plant, controller, reference, duration, Ts, encoders, esti
     """:func:`heli_lib.sim.closed_loop.simulate` on the compiled kernels (same arguments,
     same :class:`~heli_lib.sim.closed_loop.SimResult`, same errors)."""
     from . import _kernels as kn
-    from ..sim.closed_loop import COLUMNS, EXTRA_COLUMNS, SimResult
+    from ..sim.closed_loop import COLUMNS, SimResult
 
     if len(COLUMNS) != kn.NCOL:        # pragma: no cover - a new log column needs the kernel
         raise RuntimeError(f"the compiled loop writes {kn.NCOL} columns, the log has "
@@ -201,18 +201,9 @@ def simulate_scenario(plant, controller, reference, duration, Ts, encoders, esti
         if not exact_state and ep[kn.E_KIND] == kn.EST_OBSERVER:
             estimator.x = S[kn.OX:kn.OX + 9].tolist()
             estimator._start = int(S[kn.OSTART])
-    o = dict(zip(COLUMNS, out))
-
-    def rows_of(*names):
-        return np.array([o[c] for c in names])
-
-    return SimResult(t=o["t"], q=rows_of("q1", "q2", "q3"), dq=rows_of("dq1", "dq2", "dq3"),
-                     q_meas=rows_of(*EXTRA_COLUMNS[:3]), dq_est=rows_of(*EXTRA_COLUMNS[3:]),
-                     q_ref=rows_of("q1_ref", "q2_ref"), F=rows_of("F_b", "F_f"),
-                     V=rows_of("V_b", "V_f"), F_cmd=rows_of("F_b_cmd", "F_f_cmd"),
-                     V_cmd=rows_of("V_b_cmd", "V_f_cmd"), limited=o["limited"].astype(int),
-                     meta={"plant": plant.name, "Ts": Ts, "n_sub": 1,
-                           "exact_state": exact_state, "engine": "compiled"})
+    return SimResult.from_columns(dict(zip(COLUMNS, out)),
+                                  {"plant": plant.name, "Ts": Ts, "n_sub": 1,
+                                   "exact_state": exact_state, "engine": "compiled"})
 
 
 def _sync_objects(plant, ctl, S):

@@ -118,6 +118,19 @@ class SimResult:
                           self.dq_est])
         return dict(zip(COLUMNS, rows))
 
+    @classmethod
+    def from_columns(cls, o: dict[str, np.ndarray], meta: dict[str, Any]) -> "SimResult":
+        """The result whose :meth:`columns` are ``o`` (the inverse of :meth:`columns`)."""
+        def rows_of(*names):
+            return np.array([o[c] for c in names])
+
+        return cls(t=o["t"], q=rows_of("q1", "q2", "q3"), dq=rows_of("dq1", "dq2", "dq3"),
+                   q_meas=rows_of(*EXTRA_COLUMNS[:3]), dq_est=rows_of(*EXTRA_COLUMNS[3:]),
+                   q_ref=rows_of("q1_ref", "q2_ref"), F=rows_of("F_b", "F_f"),
+                   V=rows_of("V_b", "V_f"), F_cmd=rows_of("F_b_cmd", "F_f_cmd"),
+                   V_cmd=rows_of("V_b_cmd", "V_f_cmd"), limited=o["limited"].astype(int),
+                   meta=meta)
+
 
 def simulate(plant: ModelPlant, controller, reference=None, duration: float | None = None,
              Ts: float = 1e-3, encoders: Encoders | None = None, estimator=None,
@@ -236,14 +249,5 @@ def simulate(plant: ModelPlant, controller, reference=None, duration: float | No
     if bar is not None:
         bar.close()
     o = dict(zip(COLUMNS, np.array(rows, dtype=float).reshape(n, len(COLUMNS)).T))
-
-    def rows_of(*names):
-        return np.array([o[c] for c in names])
-
-    return SimResult(t=o["t"], q=rows_of("q1", "q2", "q3"), dq=rows_of("dq1", "dq2", "dq3"),
-                     q_meas=rows_of(*EXTRA_COLUMNS[:3]), dq_est=rows_of(*EXTRA_COLUMNS[3:]),
-                     q_ref=rows_of("q1_ref", "q2_ref"), F=rows_of("F_b", "F_f"),
-                     V=rows_of("V_b", "V_f"), F_cmd=rows_of("F_b_cmd", "F_f_cmd"),
-                     V_cmd=rows_of("V_b_cmd", "V_f_cmd"), limited=o["limited"].astype(int),
-                     meta={"plant": plant.name, "Ts": Ts, "n_sub": n_sub,
-                           "exact_state": exact_state})
+    return SimResult.from_columns(o, {"plant": plant.name, "Ts": Ts, "n_sub": n_sub,
+                                      "exact_state": exact_state})
