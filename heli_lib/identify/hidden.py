@@ -1,25 +1,25 @@
 """Simulated rigs whose parameters the estimator does not know: the identification's test bed.
 
 :func:`hidden_rig` perturbs a parameter set part by part, as real rigs differ from the
-shipped defaults: every part's mass off by 5-10 % (random sign), every part's centre of
-mass (motors excepted: the geometry fixes them) shifted by up to 5 mm per axis, K_f off by
-10 %, each friction coefficient scaled by 0.5 to 2 (log-uniform). Lateral shifts of the
-body's parts give y3 ≠ 0, as on real rigs.
+shipped defaults: every part's mass off by 5-10 % (random sign, each part its own, the two
+motors too), every part's centre of mass (motors excepted: the geometry fixes them)
+shifted by up to 5 mm per axis, K_f off by 10 %, each friction coefficient scaled by 0.5
+to 2 (log-uniform). Lateral shifts of the body's parts and unequal motors give y3 ≠ 0
+(a4 = g m3 y3), as on real rigs. :func:`hidden_rest_offset` draws the rig's rest angle:
+its table lies up to 3° from where the rig file says
+(:class:`heli_lib.rig.sim_rig.SimRig`'s ``rest_offset``).
 
-Two restrictions keep the rigs flyable by the start controller, which does not know them:
+Only what physics and the safety rules demand is kept; other draws are redrawn:
 
-- the body must rest on the table with the motors off and need between 75 % and 133 %
-  of the default hover voltage; other draws are discarded and redrawn. A rig whose counterweight
-  lifts the body is not a rig one flies; on a much lighter one the start controller's
-  take-off from the table, answering single encoder counts with a thrust it overestimates,
-  drives the thrust to zero (the controller's singularity w = 0) before the integrator
-  has learnt the hover; on a much heavier one it lifts too little and pitch runs off
-  before the integrator catches up;
-- with ``equal_motors=True`` (default) both motors' masses change by one factor. Unequal
-  motors (5-10 % of 0.5 kg at ±0.178 m) move the body's centre of mass by about 10 mm
-  sideways; the pitch torque g m3 y3 then needs several volts of thrust difference, which
-  the default controller, not knowing it, does not give before pitch leaves its
-  envelope during take-off.
+- the body rests on its table with the motors off (gravity presses it down there): a
+  rig whose counterweight lifts the body is not a rig one flies;
+- the hover voltage per motor, anywhere from the table up to the top of the experiments'
+  envelope (-25°), passes the supervisor's pre-flight rule: at most ``hover_margin``
+  (0.8) of the voltage limit.
+
+The start controller need not fly these rigs: the bootstrap
+(:mod:`heli_lib.identify.bootstrap`) takes off with model-free loops and fits the gravity
+first.
 
 >>> from heli_lib import Parameters
 >>> p = hidden_rig(1)
@@ -28,39 +28,71 @@ Two restrictions keep the rigs flyable by the start controller, which does not k
 True
 >>> round(abs(p.actuator.K_f / d.actuator.K_f - 1), 3)
 0.1
+>>> bool(abs(math.degrees(hidden_rest_offset(1))) <= 3.0)
+True
 """
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
-__all__ = ["hidden_rig", "recovery_errors", "MIN_HOVER_RATIO"]
+__all__ = ["hidden_rig", "hidden_rest_offset", "recovery_errors", "rests_on_table",
+           "hover_voltage_max"]
 
-#: Least hover voltage of a hidden rig relative to the start file's (the most is its inverse).
-MIN_HOVER_RATIO = 0.75
+#: Elevations (deg) over which a hidden rig's hover voltage must pass the pre-flight rule:
+#: the top of the experiments' envelope down to the table.
+HOVER_CHECK_DEG = (-25.0, 27.5)
 
 
 def hidden_rig(seed: int, base=None, mass=(0.05, 0.10), com_m: float = 0.005,
-               K_f: float = 0.10, friction=(0.5, 2.0), equal_motors: bool = True):
-    """A perturbed copy of ``base`` (default: the defaults); reproducible by ``seed``."""
+               K_f: float = 0.10, friction=(0.5, 2.0), equal_motors: bool = False,
+               config=None):
+    """A perturbed copy of ``base`` (default: the defaults); reproducible by ``seed``.
+
+    ``equal_motors=True`` changes both motors' masses by one factor (a body on its pitch
+    axis but for the centres of mass). ``config``: the rig file whose table, voltage limit
+    and pre-flight rule the rig must satisfy (default: the shipped example).
+    """
     from ..params import Parameters
+    from ..rig.config import RigConfig
 
     base = Parameters.default() if base is None else base
+    cfg = RigConfig.example() if config is None else config
     rng = np.random.default_rng(seed)
-    v0 = _hover_voltage(base)
+    allowed = cfg.supervisor.hover_margin * cfg.motors.voltage_limit
     for _ in range(100):
         p = _draw(base, rng, mass, com_m, K_f, friction, equal_motors, seed)
-        v = _hover_voltage(p)
-        if MIN_HOVER_RATIO * v0 <= v <= v0 / MIN_HOVER_RATIO:
+        if rests_on_table(p, float(cfg.rest_angles[1])) and hover_voltage_max(p) <= allowed:
             return p
-    raise RuntimeError(f"hidden_rig({seed}): no rig that rests on its table in 100 draws")
+    raise RuntimeError(f"hidden_rig({seed}): no rig that rests on its table and hovers within "
+                       f"{allowed:g} V per motor in 100 draws")
 
 
-def _hover_voltage(p) -> float:
+def hidden_rest_offset(seed: int, max_deg: float = 3.0) -> float:
+    """The rest-angle error of hidden rig ``seed`` (rad, uniform within ``±max_deg``): its
+    table lies this much lower (q2 larger) than the rig file says."""
+    rng = np.random.default_rng([seed, 7])     # its own stream: hidden_rig(seed) unchanged
+    return math.radians(float(rng.uniform(-max_deg, max_deg)))
+
+
+def rests_on_table(p, rest_elevation: float) -> bool:
+    """With the motors off, gravity presses the body onto its table (q2'' > 0 there)."""
     from ..sim.plant import FullPlant
 
-    return float(sum(FullPlant(p, friction=False).hover_voltages()))
+    V = FullPlant(p, friction=False).hover_voltages((0.0, rest_elevation, 0.0))
+    return sum(V) > 0.0
+
+
+def hover_voltage_max(p, elevations_deg=HOVER_CHECK_DEG) -> float:
+    """The largest hover voltage per motor over ``elevations_deg`` (a grid between them)."""
+    from ..sim.plant import FullPlant
+
+    plant = FullPlant(p, friction=False)
+    grid = np.radians(np.linspace(*elevations_deg, 8))
+    return float(max(max(abs(v) for v in plant.hover_voltages((0.0, float(q2), 0.0)))
+                     for q2 in grid))
 
 
 def _draw(base, rng, mass, com_m, K_f, friction, equal_motors, seed):
@@ -73,7 +105,7 @@ def _draw(base, rng, mass, com_m, K_f, friction, equal_motors, seed):
         for part in d[f"body{i}"]:
             if part.get("role") and equal_motors:
                 part["mass"] *= motor
-            else:
+            else:   # each part its own factor, the motors too
                 part["mass"] *= 1 + rng.choice((-1, 1)) * rng.uniform(*mass)
             if not part.get("role"):
                 part["position"] = (np.array(part["position"])

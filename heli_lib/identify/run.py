@@ -1,10 +1,16 @@
 """Fly the identification experiments on a rig and write one run log per experiment.
 
+First the bootstrap (:mod:`heli_lib.identify.bootstrap`): model-free take-off and hover at
+three elevations, which fits the gravity (a1, a2, a4) so that the flatness controller
+flies the experiments on a rig whose balance the start file does not know. Its dithered
+hovers take the place of the ``balance`` experiment in the default set; ``balance`` can
+still be asked for by name.
+
 >>> import math, tempfile, pathlib
 >>> out = pathlib.Path(tempfile.mkdtemp())
->>> runs = run_experiments(out, names=["balance"], progress=False)
+>>> runs = run_experiments(out, names=["validate"], progress=False)
 >>> [(r.name, r.result.status, r.path.name) for r in runs]
-[('balance', 'complete', 'balance.csv')]
+[('bootstrap', 'complete', 'bootstrap.csv'), ('validate', 'complete', 'validate.csv')]
 """
 from __future__ import annotations
 
@@ -13,10 +19,13 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from .experiments import (LANDING_TIME, TAKEOFF_TIME, ExperimentError, check_envelope,
-                          experiment_set)
+from .experiments import (LANDING_TIME, MAX_RIG_TIME, TAKEOFF_TIME, ExperimentError,
+                          check_envelope, experiment_set, total_rig_time)
 
-__all__ = ["run_experiments", "ExperimentRun"]
+__all__ = ["run_experiments", "ExperimentRun", "DEFAULT_SET"]
+
+#: The experiments flown after the bootstrap when none are named.
+DEFAULT_SET = ("excite", "travel", "validate")
 
 
 @dataclass
@@ -32,8 +41,9 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
                     speedup: float = math.inf, names=None, seed: int = 0,
                     noise_counts: float = 0.2, overwrite: bool = False, status=None,
                     progress: bool = True, confirm=None,
-                    staged: bool = True, controller: str = "flatness") -> list[ExperimentRun]:
-    """Fly the experiments ``names`` (default: all) on ``rig``; write ``<out_dir>/<name>.csv``.
+                    staged: bool = True, controller: str = "flatness",
+                    bootstrap: bool = True, plant_rest_offset: float = 0.0) -> list[ExperimentRun]:
+    """Fly the bootstrap, then the experiments ``names``; write ``<out_dir>/<name>.csv``.
 
     Parameters
     ----------
@@ -57,6 +67,13 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
         inertias make the later, livelier experiments safer than the start file would.
     controller : {"flatness", "lqr"}
         The controller that flies the experiments (:mod:`heli_lib.control.select`).
+    bootstrap : bool
+        Fly the bootstrap first (``bootstrap.csv``) and the experiments with its gravity fit
+        (:func:`heli_lib.identify.bootstrap.run_bootstrap`). ``names`` defaults to
+        :data:`DEFAULT_SET` with it, to all experiments without.
+    plant_rest_offset : float
+        Sim rig only: the true rest elevation minus the rig file's, rad (the encoders read
+        the elevation off by this; :class:`heli_lib.rig.sim_rig.SimRig`).
 
     Raises
     ------
@@ -71,26 +88,65 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
 
     params = Parameters.default() if params is None else params
     start = fly = params
-    if plant_params is not None and rig != "sim":
-        raise ExperimentError("plant_params is for the simulated rig only: a real rig is its "
-                              "own plant")
+    if (plant_params is not None or plant_rest_offset) and rig != "sim":
+        raise ExperimentError("plant_params and plant_rest_offset are for the simulated rig "
+                              "only: a real rig is its own plant")
     if config is not None and not isinstance(config, RigConfig):
         config = RigConfig.from_toml(config)
     cfg = RigConfig.example() if config is None else config
+    if names is None and bootstrap:
+        names = list(DEFAULT_SET)
     refs = experiment_set(names)
     check_envelope(refs, params, cfg)
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     runs: list[ExperimentRun] = []
+
+    def sim_kw(k):
+        return ({"speedup": speedup, "params": plant_params or start, "seed": seed + k,
+                 "noise_counts": noise_counts, "rest_offset": plant_rest_offset}
+                if rig == "sim" else {})
+
+    if bootstrap:
+        from .bootstrap import bootstrap_plan
+
+        plan, _ = bootstrap_plan(float(cfg.rest_angles[1]), sample_time=1.0 / cfg.board.sample_rate)
+        total = total_rig_time(refs) + plan.duration
+        if total > MAX_RIG_TIME:
+            raise ExperimentError(f"the bootstrap and the experiments take {total:.1f} s of rig "
+                                  f"time, more than {MAX_RIG_TIME:g} s")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    confirmed = confirm is None
+    if bootstrap:
+        from ..rig.supervisor import PlanError
+        from .bootstrap import run_bootstrap
+
+        rig_obj = connect(rig, config, **sim_kw(len(refs)))
+        if not confirmed and not confirm(rig_obj):
+            rig_obj.close()
+            raise ExperimentError("not confirmed; the motors stayed off")
+        confirmed = True
+        if progress:
+            print(f"bootstrap: model-free take-off and hover at three elevations "
+                  f"({plan.duration:.0f} s)", file=sys.stderr)
+        try:
+            boot = run_bootstrap(rig_obj, out_dir / "bootstrap.csv", params=start, status=status,
+                                 overwrite=overwrite)
+        except PlanError as exc:
+            raise ExperimentError(f"bootstrap: {exc}") from None
+        runs.append(ExperimentRun("bootstrap", boot.result, Path(boot.path)))
+        if boot.result.status != "complete":
+            raise ExperimentError(f"the bootstrap ended by {boot.result.status}: "
+                                  f"{boot.result.reason}; its log is {boot.path}")
+        fly = _flyable(boot.params)
     for k, (name, ref) in enumerate(refs.items()):
-        kw = ({"speedup": speedup, "params": plant_params or start, "seed": seed + k,
-               "noise_counts": noise_counts} if rig == "sim" else {})
+        kw = sim_kw(k)
         if fly is not start:  # a new estimate: the next experiment must still be safe with it
             ref = _safe_version(name, ref, fly, cfg)
         rig_obj = connect(rig, config, **kw)
-        if k == 0 and confirm is not None and not confirm(rig_obj):
+        if not confirmed and not confirm(rig_obj):
             rig_obj.close()
             raise ExperimentError("not confirmed; the motors stayed off")
+        confirmed = True
         if progress:
             print(f"experiment {k + 1}/{len(refs)}: {name} ({ref.duration:.0f} s + take-off "
                   f"and landing)", file=sys.stderr)
@@ -130,8 +186,9 @@ def _safe_version(name, ref, params, cfg):
     raise last
 
 
-#: What the logs up to an experiment determine, refitted before the next one flies.
-STAGES = {"balance": ("d22", "a1", "a2", "b2", "c2"), "excite": None, "travel": None}
+#: What the logs up to an experiment determine, refitted before the next one flies
+#: (the bootstrap's log among them when it flew).
+STAGES = {"balance": ("d22", "a1", "a2", "a4", "b2", "c2"), "excite": None, "travel": None}
 
 
 def _stage_update(paths, start, names, current):
@@ -144,6 +201,18 @@ def _stage_update(paths, start, names, current):
         return current   # not enough excitation yet: keep flying with what we have
     new = identified_parameters(est, start, source=f"{start.source} + fit of "
                                 f"{', '.join(p.stem for p in paths)}")
+    if names is not None and current.lumped is not None:
+        # what this stage did not fit stays what the last stage (or the bootstrap) found
+        import dataclasses
+
+        fitted = {n for n in names if n in ("a1", "a2", "a3", "a4", "d11", "d22", "d33")}
+        keep = {k: getattr(current.lumped, k) for k in ("a1", "a2", "a3", "a4", "d11", "d22",
+                                                        "d33") if k not in fitted}
+        new = dataclasses.replace(new, lumped=dataclasses.replace(new.lumped, **keep))
+    return _flyable(new)
+
+
+def _flyable(new):
     try:
         from ..control.coefficients import Coefficients
 

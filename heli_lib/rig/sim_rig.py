@@ -15,6 +15,14 @@ noisy, and the counts become angles by the rig file's map
 angles). A wrong sign in the rig file therefore shows here as it would on the lab rig: the
 controller sees the body move the wrong way.
 
+**The rest angle.** The encoders are zeroed with the body on its table, and the angles are
+the counts converted plus the rig file's rest angle. If the table of the rig is not where
+the rig file says (``rest_offset``: the true rest elevation minus the rig file's, rad),
+every measured elevation is off by that much, as on a lab rig whose rest angle was
+never measured: ``q2_measured = q2_true - rest_offset``. While the body lies on its table
+the table also holds its pitch level (:class:`TableStops`): a body whose motors differ
+lies on the table as the rig file's rest pitch says, not tipped on its pitch stop.
+
 ``speedup`` paces the simulation against the wall clock: 1 is real time (a lab rehearsal),
 10 ten times faster, ``math.inf`` as fast as the computer goes (tests, the book).
 
@@ -27,6 +35,11 @@ Examples
 ...     t1, q1 = rig.read()
 >>> t0, t1, round(math.degrees(q1[1]), 3)       # at rest on the table
 (0.0, 0.001, 27.5)
+>>> rig = SimRig(speedup=math.inf, noise_counts=0.0, rest_offset=math.radians(2.0))
+>>> with rig:
+...     _, q = rig.read()
+>>> round(math.degrees(q[1]), 3), round(math.degrees(rig.plant.q[1]), 3)   # reads the file's
+(27.5, 29.5)
 """
 from __future__ import annotations
 
@@ -38,7 +51,7 @@ import numpy as np
 from .base import Rig
 from .config import RigConfig
 
-__all__ = ["SimRig", "stand_plant", "WIRING"]
+__all__ = ["SimRig", "stand_plant", "TableStops", "WIRING"]
 
 #: Model radians per count, in sign, of Quanser's encoders as wired on the 3-DOF helicopter
 #: (travel, elevation, pitch): Quanser's angles are -q1, -q2, -q3 of the model and its
@@ -46,7 +59,42 @@ __all__ = ["SimRig", "stand_plant", "WIRING"]
 WIRING = (-1, 1, -1)
 
 
-def stand_plant(params=None, rest=None, friction: bool = True, config: RigConfig | None = None):
+class TableStops:
+    """End stops of the stand whose table, while the body lies on it, holds it.
+
+    The elevation's upper stop is the table; while the body rests on it (at the stop and
+    not moving up) its pitch and travel stay where it touched down, at zero rate: the body
+    lies on the table on its motor housings, and the table's friction holds it. In the air
+    the stops are the plain :class:`~heli_lib.sim.plant.EndStops`.
+
+    >>> from heli_lib.sim.plant import EndStops
+    >>> s = TableStops(EndStops((-0.6, 0.48), (-0.56, 0.56)))
+    >>> q, v = [0.1, 0.5, 0.2], [0.2, 0.1, 0.3]
+    >>> s.apply(q, v); q, v
+    ([0.1, 0.48, 0.2], [0.0, 0.0, 0.0])
+    >>> q, v = [0.15, 0.48, 0.25], [0.1, 0.0, 0.1]     # still on the table: held
+    >>> s.apply(q, v); q, v
+    ([0.1, 0.48, 0.2], [0.0, 0.0, 0.0])
+    """
+
+    def __init__(self, stops):
+        self.stops = stops
+        self.elevation, self.pitch = stops.elevation, stops.pitch
+        self._held: float | None = None
+
+    def apply(self, q: list, v: list) -> None:
+        self.stops.apply(q, v)
+        if q[1] >= self.elevation[1] and v[1] >= 0.0:
+            if self._held is None:
+                self._held = (q[0], q[2])
+            q[0], q[2] = self._held
+            v[0] = v[2] = 0.0
+        else:
+            self._held = None
+
+
+def stand_plant(params=None, rest=None, friction: bool = True, config: RigConfig | None = None,
+                table_holds_pitch: bool = False):
     """The full plant standing on the stand of a rig file, at rest on the table.
 
     Parameters
@@ -59,6 +107,8 @@ def stand_plant(params=None, rest=None, friction: bool = True, config: RigConfig
         Stick-slip joint friction.
     config : RigConfig, optional
         The rig file with the stand's stops (default: the shipped example, Quanser's stand).
+    table_holds_pitch : bool
+        The table holds the pitch while the body lies on it (:class:`TableStops`).
 
     >>> p = stand_plant()
     >>> p.advance((0.0, 0.0), 1e-3)           # no thrust: the body stays on the table
@@ -73,6 +123,8 @@ def stand_plant(params=None, rest=None, friction: bool = True, config: RigConfig
     stops = config.end_stops()
     lo, hi = stops.elevation
     stops = EndStops((lo + rest[1] - hi, rest[1]), stops.pitch)    # the table at ``rest``
+    if table_holds_pitch:
+        stops = TableStops(stops)
     plant = FullPlant(Parameters.default() if params is None else params, friction=friction,
                       stops=stops)
     plant.reset(rest)
@@ -99,13 +151,15 @@ class SimRig(Rig):
         A ready plant (``q``, ``advance((V_b, V_f), dt)``) instead of :func:`stand_plant`.
     wiring : 3 signs
         Directions the simulated encoders count in (default :data:`WIRING`).
+    rest_offset : float
+        The true rest elevation (the table) minus the rig file's, rad (module docstring).
     """
 
     kind = "sim"
 
     def __init__(self, config: RigConfig | None = None, params=None, speedup: float = 1.0,
                  noise_counts: float = 0.2, seed: int = 0, plant=None, sample_time=None,
-                 wiring=WIRING):
+                 wiring=WIRING, rest_offset: float = 0.0):
         from ..sim.sensors import Encoders
 
         self.config = RigConfig.example() if config is None else config
@@ -114,11 +168,16 @@ class SimRig(Rig):
             raise ValueError(f"speedup must be positive, got {speedup!r}")
         self.speedup = float(speedup)
         self.params = params
+        if not math.isfinite(rest_offset) or abs(rest_offset) > math.radians(10.0):
+            raise ValueError(f"rest_offset must be finite and at most 10 deg, got {rest_offset!r} rad")
+        self.rest_offset = float(rest_offset)
         rest = self.config.rest_angles
-        self.plant = plant if plant is not None else stand_plant(params, config=self.config)
+        true_rest = [float(rest[0]), float(rest[1]) + self.rest_offset, float(rest[2])]
+        self.plant = plant if plant is not None else stand_plant(
+            params, rest=true_rest, config=self.config, table_holds_pitch=True)
         cpr = [e.counts_per_rev for e in self.config.encoders]
-        # counts of the encoders as built (zeroed at rest) ...
-        self.encoders = Encoders(cpr, noise_counts=noise_counts, seed=seed, zero=rest)
+        # counts of the encoders as built (zeroed with the body on its table) ...
+        self.encoders = Encoders(cpr, noise_counts=noise_counts, seed=seed, zero=true_rest)
         self.wiring = tuple(int(w) for w in wiring)
         # ... and the rig file's map from counts to angles
         self._gains = [float(e.gain) for e in self.config.encoders]
@@ -156,6 +215,8 @@ class SimRig(Rig):
         parameters were given (they may differ from the controller's)."""
         out = super().info() | {"speedup": self.speedup, "noise_counts": self.noise_counts,
                                 "config": self.config.source}
+        if self.rest_offset:
+            out["rest_offset"] = self.rest_offset
         if self.params is not None:
             from ..runlog import params_meta
 
