@@ -1,13 +1,16 @@
 """``heli identify run`` and ``heli identify fit``: the rig's parameters from its own logs.
 
     heli identify run --rig sim|quanser [--config rig.toml] [--params P.toml]
-                      [--plant-params TRUE.toml] [--speedup X] [--seed N] --out-dir DIR
-                      [--only NAME,...] [--overwrite] [--yes] [--controller flatness|lqr]
+                      [--plant-params TRUE.toml] [--plant-rest-offset DEG] [--speedup X]
+                      [--seed N] --out-dir DIR [--only NAME,...] [--no-bootstrap]
+                      [--overwrite] [--yes] [--controller flatness|lqr]
     heli identify fit DIR_OR_LOGS... --out identified.toml [--params P.toml]
                       [--report DIR] [--holdout NAME] [--no-refine] [--overwrite]
 
-``run`` flies the identification experiments (balance, excite, travel, validate; under three
-minutes of rig time) and writes one log per experiment. ``fit`` estimates the coefficients
+``run`` flies the bootstrap (model-free take-off and hover at three elevations, which fits
+the gravity and, later, the rest-angle offset) and then the identification experiments
+(excite, travel, validate; balance on request; under three minutes of rig time in all),
+and writes one log per experiment. ``fit`` estimates the coefficients
 the controller needs, the friction and their standard errors from the logs (linear least
 squares, then output-error refinement), validates on the held-out log, and writes a
 parameter file whose ``[lumped]`` section the controller uses as given. Exit status: 0 done,
@@ -34,12 +37,18 @@ def register(sub) -> None:
                    help="what the controller starts from (default: heli_lib's defaults)")
     r.add_argument("--plant-params", default=None, metavar="TRUE.toml",
                    help="sim rig only: the simulated plant's own parameter file")
+    r.add_argument("--plant-rest-offset", type=float, default=0.0, metavar="DEG",
+                   help="sim rig only: the simulated table lies DEG below the rig file's "
+                        "rest angle (the encoders read the elevation off by it)")
+    r.add_argument("--no-bootstrap", action="store_true",
+                   help="fly the experiments on the start file without the bootstrap")
     r.add_argument("--speedup", type=float, default=math.inf, metavar="X",
                    help="sim rig only: X times real time (default inf: no waiting)")
     r.add_argument("--seed", type=int, default=0, help="sim rig only: encoder noise seed")
     r.add_argument("--out-dir", required=True, metavar="DIR", help="folder of the logs")
     r.add_argument("--only", default=None, metavar="NAME,...",
-                   help="fly only these experiments (default: all)")
+                   help="fly only these experiments (default: excite, travel, validate after "
+                        "the bootstrap; all four without it)")
     r.add_argument("--overwrite", action="store_true", help="replace existing logs")
     r.add_argument("--yes", action="store_true", help="do not ask before the real motors spin")
     r.add_argument("--controller", default="flatness", choices=("flatness", "lqr"),
@@ -90,8 +99,12 @@ def _run(args) -> int:
     from ..params import ParameterError, Parameters
     from ..rig import RigConfigError, RigError
 
-    if args.plant_params and args.rig != "sim":
-        _err("run: --plant-params is for --rig sim only: a real rig is its own plant")
+    if (args.plant_params or args.plant_rest_offset) and args.rig != "sim":
+        _err("run: --plant-params and --plant-rest-offset are for --rig sim only: a real rig "
+             "is its own plant")
+        return 2
+    if not (math.isfinite(args.plant_rest_offset) and abs(args.plant_rest_offset) <= 10.0):
+        _err(f"run: --plant-rest-offset {args.plant_rest_offset}: must be within ±10 deg")
         return 2
     if not args.speedup > 0:
         _err(f"run: --speedup {args.speedup}: must be positive")
@@ -108,7 +121,8 @@ def _run(args) -> int:
         runs = run_experiments(args.out_dir, rig=args.rig, config=args.config, params=params,
                                plant_params=plant, speedup=args.speedup, names=names,
                                seed=args.seed, overwrite=args.overwrite, confirm=confirm,
-                               controller=args.controller)
+                               controller=args.controller, bootstrap=not args.no_bootstrap,
+                               plant_rest_offset=math.radians(args.plant_rest_offset))
     except RigConfigError as exc:
         _err(f"run: {exc}")
         return 2

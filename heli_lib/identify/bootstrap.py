@@ -65,7 +65,10 @@ from .experiments import ExcitedSignal, Multisine
 
 __all__ = ["BootstrapPlan", "HoverLoop", "HoverGains", "HoverPoint", "BootstrapRun",
            "bootstrap_reference", "bootstrap_plan", "run_bootstrap", "hover_points",
-           "fit_gravity", "LEVELS_DEG", "DITHER_DEG", "DITHER_HZ"]
+           "fit_gravity", "rest_offset_fit", "RestOffset", "corrected_config",
+           "check_bootstrap_envelope", "LEVELS_DEG",
+           "DITHER_DEG",
+           "DITHER_HZ"]
 
 #: Elevation set points (deg, q2 > 0 is down), in the order flown: level, then near the top
 #: and the bottom of the envelope, where the sin q2 and cos q2 terms differ most.
@@ -82,6 +85,11 @@ DITHER_RAMP = 1.0
 #: in over LIFT_FADE seconds.
 LIFT_DETECT = math.radians(0.5)
 LIFT_FADE = 1.0
+#: The pitch reference is dithered at each set point too (the elevation's windows): the
+#: pitch's gravity stiffness a3 cos q2 at two elevations or more tells the rest-angle
+#: offset (:func:`rest_offset_fit`).
+PITCH_DITHER_DEG = 6.0
+PITCH_DITHER_HZ = 0.6
 #: The bootstrap's landing ends this far inside the table (rad): the body is pressed onto
 #: it before the ramp-down.
 LAND_PRESS = math.radians(0.5)
@@ -191,7 +199,8 @@ class HoverLoop:
 
     def __init__(self, plan, params, actuator, rest_elevation: float,
                  gains: HoverGains | None = None, lift_rate: float = 5.0,
-                 lift_gap: float = math.radians(1.5), sample_time: float = 1e-3):
+                 lift_gap: float = math.radians(1.5), sample_time: float = 1e-3,
+                 pitch_dither=()):
         from ..control.coefficients import Coefficients
 
         self.plan, self.actuator = plan, actuator
@@ -211,6 +220,8 @@ class HoverLoop:
         self._pd1 = (w1 ** 2, 2 * w1)
         self.rest, self.lift_rate, self.lift_gap = float(rest_elevation), float(lift_rate), float(lift_gap)
         self.Ts = float(sample_time)
+        #: (t0, t1) windows in which the pitch reference is dithered (:data:`PITCH_DITHER_DEG`)
+        self.pitch_dither = tuple((float(a), float(b)) for a, b in pitch_dither)
         self.reset()
 
     def reset(self) -> None:
@@ -245,6 +256,7 @@ class HoverLoop:
             q3r = -self._kt * (kp1 * (y1[0] - q[0]) + kd1 * (y1[1] - dq[0]) + y1[2])
             lim = self.gains.pitch_ref_max
             q3r = lim if q3r > lim else (-lim if q3r < -lim else q3r)
+            q3r += self._pitch_dither(t)
         kp, kd, ki = self._pid3
         e3 = q3r - q[2]
         if not on_table:
@@ -253,6 +265,15 @@ class HoverLoop:
         self._cmd = (V_s, V_d)
         K_f = self.actuator.K_f
         return self.actuator.command(0.5 * K_f * (V_s + V_d), 0.5 * K_f * (V_s - V_d))
+
+    def _pitch_dither(self, t: float) -> float:
+        for t0, t1 in self.pitch_dither:
+            if t0 < t < t1:
+                # sin² fade over the window: value and rate start and end at zero
+                fade = math.sin(math.pi * (t - t0) / (t1 - t0)) ** 2
+                return (math.radians(PITCH_DITHER_DEG) * fade
+                        * math.sin(2 * math.pi * PITCH_DITHER_HZ * (t - t0)))
+        return 0.0
 
     def applied(self, V_b: float, V_f: float) -> None:
         # anti-windup by back-calculation: what the limits, the slew and a ramp-down took
@@ -358,6 +379,31 @@ def fit_gravity(points: list[HoverPoint], start, source: str | None = None):
                                source=source or f"{start.source} + bootstrap hover fit")
 
 
+def check_bootstrap_envelope(config, levels_deg=LEVELS_DEG, margin_deg: float = 3.0) -> None:
+    """Refuse set points whose dither would come within ``margin_deg`` of the rig file's
+    elevation envelope (:class:`~heli_lib.rig.supervisor.PlanError`).
+
+    >>> from heli_lib.rig.config import RigConfig
+    >>> check_bootstrap_envelope(RigConfig.example())
+    >>> check_bootstrap_envelope(RigConfig.example(), (0.0, -32.0))
+    Traceback (most recent call last):
+    ...
+    heli_lib.rig.supervisor.PlanError: bootstrap: the set point -32° (dither ±1°) leaves the rig file's elevation envelope -33.0..30.0° less a 3° margin; the rig was not started
+    """
+    from ..rig.supervisor import PlanError
+
+    s = config.safety
+    m = math.radians(margin_deg)
+    for lv in levels_deg:
+        q2 = math.radians(float(lv))
+        lo, hi = q2 - math.radians(DITHER_DEG), q2 + math.radians(DITHER_DEG)
+        if lo < s.elevation_min + m or hi > s.elevation_max - m:
+            raise PlanError(f"bootstrap: the set point {float(lv):g}° (dither ±{DITHER_DEG:g}°) "
+                            "leaves the rig file's elevation envelope "
+                            f"{math.degrees(s.elevation_min):.1f}..{math.degrees(s.elevation_max):.1f}°"
+                            f" less a {margin_deg:g}° margin; the rig was not started")
+
+
 @dataclass
 class BootstrapRun:
     """The flown bootstrap: how the run ended, its log, the hover points and the fitted file."""
@@ -428,20 +474,13 @@ def run_bootstrap(rig, out="bootstrap.csv", params=None, levels_deg=LEVELS_DEG,
         if lift_rate is None:
             lift_rate = 2 * cfg.supervisor.hover_margin * actuator.voltage_limit / (lift_time - 1.0)
         plan, windows = bootstrap_plan(rest, levels_deg, rig.sample_time, lift_time)
-        s = cfg.safety
-        for q2, _, _ in windows:
-            lo, hi = q2 - math.radians(DITHER_DEG), q2 + math.radians(DITHER_DEG)
-            if lo < s.elevation_min + math.radians(3) or hi > s.elevation_max - math.radians(3):
-                raise PlanError(f"bootstrap: the set point {math.degrees(q2):g}° (dither "
-                                f"±{DITHER_DEG:g}°) leaves the rig file's elevation envelope "
-                                f"{math.degrees(s.elevation_min):.1f}..{math.degrees(s.elevation_max):.1f}°"
-                                " less a 3° margin; the rig was not started")
+        check_bootstrap_envelope(cfg, levels_deg)
         report = check_plan(params, plan, actuator, cfg.supervisor)
     except BaseException:
         rig.close()
         raise
     ctl = HoverLoop(plan, params, actuator, rest, gains, lift_rate, plan.lift_gap,
-                    rig.sample_time)
+                    rig.sample_time, pitch_dither=[(t0, t1) for _, t0, t1 in windows])
     est = VelocityEstimator(rig.sample_time, cutoff_hz=RATE_CUTOFF_HZ)
     meta = {"kind": f"rig-{rig.kind}", "scenario": "bootstrap",
             "software": {"heli_lib": __version__}, "parameters": params_meta(params),
@@ -461,3 +500,102 @@ def run_bootstrap(rig, out="bootstrap.csv", params=None, levels_deg=LEVELS_DEG,
         run.points = hover_points(cols, windows)
         run.params = fit_gravity(run.points, params)
     return run
+
+
+@dataclass(frozen=True)
+class RestOffset:
+    """The rest-angle offset δ (rad) fitted to a bootstrap log, with its standard error:
+    the rig's true rest elevation minus its rig file's (the measured elevation is q2 - δ)."""
+
+    value: float
+    std: float
+    samples: int
+
+    def to_dict(self) -> dict:
+        return {"rest_offset": self.value, "rest_offset_std": self.std, "samples": self.samples,
+                "rest_offset_deg": math.degrees(self.value)}
+
+
+def rest_offset_fit(log, start=None, max_offset_deg: float = 10.0) -> RestOffset:
+    """δ from the pitch equation of (27) over a bootstrap log's dithered set points.
+
+    The pitch's gravity is ``-cos q2 (a3 sin q3 - a4 cos q3)`` with q2 the true elevation,
+    the angle of the pitch axis to the horizontal. Every other part of the pitch equation is
+    free of q2 (the inertia d33 and the thrust lever K_f a_y are the body's own), and a
+    shift of the zero of q2 cannot be absorbed by anything in it: dithering the pitch at
+    two elevations or more shows the stiffness a3 cos(q2_measured + δ) change with the
+    elevation as the cosine of the true angle. For each δ the rest of the equation is
+    linear (d33, a3, a4, b3, c3 by least squares, the lever the start file's); δ minimizes
+    the residual (:func:`scipy.optimize.minimize_scalar`). Its standard error is that of
+    the linearized problem at the minimum.
+
+    ``log``: a path or a :class:`heli_lib.identify.data.Log` of a bootstrap run.
+    """
+    from scipy.optimize import minimize_scalar
+
+    from ..params import Parameters
+    from .data import Log, load_logs, prepare
+
+    lg = log if isinstance(log, Log) else load_logs([log])[0]
+    windows = lg.meta.get("bootstrap_windows")
+    if not windows:
+        raise ValueError(f"{lg.path}: not a bootstrap log (its sidecar has no bootstrap_windows)")
+    start = Parameters.default() if start is None else start
+    d = prepare([lg])
+    m = np.zeros(d.t.size, bool)
+    for _, t0, t1 in windows:
+        m |= (d.t >= t0) & (d.t < t1)
+    m &= np.abs(d.dq[2]) > 0.05           # the pitch moving: its friction is Coulomb's
+    if m.sum() < 100:
+        raise ValueError(f"{lg.path}: too few samples of a moving pitch in the set points")
+    from .model import Coordinates
+
+    coords = Coordinates()
+    phi0 = coords.phi_vector(start)
+    q, dq, ddq, V = d.q[:, m], d.dq[:, m], d.ddq[:, m], d.V[:, m]
+    sgn = np.sign(dq)
+    known = [coords.names.index(k) for k in ("Kf_ay", "Kf_dy")]
+
+    def design(delta):
+        # the full model's pitch row: the couplings D13 q1'', D23 q2'' and the Coriolis
+        # terms are there too, with their own q2-dependence
+        qs = q + np.array([[0.0], [delta], [0.0]])
+        Y = coords.regressor(qs, dq, ddq, V, sgn)[2]                # (n_phi, N)
+        b = -(Y[known].T @ phi0[known])
+        cols = [j for j in range(Y.shape[0]) if j not in known and np.any(Y[j])]
+        return Y[cols].T, b
+
+    def rss(delta):
+        A, rhs = design(delta)
+        x, *_ = np.linalg.lstsq(A, rhs, rcond=None)
+        r = A @ x - rhs
+        return float(r @ r)
+
+    lim = math.radians(max_offset_deg)
+    res = minimize_scalar(rss, bounds=(-lim, lim), method="bounded",
+                          options={"xatol": 1e-7})
+    delta = float(res.x)
+    A, rhs = design(delta)
+    x, *_ = np.linalg.lstsq(A, rhs, rcond=None)
+    h = 1e-6
+    col = ((design(delta + h)[0] - design(delta - h)[0]) / (2 * h)) @ x
+    J = np.column_stack([A, col])
+    r = A @ x - rhs
+    s2 = float(r @ r) / max(1, r.size - J.shape[1])
+    cov = s2 * np.linalg.pinv(J.T @ J)
+    return RestOffset(delta, float(math.sqrt(cov[-1, -1])), int(m.sum()))
+
+
+def corrected_config(config, rest_offset: float):
+    """The rig file ``config`` with its elevation rest angle moved by ``rest_offset`` (rad,
+    :func:`rest_offset_fit`): with it the encoders' angles are the true ones.
+
+    >>> from heli_lib.rig.config import RigConfig
+    >>> cfg = corrected_config(RigConfig.example(), math.radians(1.5))
+    >>> round(math.degrees(cfg.rest_angles[1]), 3)
+    29.0
+    """
+    enc = list(config.encoders)
+    enc[1] = dataclasses.replace(enc[1], offset=enc[1].offset + float(rest_offset))
+    return dataclasses.replace(config, encoders=tuple(enc) if isinstance(config.encoders, tuple)
+                               else enc)

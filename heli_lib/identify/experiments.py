@@ -143,9 +143,15 @@ def balance(scale: float = 1.0) -> Reference:
     return Reference(Signal(0.0), Signal(0.0, tuple(trs)), t, "balance")
 
 
-def excite(scale: float = 1.0) -> Reference:
+def excite(scale: float = 1.0, travel_scale: float = 1.0) -> Reference:
     """Elevation and travel multisines around hover (phases by Schroeder's rule: low crest);
-    ``scale`` multiplies every amplitude."""
+    ``scale`` multiplies every amplitude, ``travel_scale`` the travel's once more.
+
+    The pitch the travel's acceleration needs falls as the hover thrust grows
+    (q3 ≈ -d11 q1'' / (a_x u1)): a rig that needs more thrust than the start file gets a
+    larger travel multisine (``travel_scale`` > 1), so that its pitch still moves enough for
+    d33, a3, a4 and the pitch friction, and a lighter one a smaller, so that its pitch
+    stays as far from its stops."""
     def schroeder(n):
         return tuple(-math.pi * k * (k + 1) / n for k in range(1, n + 1))
 
@@ -155,7 +161,7 @@ def excite(scale: float = 1.0) -> Reference:
     # the travel's acceleration needs pitch: its 0.55 Hz line makes pitch move quickly
     # (±4°), which the pitch friction's viscous part needs
     f1 = (0.07, 0.13, 0.21, 0.3, 0.55)
-    a1 = tuple(_deg(scale * x) for x in (2.4, 1.8, 1.0, 0.5, 0.25))
+    a1 = tuple(_deg(scale * travel_scale * x) for x in (2.4, 1.8, 1.0, 0.5, 0.25))
     y2 = ExcitedSignal(Signal(0.0), Multisine(a2, f2, schroeder(len(f2)), 1.0, T - 1.0, 4.0))
     y1 = ExcitedSignal(Signal(0.0), Multisine(a1, f1, schroeder(len(f1)), 1.0, T - 1.0, 4.0))
     return Reference(y1, y2, T, "excite")
@@ -183,14 +189,16 @@ def travel(scale: float = 1.0) -> Reference:
 EXPERIMENTS = {"balance": balance, "excite": excite, "travel": travel, "validate": validate}
 
 
-def experiment_set(names=None, scale: float = 1.0) -> dict[str, Reference]:
+def experiment_set(names=None, scale: float = 1.0, travel_scale: float = 1.0) -> dict[str, Reference]:
     """The references of the experiments ``names`` (default: all, in order); ``scale``
-    multiplies their amplitudes (elevations, travel angles, multisines)."""
+    multiplies their amplitudes (elevations, travel angles, multisines), ``travel_scale``
+    the travel multisine of ``excite`` once more (:func:`excite`)."""
     names = list(EXPERIMENTS) if names is None else list(names)
     for n in names:
         if n not in EXPERIMENTS:
             raise ExperimentError(f"unknown experiment {n!r}: expected one of {', '.join(EXPERIMENTS)}")
-    return {n: EXPERIMENTS[n](scale) for n in names}
+    return {n: (EXPERIMENTS[n](scale, travel_scale) if n == "excite" else EXPERIMENTS[n](scale))
+            for n in names}
 
 
 def total_rig_time(refs: dict[str, Reference]) -> float:
@@ -198,12 +206,14 @@ def total_rig_time(refs: dict[str, Reference]) -> float:
     return sum(r.duration + TAKEOFF_TIME + LANDING_TIME + RAMPDOWN_TIME for r in refs.values())
 
 
-def check_envelope(refs: dict[str, Reference], params, config, margin_deg: float = 3.0) -> None:
+def check_envelope(refs: dict[str, Reference], params, config, margin_deg: float = 3.0,
+                   pitch_max_deg: float | None = None) -> None:
     """Refuse a set that would leave the rig's envelope or take too long.
 
     Elevation (the reference itself) and pitch (from the flat parametrization of ``params``)
-    must stay ``margin_deg`` inside ``config.safety``; voltages inside ``v_max``; the whole
-    set within :data:`MAX_RIG_TIME`.
+    must stay ``margin_deg`` inside ``config.safety`` (the pitch also within
+    ``pitch_max_deg`` if given); voltages inside ``v_max``; the whole set within
+    :data:`MAX_RIG_TIME`.
     """
     from ..control.errors import InfeasibleReferenceError, SingularityError
     from ..control.feasibility import check_reference
@@ -212,7 +222,7 @@ def check_envelope(refs: dict[str, Reference], params, config, margin_deg: float
     e_lo, e_hi, p_lim = (math.degrees(x) for x in (s.elevation_min, s.elevation_max,
                                                     s.pitch_limit))
     lo, hi = e_lo + margin_deg, e_hi - margin_deg
-    pitch = p_lim - margin_deg
+    pitch = p_lim - margin_deg if pitch_max_deg is None else min(p_lim - margin_deg, pitch_max_deg)
     for name, ref in refs.items():
         t = np.arange(0.0, ref.duration, 0.01)
         q2 = np.degrees(ref.evaluate_array(t, 0)[1, 0])
@@ -227,7 +237,9 @@ def check_envelope(refs: dict[str, Reference], params, config, margin_deg: float
             check_reference(params, ref, dt=0.02, pitch_limit_deg=pitch, approximate=True)
         except (InfeasibleReferenceError, SingularityError) as exc:
             raise ExperimentError(f"experiment {name!r} leaves the envelope: {exc} (pitch limit "
-                                  f"{p_lim:g}° less a {margin_deg:g}° margin)") from None
+                                  f"{p_lim:g}° less a {margin_deg:g}° margin"
+                                  + (f", at most {pitch_max_deg:g}°" if pitch_max_deg else "")
+                                  + ")") from None
     total = total_rig_time(refs)
     if total > MAX_RIG_TIME:
         raise ExperimentError(f"the experiments take {total:.1f} s of rig time, more than "

@@ -2,9 +2,17 @@
 
 Everything that can fail (the logs' checks, the rank of the regressor, the validation) runs
 before anything is written; :meth:`FitResult.write` then writes the report and the file.
+
+When the logs include a bootstrap's (:mod:`heli_lib.identify.bootstrap`), the rest-angle
+offset δ is fitted to it first (:func:`~heli_lib.identify.bootstrap.rest_offset_fit`):
+every log's elevation is shifted by it (q2 + δ, the true angle) before the fit, so the
+identified a1, a2 are in true angles, and the result says how to correct the rig file's
+rest angle (:func:`~heli_lib.identify.bootstrap.corrected_config`) so that the controller
+measures true angles too.
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,7 +22,7 @@ import numpy as np
 from .data import IdentificationError, load_logs, prepare
 from .fit import Estimate, identified_parameters, linear_fit
 
-__all__ = ["fit_logs", "FitResult"]
+__all__ = ["fit_logs", "FitResult", "rest_offset_of", "shift_elevation"]
 
 
 @dataclass
@@ -31,6 +39,17 @@ class FitResult:
     fitted: list = field(default_factory=list)
     timings: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)
+    rest_offset: object = None          # RestOffset fitted to the bootstrap log, if any
+
+    def rest_offset_line(self) -> str | None:
+        """What to put in the rig file, or None without a bootstrap log."""
+        ro = self.rest_offset
+        if ro is None:
+            return None
+        return (f"rest angle: the elevation reads {math.degrees(ro.value):+.2f} ± "
+                f"{math.degrees(ro.std):.2f} deg off (true rest minus the rig file's); add it "
+                "to the rig file's [encoders.elevation] offset (heli_lib.identify.bootstrap."
+                "corrected_config); [lumped] a1, a2 are in the true angles")
 
     def summary(self) -> list[str]:
         out = [f"fitted {', '.join(self.fitted)}; held out {self.holdout or 'nothing'}; "
@@ -42,6 +61,8 @@ class FitResult:
         for m, v in self.validations.items():
             out.append(f"validation ({m}): fit " + ", ".join(
                 f"{a} {x:.1f} %" for a, x in zip(("travel", "elevation", "pitch"), v.fit_percent)))
+        if self.rest_offset is not None:
+            out.append(self.rest_offset_line())
         out.append("timings: " + ", ".join(f"{k} {v:.1f} s" for k, v in self.timings.items()))
         return out
 
@@ -65,20 +86,61 @@ class FitResult:
             header.append(f"validation on {self.holdout} ({m}): fit "
                           + ", ".join(f"{x:.1f} %" for x in v.fit_percent)
                           + " (travel, elevation, pitch)")
+        if self.rest_offset is not None:
+            ro = self.rest_offset
+            header.append(f"rest_offset = {ro.value:.6g} rad +- {ro.std:.2g} "
+                          f"({math.degrees(ro.value):+.3f} deg): the true rest elevation minus "
+                          "the rig file's; add it to the rig file's elevation offset")
         for name, se in self.chosen.std.items():
-            header.append(f"  {name} = {self.chosen.value(name):.6g} +- {se:.2g}")
+            if name in self.linear.coords.names:
+                header.append(f"  {name} = {self.chosen.value(name):.6g} +- {se:.2g}")
         write_toml(self.params, out, header="\n".join(header))
         return files + [Path(out)]
 
 
+def rest_offset_of(logs, start):
+    """The rest-angle offset fitted to the bootstrap log among ``logs`` (a
+    :class:`~heli_lib.identify.bootstrap.RestOffset`), or None if there is none."""
+    from .bootstrap import rest_offset_fit
+
+    boot = [lg for lg in logs if lg.meta.get("bootstrap_windows")]
+    if not boot:
+        return None
+    try:
+        return rest_offset_fit(boot[0], start)
+    except ValueError as exc:
+        raise IdentificationError(f"rest-angle offset: {exc}") from None
+
+
+def shift_elevation(logs, delta: float):
+    """Copies of ``logs`` whose elevation (and its reference) reads ``delta`` more."""
+    from .data import Log
+
+    out = []
+    for lg in logs:
+        cols = dict(lg.columns)
+        for k in ("q2", "q2_ref"):
+            if k in cols:
+                cols[k] = np.asarray(cols[k], float) + delta
+        out.append(Log(lg.path, cols, lg.meta))
+    return out
+
+
 def fit_logs(paths, start, holdout: str | None = None, refine: bool = True,
-             progress: bool = False) -> FitResult:
-    """Fit ``start``'s estimated coordinates to the logs ``paths`` (files or folders)."""
+             progress: bool = False, rest_offset: bool = True) -> FitResult:
+    """Fit ``start``'s estimated coordinates to the logs ``paths`` (files or folders).
+
+    ``rest_offset``: fit the rest-angle offset to the bootstrap log (if there is one) and
+    shift every log's elevation by it first (module docstring).
+    """
     from .report import validate
 
     times = {}
     t0 = time.perf_counter()
     logs = load_logs(paths)
+    ro = rest_offset_of(logs, start) if rest_offset else None
+    if ro is not None:
+        logs = shift_elevation(logs, ro.value)
     if holdout is None and len(logs) > 1:
         names = [lg.name for lg in logs]
         holdout = "validate" if "validate" in names else names[-1]
@@ -120,4 +182,4 @@ def fit_logs(paths, start, holdout: str | None = None, refine: bool = True,
     params = identified_parameters(chosen, start,
                                    source="identified from " + ", ".join(lg.name for lg in fit))
     return FitResult(start, lin, refined, chosen, params, vals, holdout,
-                     [lg.name for lg in fit], times, notes)
+                     [lg.name for lg in fit], times, notes, ro)

@@ -107,8 +107,13 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
                 if rig == "sim" else {})
 
     if bootstrap:
-        from .bootstrap import bootstrap_plan
+        from ..rig.supervisor import PlanError
+        from .bootstrap import bootstrap_plan, check_bootstrap_envelope
 
+        try:
+            check_bootstrap_envelope(cfg)
+        except PlanError as exc:
+            raise ExperimentError(str(exc)) from None
         plan, _ = bootstrap_plan(float(cfg.rest_angles[1]), sample_time=1.0 / cfg.board.sample_rate)
         total = total_rig_time(refs) + plan.duration
         if total > MAX_RIG_TIME:
@@ -141,7 +146,9 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
     for k, (name, ref) in enumerate(refs.items()):
         kw = sim_kw(k)
         if fly is not start:  # a new estimate: the next experiment must still be safe with it
-            ref = _safe_version(name, ref, fly, cfg)
+            ref, takeoff = _safe_version(name, ref, fly, cfg, _travel_scale(fly, start))
+        else:
+            takeoff = TAKEOFF_TIME
         rig_obj = connect(rig, config, **kw)
         if not confirmed and not confirm(rig_obj):
             rig_obj.close()
@@ -154,8 +161,9 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
 
         try:
             result, path = run_experiment(rig_obj, ref, out=out_dir / f"{name}.csv", params=fly,
-                                          status=status, takeoff_time=TAKEOFF_TIME,
-                                          landing_time=LANDING_TIME, overwrite=overwrite,
+                                          status=status, takeoff_time=takeoff,
+                                          landing_time=takeoff * LANDING_TIME / TAKEOFF_TIME,
+                                          overwrite=overwrite,
                                           controller=controller)
         except PlanError as exc:   # refused before the rig started
             raise ExperimentError(f"experiment {name!r}: {exc}") from None
@@ -169,20 +177,57 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
 
 
 #: Amplitude factors tried, in order, when a refitted rig needs more pitch than allowed.
-SCALES = (1.0, 0.85, 0.7, 0.55)
+SCALES = (1.0, 0.85, 0.7, 0.55, 0.4)
 
 
-def _safe_version(name, ref, params, cfg):
-    """``ref``, or the largest of :data:`SCALES` of it that stays inside the envelope with
-    ``params``: a rig found lighter or heavier than believed needs gentler excitation."""
+#: Nominal pitch an experiment may need once the rig's gravity is known, deg: the flatness
+#: controller's pitch overshoots on a rig whose pitch dynamics are not identified yet.
+PITCH_MAX_DEG = 15.0
+#: Most the travel multisine of ``excite`` grows on a rig that needs more hover thrust.
+MAX_TRAVEL_SCALE = 2.5
+
+
+def _travel_scale(params, start) -> float:
+    """Hover thrust of ``params`` relative to ``start`` (within 1/MAX_TRAVEL_SCALE and
+    MAX_TRAVEL_SCALE): the travel multisine scaled by it asks the same pitch of both."""
+    from ..control.coefficients import Coefficients
+
+    r = Coefficients.from_parameters(params).hover_thrust() / Coefficients.from_parameters(
+        start).hover_thrust()
+    return float(min(max(r, 1.0 / MAX_TRAVEL_SCALE), MAX_TRAVEL_SCALE))
+
+
+#: Take-off times tried, in order (the landing scales with it): a light rig hovers on
+#: little thrust, and a quick climb from the table would need even less when it slows
+#: down (the controller's singularity w = 0 comes near).
+TAKEOFF_TIMES = (TAKEOFF_TIME, 1.3 * TAKEOFF_TIME, 1.6 * TAKEOFF_TIME)
+
+
+def _safe_version(name, ref, params, cfg, travel_scale: float = 1.0):
+    """``(reference, take-off time)``: the largest of :data:`SCALES` of experiment ``name``
+    (its travel multisine grown by ``travel_scale``) and the shortest of
+    :data:`TAKEOFF_TIMES` that stay inside the envelope and pass the plan check with
+    ``params``: a rig found lighter or heavier than believed needs other excitation."""
+    from ..rig.plan import FlightPlan
+    from ..rig.supervisor import PlanError, check_plan
+
+    act = params.actuator.on_rig(cfg.motors)
     last = None
     for s in SCALES:
-        cand = experiment_set([name], scale=s)[name] if s != 1.0 else ref
+        cand = experiment_set([name], scale=s, travel_scale=travel_scale)[name]
         try:
-            check_envelope({name: cand}, params, cfg)
-            return cand
+            check_envelope({name: cand}, params, cfg, pitch_max_deg=PITCH_MAX_DEG)
         except ExperimentError as exc:
             last = exc
+            continue
+        for T in TAKEOFF_TIMES:
+            try:
+                plan = FlightPlan(cand, float(cfg.rest_angles[1]), takeoff_time=T,
+                                  landing_time=T * LANDING_TIME / TAKEOFF_TIME, sample_time=0.01)
+                check_plan(params, plan, act, cfg.supervisor)
+                return cand, T
+            except PlanError as exc:
+                last = ExperimentError(f"experiment {name!r}: {exc}")
     raise last
 
 
