@@ -14,12 +14,14 @@ from heli_lib.identify.data import IdentificationError, load_logs, prepare
 from heli_lib.identify.experiments import (MAX_RIG_TIME, ExperimentError, check_envelope,
                                            experiment_set, total_rig_time)
 from heli_lib.identify.fit import linear_fit
-from heli_lib.identify.hidden import hidden_rig, recovery_errors
+from heli_lib.identify.hidden import hidden_rest_offset, hidden_rig, recovery_errors
 from heli_lib.identify.run import run_experiments
 from heli_lib.params.writer import write_toml
 from heli_lib.rig.config import RigConfig
 
-SEED = 2   # a rig lighter in hover than the defaults, heavier in travel, friction x0.5-x2
+#: Unequal motors (4.3 V and 5.0 V at hover), friction x0.5-x2, its table 2.8° lower than
+#: the rig file says
+SEED = 4
 
 
 @pytest.fixture(scope="module")
@@ -28,6 +30,7 @@ def flown(tmp_path_factory):
     true = hidden_rig(SEED)
     write_toml(true, d / "true.toml")
     rc = main(["identify", "run", "--rig", "sim", "--plant-params", str(d / "true.toml"),
+               "--plant-rest-offset", str(math.degrees(hidden_rest_offset(SEED))),
                "--out-dir", str(d / "logs")])
     assert rc == 0
     return d, true
@@ -39,13 +42,19 @@ def test_the_experiment_set_fits_in_three_minutes_and_its_envelope():
     check_envelope(refs, Parameters.default(), RigConfig.example())
 
 
+@pytest.mark.slow
 def test_an_experiment_that_would_leave_the_envelope_is_refused_before_anything_flies(tmp_path):
     import dataclasses
     cfg = RigConfig.example()
     tight = dataclasses.replace(cfg, safety=dataclasses.replace(cfg.safety,
                                                                 elevation_min=math.radians(-21)))
-    with pytest.raises(ExperimentError, match="'balance' leaves the envelope: elevation -18"):
+    with pytest.raises(ExperimentError, match="bootstrap: the set point -20° .* leaves the rig "
+                                              "file's elevation envelope -21.0"):
         run_experiments(tmp_path / "logs", config=tight, progress=False)
+    assert not (tmp_path / "logs").exists()
+    with pytest.raises(ExperimentError, match="'balance' leaves the envelope: elevation -18"):
+        run_experiments(tmp_path / "logs", config=tight, progress=False, names=["balance"],
+                        bootstrap=False)
     assert not (tmp_path / "logs").exists()
     tight = dataclasses.replace(cfg, safety=dataclasses.replace(cfg.safety,
                                                                 pitch_limit=math.radians(12)))
@@ -53,6 +62,7 @@ def test_an_experiment_that_would_leave_the_envelope_is_refused_before_anything_
         run_experiments(tmp_path / "logs", config=tight, progress=False)
 
 
+@pytest.mark.slow
 def test_fit_recovers_the_hidden_rig(flown, capsys):
     d, true = flown
     out = d / "identified.toml"
@@ -72,30 +82,37 @@ def test_fit_recovers_the_hidden_rig(flown, capsys):
     report = (d / "report" / "report.md").read_text()
     assert "| d22 |" in report and "held-out" in report
     assert (d / "report" / "validation-linear.png").stat().st_size > 20000
+    # the rest angle: fitted to the bootstrap, the logs shifted by it, the file says so
+    line = next(x for x in printed.out.splitlines() if x.startswith("rest angle:"))
+    got = float(line.split("reads ")[1].split(" ")[0])
+    assert got == pytest.approx(math.degrees(hidden_rest_offset(SEED)), abs=0.1)
+    assert "rest_offset = " in out.read_text()
     fit = [float(x) for x in printed.out.split("validation (linear): fit travel ")[1]
            .split("\n")[0].replace("elevation", "").replace("pitch", "").replace("%", "")
            .split(",")]
     assert min(fit) > 80.0
 
 
+@pytest.mark.slow
 def test_later_experiments_fly_on_the_refit_and_a_light_rig_is_excited_more_gently(flown):
-    """After balance the experiments fly on the refitted rig; one found lighter in hover
-    needs more pitch for the same travel, so the excitation is scaled down to stay inside
-    the envelope."""
+    """After the bootstrap the experiments fly on its gravity fit; a rig found lighter in
+    hover needs more pitch for the same travel, so the excitation is scaled down to stay
+    inside the envelope."""
     import dataclasses
     from heli_lib.identify.experiments import excite
     from heli_lib.identify.run import _safe_version
     from heli_lib.runlog import read_run
     d, _ = flown
     _, meta = read_run(d / "logs" / "excite.csv")
-    assert "lumped" in meta["parameters"]           # flown on the balance fit, not the defaults
+    assert "lumped" in meta["parameters"]           # flown on the bootstrap's fit, not the defaults
+    assert "bootstrap hover fit" in meta["parameters"]["source"]
     light = dataclasses_with_lumped(Parameters.default())
     light = dataclasses.replace(light, lumped=dataclasses.replace(light.lumped,
                                                                   a1=0.6 * light.lumped.a1))
     cfg = RigConfig.example()
     with pytest.raises(ExperimentError, match="pitch"):
         check_envelope({"excite": excite()}, light, cfg)
-    gentle = _safe_version("excite", excite(), light, cfg)
+    gentle, takeoff = _safe_version("excite", excite(), light, cfg)
     ratio = gentle.y1.excitation.amplitudes[0] / excite().y1.excitation.amplitudes[0]
     assert 0.5 < ratio < 1.0
     check_envelope({"excite": gentle}, light, cfg)
@@ -128,13 +145,15 @@ def _fit_refuses(tmp_path, logs, match, capsys):
     return err
 
 
-def test_rank_deficient_logs_name_the_parameters_they_cannot_give(flown, tmp_path, capsys):
-    logs = _copy(flown, tmp_path)
-    err = _fit_refuses(tmp_path, [logs / "balance.csv"], "cannot identify", capsys)
+@pytest.mark.slow
+def test_rank_deficient_logs_name_the_parameters_they_cannot_give(tmp_path, capsys):
+    run_experiments(tmp_path / "logs", names=["balance"], bootstrap=False, progress=False)
+    err = _fit_refuses(tmp_path, [tmp_path / "logs" / "balance.csv"], "cannot identify", capsys)
     # hovering at four elevations says nothing of the travel joint
     assert "rank-deficient regressor" in err and "d11" in err and "b1" in err
 
 
+@pytest.mark.slow
 def test_nan_truncated_fault_and_mixed_rigs_are_refused(flown, tmp_path, capsys):
     logs = _copy(flown, tmp_path)
     csv = logs / "excite.csv"
