@@ -120,3 +120,26 @@ def test_hidden_rigs_span_the_issue_and_keep_only_what_physics_needs():
     assert min(ratios) < 0.75 and max(ratios) > 1.33
     assert max(abs(r - 1.0) for r in motor_ratio) > 0.1
     assert max(np.abs(offsets)) <= 3.0 and max(np.abs(offsets)) > 2.0
+
+
+@pytest.mark.slow
+def test_bootstrap_flies_on_the_quanser_backend_too(tmp_path):
+    """The same bootstrap through the Quanser backend (the fake HIL board of
+    tests/fake_quanser, whose plant is the hidden rig on its stand)."""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).parent))
+    from rig_support import use_fake_quanser
+    from heli_lib.rig.sim_rig import stand_plant
+
+    fake = use_fake_quanser()
+    true = hidden_rig(SEED)
+    fake.plant_factory = lambda: stand_plant(true, table_holds_pitch=True)
+    run = run_bootstrap(connect("quanser", RigConfig.example()), tmp_path / "b.csv")
+    assert run.result.status == "complete", run.result.reason
+    assert fake.last_card.motor_voltages == (0.0, 0.0)
+    c = Coefficients.from_parameters(run.params)
+    Kax = run.params.actuator.K_f * c.a_x
+    p = run.points[0]
+    fitted = (-c.a1 * math.cos(p.q2) + (c.a2 - c.a3) * math.sin(p.q2)) / Kax
+    assert fitted == pytest.approx(_hover_sum(true, p.q2), rel=0.02)
