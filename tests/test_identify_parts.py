@@ -53,12 +53,20 @@ def test_coordinates_are_a_change_of_basis_of_the_base_parameters():
     assert set(c.est).isdisjoint(c.gauge) and set(c.fixed).isdisjoint(c.est + c.gauge)
 
 
-def test_identify_run_refuses_plant_params_on_the_lab_rig(tmp_path, capsys):
-    rc = main(["identify", "run", "--rig", "quanser", "--plant-params", "x.toml",
+@pytest.mark.parametrize("opt, value", [("--plant-params", "x.toml"),
+                                        ("--plant-rest-offset", "2.0")])
+def test_identify_run_refuses_plant_params_on_the_lab_rig(tmp_path, capsys, opt, value):
+    rc = main(["identify", "run", "--rig", "quanser", opt, value,
                "--out-dir", str(tmp_path / "logs"), "--yes"])
     assert rc == 2
-    assert "--plant-params is for --rig sim only" in capsys.readouterr().err
+    assert f"{opt} is for --rig sim only" in capsys.readouterr().err
     assert not (tmp_path / "logs").exists()
+
+
+def test_identify_run_refuses_a_rest_offset_beyond_ten_degrees(tmp_path, capsys):
+    rc = main(["identify", "run", "--plant-rest-offset", "12", "--out-dir", str(tmp_path / "l")])
+    assert rc == 2 and "must be within ±10 deg" in capsys.readouterr().err
+    assert not (tmp_path / "l").exists()
 
 
 @pytest.mark.parametrize("args, msg", [

@@ -99,10 +99,11 @@ def _run(args) -> int:
     from ..params import ParameterError, Parameters
     from ..rig import RigConfigError, RigError
 
-    if (args.plant_params or args.plant_rest_offset) and args.rig != "sim":
-        _err("run: --plant-params and --plant-rest-offset are for --rig sim only: a real rig "
-             "is its own plant")
-        return 2
+    for given, opt in ((args.plant_params, "--plant-params"),
+                       (args.plant_rest_offset, "--plant-rest-offset")):
+        if given and args.rig != "sim":
+            _err(f"run: {opt} is for --rig sim only: a real rig is its own plant")
+            return 2
     if not (math.isfinite(args.plant_rest_offset) and abs(args.plant_rest_offset) <= 10.0):
         _err(f"run: --plant-rest-offset {args.plant_rest_offset}: must be within ±10 deg")
         return 2
