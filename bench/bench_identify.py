@@ -172,7 +172,8 @@ def main() -> int:
               f"parameters' error, median {np.median(ratios):.2f}x (goal 1.5x); with the "
               f"default file: median {np.median(def_ratios):.2f}x, worst of the flights that "
               f"did not fail {max(fin) if fin else float('nan'):.2f}x")
-        print(f"failed flights of {2 * args.rigs} (travel and elevation presets): "
+        print(f"failed flights of {len(ratios)} (travel and elevation presets on the "
+              f"{len(ratios) // 2} rigs identified): "
               + ", ".join(f"{k} {v}" for k, v in fails.items()))
     return 0
 
