@@ -102,7 +102,7 @@ def main() -> int:
     worst = {"lumped": 0.0, "friction": 0.0, "offset": 0.0}
     t_lin, t_oe, ratios, def_ratios = [], [], [], []
     fails = {"true": 0, "identified": 0, "default": 0, "experiments": 0}
-    off_left, off_default = [], []
+    off_left, off_default, per_rig = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(args.seed0, args.seed0 + args.rigs):
             true = hidden_rig(seed)
@@ -130,6 +130,7 @@ def main() -> int:
             off_left.append(np.degrees(e_off))
             off_default.append(np.degrees(abs(off)))
             worst["lumped"], worst["friction"] = max(worst["lumped"], lum), max(worst["friction"], fri)
+            per_rig.append((lum, fri))
             worst["offset"] = max(worst["offset"], np.degrees(e_off))
             line = (f"rig {seed}: flown in {t_fly:.1f} s wall; rest offset {np.degrees(off):+.2f}°, "
                     f"fitted {np.degrees(ro.value):+.2f} ± {np.degrees(ro.std):.2f}°; linear fit "
@@ -161,6 +162,11 @@ def main() -> int:
           f"friction {100 * worst['friction']:.1f} % (goal 25 %), rest offset "
           f"{worst['offset']:.2f}° (median {np.median(off_left):.2f}°; uncorrected, the default "
           f"file's: median {np.median(off_default):.2f}°, max {max(off_default):.2f}°)")
+    n = len(per_rig)
+    print(f"rigs identified: {n} of {args.rigs}; lumped within 3 %: "
+          f"{sum(a <= 0.03 for a, _ in per_rig)}, friction within 25 %: "
+          f"{sum(b <= 0.25 for _, b in per_rig)}, both: "
+          f"{sum(a <= 0.03 and b <= 0.25 for a, b in per_rig)}")
     print(f"linear step: median {np.median(t_lin):.2f} s, max {max(t_lin):.2f} s "
           f"(goal {GOAL_LINEAR_S:g} s)")
     if t_oe:
