@@ -199,7 +199,8 @@ def _travel_scale(params, start) -> float:
 
 #: Take-off times tried, in order (the landing scales with it): a light rig hovers on
 #: little thrust, and a quick climb from the table would need even less when it slows
-#: down (the controller's singularity w = 0 comes near).
+#: down (the controller's singularity w = 0 comes near). Each step adds 3 s of rig time
+#: per experiment to what the budget check counted (the nominal times).
 TAKEOFF_TIMES = (TAKEOFF_TIME, 1.3 * TAKEOFF_TIME, 1.6 * TAKEOFF_TIME)
 
 
