@@ -75,3 +75,45 @@ def test_identify_run_refuses_a_rest_offset_beyond_ten_degrees(tmp_path, capsys)
 def test_identify_fit_bad_arguments(tmp_path, capsys, args, msg):
     rc = main(["identify", "fit", str(tmp_path), *args])
     assert rc == 2 and msg in capsys.readouterr().err
+
+
+def _exact_samples(true, n=3000, seed=0):
+    """Samples on which the model of ``true`` holds exactly: random states and voltages
+    about hover, the accelerations of the identification model (sliding friction)."""
+    from heli_lib.identify.data import Prepared
+    from heli_lib.identify.output_error import _acc
+
+    rng = np.random.default_rng(seed)
+    q = np.vstack([rng.uniform(-3, 3, n), rng.uniform(-0.4, 0.4, n), rng.uniform(-0.4, 0.4, n)])
+    dq = rng.choice((-1, 1), (3, n)) * rng.uniform(0.1, 1.0, (3, n))
+    V = rng.uniform(4.0, 7.0, (2, n))
+    ddq = _acc(q, dq, V, theta_of(true)[:, None], v_eps=1e-12)
+    return Prepared(np.arange(n) * 0.01, q, dq, ddq, V, np.zeros(n, int), ["exact"], 0.01)
+
+
+def test_the_rigs_own_inertias_held_at_the_start_files_bias_d22_and_freed_do_not():
+    from heli_lib.identify.fit import identified_parameters, linear_fit
+    from heli_lib.identify.hidden import hidden_rig, recovery_errors
+    from heli_lib.identify.model import INERTIAL
+
+    # a heavy rig: 1.4x the default hover voltage; its I3xy - m3 x3 y3 is -0.010, 0 in the
+    # symmetric start file, and I2yy + I3zz + ... 8 % above the start file's
+    true, start = hidden_rig(14), Parameters.default()
+    data = _exact_samples(true)
+
+    def worst(est):
+        err = recovery_errors(identified_parameters(est, start), true)
+        return max(abs(v) for k, v in err.items() if "/" in k)
+
+    held = linear_fit(data, start, inertial=False)
+    assert not any(n in held.std for n in INERTIAL)
+    assert worst(held) > 0.02          # exact data, and still a bias of several percent
+    freed = linear_fit(data, start)
+    assert set(INERTIAL) <= set(freed.std)
+    # what is left is a_z3 m3 y3, still held (-0.0003 on the rig, 0 in the start file);
+    # with it at the rig's value too the ratios come out exact to 1e-13
+    assert worst(freed) < 0.002
+    phi = Coordinates().phi(true)
+    scale = freed.value("Kf_ax") / phi["Kf_ax"]
+    assert freed.value("I3xy - m3*x3*y3") == pytest.approx(scale * phi["I3xy - m3*x3*y3"],
+                                                            rel=0.01)

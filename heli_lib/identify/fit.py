@@ -25,13 +25,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .data import IdentificationError, Prepared
-from .model import ESTIMATED, Coordinates
+from .model import ESTIMATED, INERTIAL, Coordinates
 
-__all__ = ["Estimate", "linear_fit", "RANK_TOL"]
+__all__ = ["Estimate", "linear_fit", "RANK_TOL", "INERTIAL_TOL"]
 
 #: Smallest singular value of the column-scaled weighted regressor, relative to the largest,
 #: that still counts as excited.
 RANK_TOL = 1e-4
+#: The same ratio an inertial base parameter (:data:`~heli_lib.identify.model.INERTIAL`)
+#: must leave for it to be estimated rather than held: stricter, since holding it costs
+#: only its (small) model error, while a barely excited one adds its variance to all.
+INERTIAL_TOL = 1e-2
 
 
 @dataclass
@@ -63,6 +67,27 @@ def _problem(data: Prepared, coords: Coordinates, phi0: np.ndarray, v_stick: flo
     return A, b, keep
 
 
+def _conditioning(A: np.ndarray) -> float:
+    """Smallest over largest singular value of ``A`` with its columns scaled to unit norm."""
+    norms = np.linalg.norm(A, axis=0)
+    if not np.all(norms > 0):
+        return 0.0
+    s = np.linalg.svd(A / norms, compute_uv=False)
+    return float(s[-1] / s[0])
+
+
+def _excited_inertial(A3, keep, base_cols, candidates, sigma):
+    """The candidate columns (indices into A3's second axis) that, added one at a time to
+    ``base_cols``, keep the weighted regressor's conditioning at least :data:`INERTIAL_TOL`."""
+    chosen = list(base_cols)
+    for j in candidates:
+        cols = chosen + [j]
+        A = np.vstack([A3[i][cols][:, keep[i]].T / sigma[i] for i in range(3)])
+        if _conditioning(A) >= INERTIAL_TOL:
+            chosen = cols
+    return chosen[len(base_cols):]
+
+
 def _check_rank(A: np.ndarray, names: list[str]) -> None:
     norms = np.linalg.norm(A, axis=0)
     dead = [names[j] for j in np.flatnonzero(norms == 0)]
@@ -90,40 +115,56 @@ def _check_rank(A: np.ndarray, names: list[str]) -> None:
 V_STICK = (0.02, 0.02, 0.1)
 
 
-def linear_fit(data: Prepared, start, v_stick=V_STICK, names=None) -> Estimate:
+def linear_fit(data: Prepared, start, v_stick=V_STICK, names=None,
+               inertial: bool | None = None) -> Estimate:
     """Weighted linear least squares of the estimated coordinates; ``start`` a Parameters
     (the gauges and the held coordinates are taken from it).
 
     ``names`` estimates only some coordinates (default: all of
     :data:`~heli_lib.identify.model.ESTIMATED`), holding the others at ``start``'s values;
     an equation none of whose estimated coordinates appears in the data is left out.
+
+    ``inertial`` (default: when ``names`` is not given) estimates as well each of the
+    inertial base parameters :data:`~heli_lib.identify.model.INERTIAL` that the logs
+    excite (the weighted regressor's conditioning stays at least :data:`INERTIAL_TOL`
+    with it), and holds the others: held at the start file's values, a rig's own inertias
+    are a model error that biases d22 and the gravity terms (the model's docstring).
     """
     coords = Coordinates()
     phi0 = coords.phi_vector(start)
+    inertial = names is None if inertial is None else inertial
     names = list(ESTIMATED if names is None else names)
     for n in names:
         if n not in ESTIMATED:
             raise ValueError(f"linear_fit: {n!r} is not an estimated coordinate {ESTIMATED}")
-    est = [coords.names.index(n) for n in names]
+    extra = [n for n in INERTIAL if n not in names] if inertial else []
+    est = [coords.names.index(n) for n in names + extra]
     A3, b3, keep = _problem(data, coords, phi0, v_stick, est)
     for i in range(3):  # an equation without estimated unknowns carries no information
-        if not np.any(A3[i]):
+        if not np.any(A3[i][:len(names)]):
             keep[i] = False
     sigma = np.ones(3)
+    m = len(names)
+    cols = list(range(m))
     for _ in range(2):  # ordinary, then weighted by each equation's residual spread
-        A = np.vstack([A3[i][:, keep[i]].T / sigma[i] for i in range(3)])
-        b = np.concatenate([b3[i][keep[i]] / sigma[i] for i in range(3)])
-        _check_rank(A, names)
+        A = np.vstack([A3[i][:m][:, keep[i]].T / sigma[i] for i in range(3)])
+        _check_rank(A, names)   # the required ones first: the error names only them
+        cols = list(range(m)) + _excited_inertial(A3, keep, range(m), range(m, len(est)), sigma)
+        held = [j for j in range(len(est)) if j not in cols]   # not excited: at the start's
+        bh = b3 - np.einsum("ijn,j->in", A3[:, held, :], phi0[[est[j] for j in held]])
+        A = np.vstack([A3[i][cols][:, keep[i]].T / sigma[i] for i in range(3)])
+        b = np.concatenate([bh[i][keep[i]] / sigma[i] for i in range(3)])
         x, *_ = np.linalg.lstsq(A, b, rcond=None)
-        sigma = np.array([max(float(np.std(A3[i][:, keep[i]].T @ x - b3[i][keep[i]])), 1e-12)
+        sigma = np.array([max(float(np.std(A3[i][cols][:, keep[i]].T @ x - bh[i][keep[i]])), 1e-12)
                           if keep[i].any() else 1.0 for i in range(3)])
     res = A @ x - b
     dof = max(1, A.shape[0] - A.shape[1])
     s2 = float(res @ res) / dof
     cov = s2 * np.linalg.inv(A.T @ A)
     phi = phi0.copy()
+    est = [est[j] for j in cols]
     phi[est] = x
-    std = dict(zip(names, np.sqrt(np.diag(cov)).tolist()))
+    std = dict(zip([coords.names[i] for i in est], np.sqrt(np.diag(cov)).tolist()))
     return Estimate(coords, phi, std, phi0, sigma, A.shape[0], "linear")
 
 

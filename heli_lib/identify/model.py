@@ -12,9 +12,21 @@ Kf_dy     K_f (a_y4 - a_y5)/2, unequal motor arms     estimated
 b1..c3    viscous and Coulomb friction                estimated
 Kf_ax     K_f a_x3, elevation thrust lever            gauge: the start file's
 Kf_ay     K_f (a_y4 + a_y5)/2, pitch thrust lever     gauge: the start file's
-others    the remaining base parameters (products of  held at the start
-          inertia, the q-dependence of D, ...)        file's values
+I...      the remaining inertial base parameters      estimated where the logs
+          (products of inertia, the q-dependence of   excite them, else held at
+          D, ...): :data:`INERTIAL`                   the start file's values
+others    K_f a_z3, a_z3 m3 y3                        held at the start file's
 ========  ==========================================  =======================
+
+Why the inertial ones are estimated too: the controller does not use them, but the
+regressor does, and a rig's own masses and centres of mass move them as much as they move
+d22. Held at the start file's values they leave a model error in every row, which the
+least squares puts into the estimated coordinates: on a hidden rig 8 % heavier than the
+start file, ``I2yy + I3zz + ...`` (the elevation's share of the travel inertia, 1.08 in
+the start file, 1.17 on the rig) and ``I3xy - m3 x3 y3`` (0 in the symmetric start file,
+-0.010 on the rig) biased Kf_ax/d22 and a1/d22 by 5 %; estimated, by 0.1 %.
+K_f a_z3 (the thrusts' lever height) hardly appears in the regressor, and a_z3 m3 y3 is
+all but the same column as a4 = g m3 y3 at safe pitch angles: both stay held.
 
 E = Y_b θ = Y_b W⁻¹ φ, so the regressor in φ is Y_b W⁻¹.
 
@@ -37,7 +49,8 @@ import numpy as np
 
 from ..generated import identify_numpy
 
-__all__ = ["Coordinates", "theta_of", "ESTIMATED", "GAUGE_NAMES", "CONTROLLER_NAMES"]
+__all__ = ["Coordinates", "theta_of", "ESTIMATED", "GAUGE_NAMES", "CONTROLLER_NAMES",
+           "INERTIAL"]
 
 CONTROLLER_NAMES = ("d11", "d22", "d33", "a1", "a2", "a3", "a4")
 ESTIMATED = CONTROLLER_NAMES + ("Kf_dy",) + identify_numpy.FRICTION_NAMES
@@ -100,3 +113,14 @@ class Coordinates:
         Yb = np.array([np.broadcast_arrays(*row, np.zeros(n))[:-1]
                        for row in identify_numpy.regressor(q, dq, ddq, V, sgn)], float)
         return np.einsum("ikn,kj->ijn", Yb, self.Winv)
+
+
+def _inertial() -> tuple[str, ...]:
+    c = Coordinates()
+    return tuple(c.names[i] for i in c.fixed if c.names[i].startswith("I"))
+
+
+#: The base parameters of inertia that the coordinates leave over once the controller's
+#: combinations are taken (products of inertia, the q-dependence of D): the linear step
+#: estimates each that the logs excite (:func:`heli_lib.identify.fit.linear_fit`).
+INERTIAL = _inertial()
