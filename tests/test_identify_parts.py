@@ -7,6 +7,7 @@ import pytest
 from heli_lib import Parameters
 from heli_lib.cli import main
 from heli_lib.identify.experiments import Multisine
+from heli_lib.identify.hidden import hidden_rig
 from heli_lib.identify.model import Coordinates, theta_of
 from heli_lib.identify.output_error import Windows, simulate_windows
 from heli_lib.sim.plant import FullPlant
@@ -93,7 +94,7 @@ def _exact_samples(true, n=3000, seed=0):
 
 def test_the_rigs_own_inertias_held_at_the_start_files_bias_d22_and_freed_do_not():
     from heli_lib.identify.fit import identified_parameters, linear_fit
-    from heli_lib.identify.hidden import hidden_rig, recovery_errors
+    from heli_lib.identify.hidden import recovery_errors
     from heli_lib.identify.model import INERTIAL
 
     # a heavy rig: 1.4x the default hover voltage; its I3xy - m3 x3 y3 is -0.010, 0 in the
@@ -117,3 +118,50 @@ def test_the_rigs_own_inertias_held_at_the_start_files_bias_d22_and_freed_do_not
     scale = freed.value("Kf_ax") / phi["Kf_ax"]
     assert freed.value("I3xy - m3*x3*y3") == pytest.approx(scale * phi["I3xy - m3*x3*y3"],
                                                             rel=0.01)
+
+
+def test_the_filtered_equations_hold_with_the_filtered_coulomb_sign():
+    """A smooth motion whose elevation and pitch turn back often, the voltages that make the
+    elevation and pitch equations hold exactly (Coulomb torque c sgn q' with its steps):
+    after :func:`prepare`'s filtering the true parameters leave a residual several times
+    smaller with the filtered sign than with the sign of the filtered rate."""
+    from pathlib import Path
+
+    from heli_lib.identify.data import FLIGHT, Log, prepare
+
+    true = hidden_rig(14)
+    c = Coordinates()
+    phi = c.phi_vector(true)
+    Ts = 1e-3
+    t = np.arange(0.0, 20.0, Ts)
+    w = 2 * np.pi * np.array([0.2, 0.4, 0.9, 0.3])
+    amp = np.array([0.3, 0.07, 0.03, 0.1])
+    q = np.vstack([amp[0] * np.sin(w[0] * t), amp[1] * np.sin(w[1] * t) + amp[2] * np.sin(w[2] * t),
+                   amp[3] * np.sin(w[3] * t)])
+    dq = np.vstack([amp[0] * w[0] * np.cos(w[0] * t),
+                    amp[1] * w[1] * np.cos(w[1] * t) + amp[2] * w[2] * np.cos(w[2] * t),
+                    amp[3] * w[3] * np.cos(w[3] * t)])
+    ddq = -np.vstack([amp[0] * w[0]**2 * np.sin(w[0] * t),
+                      amp[1] * w[1]**2 * np.sin(w[1] * t) + amp[2] * w[2]**2 * np.sin(w[2] * t),
+                      amp[3] * w[3]**2 * np.sin(w[3] * t)])
+    sgn = np.sign(dq)
+
+    def E(V):
+        return np.einsum("ikn,k->in", c.regressor(q, dq, ddq, V, sgn), phi)
+
+    zero = np.zeros((2, t.size))
+    E0 = E(zero)
+    M = np.stack([E(zero + np.eye(2)[:, [j]]) - E0 for j in range(2)], axis=-1)  # (3, N, 2)
+    V = np.linalg.solve(M[1:].transpose(1, 0, 2), -E0[1:].T[..., None])[..., 0].T
+    assert np.abs(E(V)[1:]).max() < 1e-9          # elevation and pitch hold exactly
+    cols = {"t": t, "q1": q[0], "q2": q[1], "q3": q[2], "V_b": V[0], "V_f": V[1],
+            "phase": np.full(t.size, FLIGHT)}
+    data = prepare([Log(Path("synthetic.csv"), cols, {})])
+    keep = np.abs(data.dq[1]) >= 0.02           # as the fit does: moving elevation rows only
+
+    def rms(directions):
+        r = np.einsum("ikn,k->in", c.regressor(data.q, data.dq, data.ddq, data.V, directions), phi)
+        return float(np.sqrt(np.mean(r[1, keep] ** 2)))
+
+    filtered, hard = rms(data.directions()), rms(np.sign(data.dq))
+    assert filtered < 0.3 * hard, (filtered, hard)

@@ -12,7 +12,8 @@ message naming the file and what is wrong:
 :func:`prepare` keeps the flight phase, low-passes the angles forward and backward
 (:func:`scipy.signal.filtfilt` with a Butterworth filter: zero phase, so no lag between
 angles and voltages), differentiates twice (Savitzky-Golay, :func:`scipy.signal.savgol_filter`),
-filters the voltages with the same filter, and decimates.
+filters the voltages and the directions of motion (the Coulomb friction's sgn q') with
+the same filter, and decimates.
 """
 from __future__ import annotations
 
@@ -140,6 +141,12 @@ class Prepared:
     segment: np.ndarray          # index of the log each sample comes from
     names: list = field(default_factory=list)
     Ts: float = 1e-3
+    #: sgn q', filtered like the angles (3, N); None: the sign of ``dq`` (unfiltered data)
+    sgn: np.ndarray | None = None
+
+    def directions(self) -> np.ndarray:
+        """What multiplies the Coulomb friction c_i in each sample's equations."""
+        return np.sign(self.dq) if self.sgn is None else self.sgn
 
 
 def _flight_mask(cols) -> np.ndarray:
@@ -155,11 +162,20 @@ def prepare(logs: list[Log], cutoff_hz: float = 2.5, order: int = 4, decimate: i
     frequency squared; noise in q'' would bias the least squares towards small inertias.
     Voltages are held over a sample by the DAC, so sample k's voltage acts half a sample
     later on average; they are shifted by half a sample and filtered like the angles.
+
+    The Coulomb torque c_i sgn q'_i is a signal of the log like the voltages, and the
+    filter turns its steps at each reversal into ramps a few tenths of a second long. The
+    filtered equations hold with the *filtered* sign, not with the sign of the filtered
+    rate: with the latter, the regressor's Coulomb column jumps where the data's torque
+    ramps, and the mismatch, odd in q' about each reversal, went into the viscous
+    coefficients (elevation b2 -62 % on a hidden rig whose elevation turns back often in
+    the multisine). So the sign of the filtered rate at the full rate is filtered like the
+    angles (:attr:`Prepared.sgn`).
     ``edge_s`` at both ends of each flight is dropped (the filter's start-up).
     """
     from scipy.signal import butter, filtfilt, savgol_filter
 
-    out = {k: [] for k in ("t", "q", "dq", "ddq", "V", "seg")}
+    out = {k: [] for k in ("t", "q", "dq", "ddq", "V", "seg", "sgn")}
     Ts = None
     for i, lg in enumerate(logs):
         c = lg.columns
@@ -185,13 +201,15 @@ def prepare(logs: list[Log], cutoff_hz: float = 2.5, order: int = 4, decimate: i
         n = int(round(0.02 / Ts)) | 1
         dq = savgol_filter(qf, n, 3, deriv=1, delta=Ts, axis=1)
         ddq = savgol_filter(qf, n, 3, deriv=2, delta=Ts, axis=1)
+        sgn = filtfilt(B, A, np.sign(dq), axis=1)
         keep = slice(edge, q.shape[1] - edge, decimate)
         out["t"].append(t[a:b][keep])
         out["q"].append(qf[:, keep])
         out["dq"].append(dq[:, keep])
         out["ddq"].append(ddq[:, keep])
         out["V"].append(Vf[:, keep])
+        out["sgn"].append(sgn[:, keep])
         out["seg"].append(np.full(out["t"][-1].size, i))
     cat = {k: np.concatenate(v, axis=-1) for k, v in out.items()}
     return Prepared(cat["t"], cat["q"], cat["dq"], cat["ddq"], cat["V"], cat["seg"],
-                    [lg.name for lg in logs], Ts)
+                    [lg.name for lg in logs], Ts, cat["sgn"])

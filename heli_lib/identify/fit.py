@@ -58,8 +58,7 @@ class Estimate:
 
 
 def _problem(data: Prepared, coords: Coordinates, phi0: np.ndarray, v_stick: float, est):
-    sgn = np.sign(data.dq)
-    Y = coords.regressor(data.q, data.dq, data.ddq, data.V, sgn)       # (3, n, N)
+    Y = coords.regressor(data.q, data.dq, data.ddq, data.V, data.directions())       # (3, n, N)
     other = [i for i in range(len(phi0)) if i not in est]
     A = Y[:, est, :]                                                    # (3, m, N)
     b = -np.einsum("ikn,k->in", Y[:, other, :], phi0[other])            # (3, N)
