@@ -23,7 +23,7 @@ the true, the identified and the default parameters alike. ``--friction-case`` f
 default rig with 1.8x its friction, identified, with the identified friction compensated
 in the feed-forward.
 
-Run: ``python bench/bench_identify.py [--rigs N] [--seed0 S] [--no-tracking]``.
+Run: ``python bench/bench_identify.py [--rigs N] [--seed0 S | --seeds 3,6,14] [--no-tracking]``.
 """
 from __future__ import annotations
 
@@ -89,6 +89,8 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rigs", type=int, default=3)
     ap.add_argument("--seed0", type=int, default=0)
+    ap.add_argument("--seeds", type=lambda s: [int(x) for x in s.split(",")],
+                    help="comma-separated rig seeds instead of --rigs from --seed0")
     ap.add_argument("--no-tracking", action="store_true")
     ap.add_argument("--no-refine", action="store_true")
     ap.add_argument("--no-offset", action="store_true",
@@ -96,6 +98,8 @@ def main() -> int:
     ap.add_argument("--friction-case", action="store_true",
                     help="only the rig with the default masses and 1.8x the default friction")
     args = ap.parse_args()
+    seeds = args.seeds or list(range(args.seed0, args.seed0 + args.rigs))
+    args.rigs = len(seeds)
     if args.friction_case:
         return friction_case()
     start = Parameters.default()
@@ -104,7 +108,7 @@ def main() -> int:
     fails = {"true": 0, "identified": 0, "default": 0, "experiments": 0}
     off_left, off_default, per_rig = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
-        for seed in range(args.seed0, args.seed0 + args.rigs):
+        for seed in seeds:
             true = hidden_rig(seed)
             off = 0.0 if args.no_offset else hidden_rest_offset(seed)
             d = Path(tmp) / f"rig{seed}"
