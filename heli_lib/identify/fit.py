@@ -66,23 +66,22 @@ def _problem(data: Prepared, coords: Coordinates, phi0: np.ndarray, v_stick: flo
     return A, b, keep
 
 
-def _conditioning(A: np.ndarray) -> float:
-    """Smallest over largest singular value of ``A`` with its columns scaled to unit norm."""
-    norms = np.linalg.norm(A, axis=0)
-    if not np.all(norms > 0):
-        return 0.0
-    s = np.linalg.svd(A / norms, compute_uv=False)
-    return float(s[-1] / s[0])
-
-
 def _excited_inertial(A3, keep, base_cols, candidates, sigma):
     """The candidate columns (indices into A3's second axis) that, added one at a time to
-    ``base_cols``, keep the weighted regressor's conditioning at least :data:`INERTIAL_TOL`."""
+    ``base_cols``, keep the weighted regressor's conditioning (smallest over largest singular
+    value, columns scaled to unit norm) at least :data:`INERTIAL_TOL`. From the Gram matrix:
+    the squared singular values of a set of columns are the eigenvalues of its block."""
+    A = np.vstack([A3[i][:, keep[i]].T / sigma[i] for i in range(3)])
+    G = A.T @ A
+    d = np.sqrt(np.diag(G))
     chosen = list(base_cols)
     for j in candidates:
+        if not d[j] > 0:
+            continue
         cols = chosen + [j]
-        A = np.vstack([A3[i][cols][:, keep[i]].T / sigma[i] for i in range(3)])
-        if _conditioning(A) >= INERTIAL_TOL:
+        Gs = G[np.ix_(cols, cols)] / np.outer(d[cols], d[cols])
+        ev = np.linalg.eigvalsh(Gs)
+        if ev[0] >= INERTIAL_TOL**2 * ev[-1]:
             chosen = cols
     return chosen[len(base_cols):]
 
