@@ -86,9 +86,9 @@ def main() -> int:
     b1, b2, b3 = p.bodies
     p_asym = p.replace(bodies=(b1, b2, dataclasses.replace(b3, com=b3.com + np.array([0.0, 0.005, 0.0]))))
     ctl_ext = FlatnessController(p_asym, ref, friction_compensation=True)
-    kce = gen.control_constants_ext(ctl_ext.coefficients.as_extended_tuple(), k)
+    kce = controller_math.control_constants_ext(ctl_ext.coefficients.as_extended_tuple(), k)
     tau = ctl_ext.torques(r1, r2, dq)
-    t_ext = median_us(lambda: gen.control_law_fast_ext(q, dq, xi, r1, r2, tau, kce))
+    t_ext = median_us(lambda: controller_math.control_law_fast_ext(q, dq, xi, r1, r2, tau, kce))
     ctl_ext.reset()
     t_ext_step = median_us(lambda: ctl_ext.step(t, q, dq, yd))
 
