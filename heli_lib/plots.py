@@ -25,9 +25,15 @@ from typing import Any, Mapping
 import numpy as np
 
 __all__ = ["plot_run", "plot_log", "tracking_summary", "run_phases", "run_source", "shade_phases",
-           "figure_title", "plot_voltages", "finish_figure", "PHASE_STYLE"]
+           "figure_title", "plot_voltages", "finish_figure", "PHASE_STYLE", "RUN_LAYOUT"]
 
 _GROUPS = ("q1", "q2", "q3", "q1_ref", "q2_ref", "V_b", "V_f")
+
+#: The fixed layout of :func:`plot_run` (figure fractions): what ``tight_layout`` finds for
+#: simulated and rig runs, with room for the phase names above the first panel and for
+#: wider tick labels. Fixed, because ``tight_layout`` draws the whole figure once more
+#: just to measure its text (a third of a second for a 70 s run at 1 kHz).
+RUN_LAYOUT = {"left": 0.135, "right": 0.88, "bottom": 0.056, "top": 0.915, "hspace": 0.1}
 
 
 #: Shading and label of the phases of a rig run (:data:`heli_lib.rig.plan.PHASES`) in plots;
@@ -210,7 +216,8 @@ def plot_run(columns: Mapping[str, Any], out_png: str | Path | None = None, *,
     label = label or ("simulated" if kind == "simulation" else "measured")
     phases = run_phases(cols, meta)
     fig = Figure(figsize=(8, 10.5))
-    axes = fig.subplots(4, 1, sharex=True, gridspec_kw={"height_ratios": [3, 3, 2, 2]})
+    axes = fig.subplots(4, 1, sharex=True,
+                        gridspec_kw={"height_ratios": [3, 3, 2, 2]} | RUN_LAYOUT)
     summ = tracking_summary(cols, meta)
     for ax, i, name in ((axes[0], 1, "travel"), (axes[1], 2, "elevation")):
         ax.plot(t, deg(cols[f"q{i}_ref"]), "k--", lw=1.2, label="desired")
@@ -249,7 +256,7 @@ def plot_run(columns: Mapping[str, Any], out_png: str | Path | None = None, *,
     axes[3].set_xlabel("time t (s)")
     shade_phases(axes, t, phases, label_ax=axes[0])
     fig.suptitle(figure_title(title, meta))
-    return finish_figure(fig, out_png)
+    return finish_figure(fig, out_png, tight=False)
 
 
 def plot_voltages(ax, t: np.ndarray, cols: Mapping[str, np.ndarray]) -> None:
@@ -279,9 +286,14 @@ def plot_log(path: str | Path, out_png: str | Path | None = None, *,
     return plot_run(cols, out_png, meta=meta, title=title, label=label)
 
 
-def finish_figure(fig, out_png: str | Path | None = None):
-    """Lay out ``fig`` and, when ``out_png`` is given, save it there (folders created)."""
-    fig.tight_layout()
+def finish_figure(fig, out_png: str | Path | None = None, tight: bool = True):
+    """Lay out ``fig`` and, when ``out_png`` is given, save it there (folders created).
+
+    ``tight``: lay the figure out by ``tight_layout``; False keeps the layout it was made
+    with (:data:`RUN_LAYOUT` of :func:`plot_run`).
+    """
+    if tight:
+        fig.tight_layout()
     if out_png is not None:
         out_png = Path(out_png)
         out_png.parent.mkdir(parents=True, exist_ok=True)

@@ -56,3 +56,42 @@ def test_missing_columns_no_samples_and_bad_input():
         plot_run(empty)
     with pytest.raises(TypeError, match="expected a mapping of columns .* use plot_log"):
         plot_run("run.csv")
+
+
+def _extents(fig):
+    """Pixel boxes of every axes (with its labels and texts) and of the title, at 110 dpi."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig.set_dpi(110)
+    r = FigureCanvasAgg(fig).get_renderer()
+    return [ax.get_tightbbox(r) for ax in fig.axes], fig._suptitle.get_window_extent(r)
+
+
+def _rig_figure(tmp_path):
+    from test_plots_reading import _rig_log
+
+    return plot_log(_rig_log(tmp_path / "flight-07.csv"))
+
+
+def _wide_labels_figure():
+    # long tick labels on both sides: travel of many turns, errors that need an offset
+    t = np.linspace(0.0, 100.0, 1001)
+    return plot_run({"t": t, "q1": 20 * t, "q1_ref": 20 * t + 1e-7 * np.sin(t),
+                     "q2": -0.5 + 0 * t, "q2_ref": 0.3 + 1e-6 * t, "q3": 1.4 + 0 * t,
+                     "V_b": -24 + 0 * t, "V_f": 24 + 0 * t}, meta={"kind": "rig"})
+
+
+@pytest.mark.parametrize("make", ["sim", "rig", "wide"])
+def test_fixed_layout_keeps_labels_inside_and_panels_apart(make, sim, tmp_path):
+    # plot_run lays its figure out once (RUN_LAYOUT) instead of measuring it every time
+    fig = {"sim": lambda: plot_run(sim.columns(), meta={"kind": "simulation", "scenario":
+                                                        "elevation", "file": "e.csv"}),
+           "rig": lambda: _rig_figure(tmp_path), "wide": _wide_labels_figure}[make]()
+    boxes, title = _extents(fig)
+    W, H = fig.bbox.width, fig.bbox.height
+    for b in boxes:                              # nothing cut off at the figure's edges
+        assert b.x0 >= 0 and b.y0 >= 0 and b.x1 <= W and b.y1 <= H, (b, W, H)
+    panels = boxes[:4]                           # travel, elevation, pitch, voltages
+    for upper, lower in zip(panels, panels[1:]):  # a panel's labels clear the next one
+        assert upper.y0 > lower.y1, (upper, lower)
+    assert title.y0 > max(b.y1 for b in boxes)   # the title above the phase names
