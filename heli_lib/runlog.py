@@ -5,7 +5,8 @@ Simulated and rig runs share this format (book/notation.md, "Run logs"): a heade
 extra columns, and ``<name>.json`` beside ``<name>.csv`` holding the parameters, gains,
 trajectory and software version. Rows are flushed to the operating system every
 ``flush_every`` samples, so a crash of the writing process loses at most that many rows, and
-a reader started while the run goes on sees every flushed row.
+a reader started while the run goes on sees every flushed row. A ``buffered`` log (a
+simulation's) keeps those rows as numbers and formats them together when it flushes.
 
 Examples
 --------
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 import io
 import json
+from array import array
 import math
 import os
 import warnings
@@ -173,17 +175,24 @@ class RunLog:
         Replace an existing log and sidecar (default). With ``False`` an existing CSV or
         sidecar raises :class:`heli_lib.outfiles.OutputExistsError` and is left untouched:
         a rig log records an experiment that cannot be repeated.
+    buffered : bool
+        Keep the rows as numbers and format them together at each flush
+        (:func:`heli_lib.logformat.format_rows`, the same characters, several times
+        faster): for simulations, which write thousands of rows a second. Without (the
+        default, the rig loop), each row is formatted as it is written, the same small
+        cost at every sample.
 
     Notes
     -----
     Rows are given as a sequence of numbers in column order (:meth:`write`) or by name
     (:meth:`write_named`). Numbers are written with 10 significant digits (``%.10g``),
-    finer than any encoder or clock of the rig.
+    finer than any encoder or clock of the rig; :func:`heli_lib.logformat.as_logged` gives
+    the numbers a reader gets back.
     """
 
     def __init__(self, path: str | Path, extra_columns: Sequence[str] = (),
                  meta: Mapping[str, Any] | None = None, flush_every: int = 50,
-                 overwrite: bool = True):
+                 overwrite: bool = True, buffered: bool = False):
         from . import __version__
 
         self.path = Path(path)
@@ -204,6 +213,8 @@ class RunLog:
         self.rows = 0
         self._n = len(self.columns)
         self._fmt = ",".join(["%.10g"] * self._n) + "\n"
+        # buffered: the rows' numbers, in order, until the next flush formats them
+        self._pending = array("d") if buffered else None
         self.sidecar = sidecar_path(self.path)
         self._file: io.TextIOBase | None = None
         if not overwrite:
@@ -239,7 +250,16 @@ class RunLog:
         if len(row) != self._n:
             raise RunLogError(f"{self.path}: row {self.rows} has {len(row)} values, "
                               f"expected {self._n} ({', '.join(self.columns)})")
-        self._file.write(self._fmt % tuple(row))
+        pending = self._pending
+        if pending is None:
+            self._file.write(self._fmt % tuple(row))
+        else:
+            filled = len(pending)
+            try:
+                pending.extend(row)    # a value that is not a number raises here, as % would
+            except BaseException:
+                del pending[filled:]
+                raise
         self.rows += 1
         self._since_flush += 1
         if self._since_flush >= self.flush_every:
@@ -274,11 +294,23 @@ class RunLog:
     def flush(self) -> None:
         """Hand every row written so far to the operating system."""
         if self._file is not None:
+            self._write_pending()
             self._file.flush()
             self._since_flush = 0
 
+    def _write_pending(self) -> None:
+        """Format the rows a buffered log holds and write them to the file."""
+        if self._pending:
+            from .logformat import format_rows
+
+            block = np.frombuffer(self._pending, dtype=float).reshape(-1, self._n)
+            text = format_rows(block)
+            self._pending = array("d")
+            self._file.write(text)
+
     def update_meta(self, **entries: Any) -> None:
         """Add or replace sidecar entries and rewrite the sidecar now."""
+        self.flush()            # the rows the sidecar counts are in the file
         self.meta.update(entries)
         _write_json_atomic(self.sidecar, self.meta | {"rows": self.rows})
 
@@ -288,8 +320,9 @@ class RunLog:
         Closing twice is harmless; the second call only updates the sidecar.
         """
         if self._file is not None:
-            f, self._file = self._file, None
+            f = self._file
             try:
+                self._write_pending()
                 f.flush()
                 f.close()
             except OSError as exc:  # a full disk: the sidecar still says what happened
@@ -299,6 +332,7 @@ class RunLog:
                     f.close()
                 except OSError:
                     pass
+            self._file = None
         self.meta.update(entries)
         self.meta["status"] = status
         self.meta["rows"] = self.rows
@@ -320,6 +354,7 @@ class RunLog:
     def __del__(self):  # a forgotten log still hands its rows to the OS
         f = getattr(self, "_file", None)
         if f is not None and not f.closed:
+            self._write_pending()
             f.flush()
 
 

@@ -92,7 +92,7 @@ class Scenario:
         (:func:`~heli_lib.sim.closed_loop.simulate`), ``"compiled"`` the same loop compiled
         (:mod:`heli_lib.fast`, equal to rounding), ``"auto"`` the compiled one when it
         supports the scenario's parts and else the readable one; ``res.meta["engine"]``
-        says which ran.
+        says which ran. The log is handed to the operating system every simulated second.
         """
         from ..fast import resolve
 
@@ -101,9 +101,11 @@ class Scenario:
         if log_path is not None:
             from ..runlog import RunLog
 
+            # rows in blocks of one simulated second, formatted together (the same text)
             log = RunLog(log_path, extra_columns=COLUMNS[len(BASE_COLUMNS):],
                          meta=self.meta() | {"duration": duration or self.reference.duration,
-                                             "engine": used})
+                                             "engine": used},
+                         flush_every=max(1, round(1.0 / self.Ts)), buffered=True)
         try:
             if used == "compiled":
                 res = simulate_scenario(self.plant, self.controller, self.reference, duration,
