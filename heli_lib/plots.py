@@ -25,9 +25,13 @@ from typing import Any, Mapping
 import numpy as np
 
 __all__ = ["plot_run", "plot_log", "tracking_summary", "run_phases", "run_source", "shade_phases",
-           "figure_title", "plot_voltages", "finish_figure", "PHASE_STYLE", "RUN_LAYOUT"]
+           "figure_title", "plot_voltages", "finish_figure", "PHASE_STYLE", "RUN_LAYOUT", "PLOTTED_COLUMNS"]
 
 _GROUPS = ("q1", "q2", "q3", "q1_ref", "q2_ref", "V_b", "V_f")
+
+#: The columns :func:`plot_run` draws or reads (the rest of a log it leaves alone).
+PLOTTED_COLUMNS = ("t", "q1", "q2", "q3", "q1_ref", "q2_ref", "V_b", "V_f",
+                   "q1_meas", "q2_meas", "q3_meas", "phase")
 
 #: The fixed layout of :func:`plot_run` (figure fractions): what ``tight_layout`` finds for
 #: simulated and rig runs, with room for the phase names above the first panel and for

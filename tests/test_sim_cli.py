@@ -12,9 +12,14 @@ from heli_lib.plots import plot_log  # noqa: E402
 from heli_lib.runlog import read_run  # noqa: E402
 
 
-def test_heli_sim_writes_log_and_png(tmp_path, capsys):
+def test_heli_sim_writes_log_and_png(tmp_path, capsys, monkeypatch):
+    import heli_lib.runlog
+
     out = tmp_path / "runs" / "travel.csv"
-    rc = main(["sim", "--scenario", "travel", "--duration", "1.5", "--out", str(out), "--quiet"])
+    with monkeypatch.context() as m:     # the figure is drawn without reading the log back
+        m.setattr(heli_lib.runlog, "read_run", lambda *a: pytest.fail("read the log back"))
+        rc = main(["sim", "--scenario", "travel", "--duration", "1.5", "--out", str(out),
+                   "--quiet"])
     assert rc == 0
     text = capsys.readouterr().out
     assert "max tracking error travel" in text and str(out) in text

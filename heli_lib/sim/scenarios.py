@@ -210,11 +210,20 @@ def run_scenario(name: str, out: str | Path | None = None, plant: str = "full",
         res = scn.run(duration=duration, log_path=outputs.staged("csv"), progress=progress,
                       engine=engine)
         if plot:
-            from ..plots import plot_log
-
-            plot_log(outputs.staged("csv"), outputs.staged("png"))
+            _plot_logged(res, outputs.staged("csv"), outputs.staged("png"))
     except BaseException:
         outputs.keep_failed()
         raise
     outputs.commit()
     return res, dict(outputs.targets)
+
+
+def _plot_logged(res: SimResult, csv: Path, png: Path) -> None:
+    """``plot_log(csv, png)`` from the numbers in memory: the same figure (the columns as the
+    log holds them, ten digits, and its sidecar) without reading back the file just written."""
+    from ..logformat import as_logged
+    from ..plots import PLOTTED_COLUMNS, plot_run
+    from ..runlog import _read_sidecar
+
+    cols = {c: as_logged(v) for c, v in res.columns().items() if c in PLOTTED_COLUMNS}
+    plot_run(cols, png, meta={"file": csv.name} | _read_sidecar(csv))
