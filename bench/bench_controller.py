@@ -3,7 +3,7 @@
 Both evaluate the same laws (29), (32) on the same inputs, side by side in one run; the
 script prints the medians per call and their ratio, and checks that both agree. It also
 times the whole ``FlatnessController.step`` (reference evaluation, saturation, integrators)
-during a transition and in a hold. Goal: median of the generated law at most 5 µs.
+during a transition and in a hold. Goal: median of the generated law at most 2 µs (CPU).
 Last, the extended law (asymmetric rig, friction compensation) against the paper's, as a
 ratio measured in the same run.
 
@@ -23,7 +23,7 @@ from heli_lib.control.controller import FlatnessController
 from heli_lib.control.reference import travel_preset
 from heli_lib.generated import controller_math
 
-GOAL_US = 5.0
+GOAL_US = 2.0
 
 
 def median_us(fn, calls: int = 2000, repeats: int = 31) -> tuple[float, float]:
@@ -100,7 +100,7 @@ def main() -> int:
     row("sympy.lambdify (numpy, no cse)", t_base)
     print(f"  ratio baseline / generated           {t_base[0] / t_gen[0]:8.1f} x wall"
           f"   {t_base[1] / t_gen[1]:8.1f} x CPU")
-    print(f"  goal <= {GOAL_US:.0f} µs (CPU): {'met' if t_gen[1] <= GOAL_US else 'NOT met'}")
+    print(f"  goal <= {GOAL_US:.0f} µs (CPU), {t_gen[1]:.2f} µs: {'met' if t_gen[1] <= GOAL_US else 'NOT met'}")
     print("FlatnessController.step (reference, law, saturation, integrators):")
     row("transition, reference evaluated", t_step)
     row("transition, reference precomputed", t_pre)

@@ -345,8 +345,16 @@ def control_constants(c, k):
     '''Per-rig constants kc of control_law_fast from c and k; compute once.'''
     a1, a2, a3, d11, d22, d33, a_x, a_y = c
     k10, k11, k12, k13, k14, k20, k21, k22 = k
-    _c0 = 1/d33
-    return [1/a_x, 1/d11, _c0, _c0*a_y, k20 - k21*k22, k21 - k22**2, a1, a2, a3, a_x, d22, k10, k11, k12, k13, k14, k20, k21, k22]
+    _c0 = 1/a_x
+    _c1 = 1/d11
+    _c2 = 1/d33
+    _c3 = _c2*a_y
+    _c4 = k20 - k21*k22
+    _c5 = k21 - k22**2
+    _c6 = _c0*a3
+    _c7 = _c1*a_x
+    _c8 = _c2*a3
+    return [_c0, _c1, _c2, _c3, _c4, _c5, -a1, -k20, -k21, -k22, -d22, -a3, -_c1*_c3, _c6, -_c3*_c7, -_c0*d22, _c7, -_c7, -k10, -k11, -k12, -_c1, -k13, -k14, -a2, 2*_c0, 2*_c6, -_c4, -_c5, k20*k22, -_c8, -_c1*_c8, a1, a2, a3, k21, k22]
 
 
 def control_law_fast(q, dq, xi, r1, r2, kc):
@@ -356,60 +364,62 @@ def control_law_fast(q, dq, xi, r1, r2, kc):
     e1I, e2I = xi
     r1_0, r1_1, r1_2, r1_3, r1_4 = r1
     r2_0, r2_1, r2_2, r2_3, r2_4 = r2
-    kc0, kc1, kc2, kc3, kc4, kc5, a1, a2, a3, a_x, d22, k10, k11, k12, k13, k14, k20, k21, k22 = kc
+    kc0, kc1, kc2, kc3, kc4, kc5, kc6, kc7, kc8, kc9, kc10, kc11, kc12, kc13, kc14, kc15, kc16, kc17, kc18, kc19, kc20, kc21, kc22, kc23, kc24, kc25, kc26, kc27, kc28, kc29, kc30, kc31, a1, a2, a3, k21, k22 = kc
     _c0 = cos(q3)
     _c1 = 1/_c0
-    _c2 = q2 - r2_0
-    _c3 = -_c2*k21 - e2I*k20 - k22*(dq2 - r2_1) + r2_2
-    _c4 = cos(q2)
-    _c5 = sin(q2)
-    _c6 = _c0*a3
-    _c7 = _c4*a1 + _c5*_c6 - _c5*a2
-    _c8 = -_c3*d22 - _c7
-    _c9 = _c1*_c8
-    _c10 = _c9*kc0
-    _c11 = _c8*kc1
-    _c12 = _c11*_c4
-    _c13 = sin(q3)
-    _c14 = _c5*a3
-    _c15 = _c14*kc0
-    _c16 = _c0**(-2)
-    _c17 = _c13*kc0
-    _c18 = _c16*_c17
-    _c19 = _c1*_c13*_c15 + _c18*_c8
-    _c20 = _c13*kc1
-    _c21 = _c20*_c4
-    _c22 = _c13*kc2
-    _c23 = _c21*_c9
-    _c24 = -_c23 - r1_2
-    _c25 = _c20*_c5
-    _c26 = _c0*kc1
+    _c2 = sin(q2)
+    _c3 = cos(q2)
+    _c4 = _c0*kc11
+    _c5 = q2 - r2_0
+    _c6 = _c5*kc8 + e2I*kc7 + kc9*(dq2 - r2_1) + r2_2
+    _c7 = _c2*_c4 + _c2*a2 + _c3*kc6 + _c6*kc10
+    _c8 = _c1*_c7
+    _c9 = _c8*kc0
+    _c10 = _c3*_c7
+    _c11 = _c2*kc13
+    _c12 = sin(q3)
+    _c13 = _c1*_c12
+    _c14 = (1/(_c0*_c0))
+    _c15 = _c12*_c14
+    _c16 = _c15*kc0
+    _c17 = _c11*_c13 + _c16*_c7
+    _c18 = _c12*_c3
+    _c19 = _c17*_c18
+    _c20 = _c18*_c8
+    _c21 = _c20*kc21 - r1_2
+    _c22 = _c12*_c2
+    _c23 = _c22*kc16
+    _c24 = _c0*_c3
+    _c25 = _c2*a1 + _c3*_c4 + _c3*a2
+    _c26 = _c25*dq2
     _c27 = _c1*kc0
-    _c28 = -_c4*_c6 + _c4*a2 + _c5*a1
-    _c29 = _c28*dq2
-    _c30 = _c2*k20
-    _c31 = -_c3*k22 - _c30 - dq2*k21 + k21*r2_1 + k22*r2_2 + r2_3
-    _c32 = _c27*d22
-    _c33 = _c19*dq3 + _c27*_c29 - _c31*_c32
-    _c34 = _c11*_c5
-    _c35 = _c33*a_x
-    _c36 = _c35*_c4
-    _c37 = _c1*_c13*_c5*_c8*dq2*kc1 - _c12*dq3 - _c20*_c36 - r1_3
-    _c38 = _c18*_c31*d22
-    _c39 = _c4*a3
-    _c40 = _c1*_c17*_c39
-    _c41 = _c13**2
-    _c42 = 2*_c41
-    return [_c10, (-_c11*_c22*_c4**2*a3 + _c13*_c4*a_x*kc1*(_c1*_c28*_c3*kc0 - _c19*_c22*_c39 - _c32*(-_c3*kc5 + _c30*k22 - dq2*kc4 + kc4*r2_1 + kc5*r2_2 + r2_4) - _c38*dq3 + dq2*(_c27*_c7*dq2 + dq3*(_c18*_c28 + _c40)) + dq3*(_c18*_c29 - _c38 + _c40*dq2 + dq3*(_c10 + _c15*_c16*_c42 + _c15 + _c42*_c8*kc0/_c0**3))) - _c24*k13 - _c25*_c3*_c9 - _c33*(_c25*a_x*dq2 - _c26*_c4*a_x*dq3) - _c37*k14 - dq2*(_c23*dq2 + _c25*_c35 + _c34*dq3) - dq3*(_c23*dq3 - _c26*_c36 + _c34*dq2) - e1I*k10 - k11*(q1 - r1_0) - k12*(dq1 - r1_1) + r1_4)/(-_c12*kc3 - _c19*_c21*a_x*kc3), _c14*_c41 + _c9, _c24, _c37, _c4, _c0]
+    _c28 = _c5*kc7 + _c6*kc9 + dq2*kc8 + k21*r2_1 + k22*r2_2 + r2_3
+    _c29 = _c1*kc15
+    _c30 = _c17*dq3 + _c26*_c27 + _c28*_c29
+    _c31 = _c2*kc1
+    _c32 = _c31*_c7
+    _c33 = _c20*kc1
+    _c34 = _c30*kc17
+    _c35 = _c10*dq3*kc21 + _c12*_c31*_c8*dq2 + _c18*_c34 - r1_3
+    _c36 = _c15*_c28*kc15
+    _c37 = _c2*a3
+    _c38 = _c13*_c3*kc13
+    _c39 = (_c12*_c12)
+    return [_c9, (_c12*(_c3*_c3)*_c7*kc31 + _c18*kc16*(_c19*kc30 + _c25*_c27*_c6 + _c29*(_c5*kc29 + _c6*kc28 + dq2*kc27 + kc4*r2_1 + kc5*r2_2 + r2_4) + _c36*dq3 + dq2*(_c27*dq2*(_c0*_c37 + _c2*kc24 + _c3*a1) + dq3*(_c16*_c25 + _c38)) + dq3*(_c16*_c26 + _c36 + _c38*dq2 + dq3*(_c11 + _c14*_c2*_c39*kc26 + _c9 + _c39*_c7*kc25/(_c0*_c0*_c0)))) + _c21*kc22 + _c22*_c6*_c8*kc21 - _c30*(_c23*dq2 + _c24*dq3*kc17) + _c35*kc23 - dq2*(_c23*_c30 + _c32*dq3 + _c33*dq2) - dq3*(_c24*_c34 + _c32*dq2 + _c33*dq3) + e1I*kc18 + kc19*(q1 - r1_0) + kc20*(dq1 - r1_1) + r1_4)/(_c10*kc12 + _c19*kc14), _c37*_c39 + _c8, _c21, _c35, _c3, _c0]
 
 
 def control_constants_ext(ce, k):
     '''Per-rig constants kc of control_law_fast_ext from ce and k; compute once.'''
     a1, a2, a3, d11, d22, d33, a_x, a_y, a4, a_dy = ce
     k10, k11, k12, k13, k14, k20, k21, k22 = k
-    _c0 = 1/d11
-    _c1 = 1/d33
-    return [1/a_x, _c0, _c1, _c1*a_y, _c0*a_x, k20 - k21*k22, k21 - k22**2, a1, a2, a3, a4, a_dy, a_x, d22, k10, k11, k12, k13, k14, k20, k21, k22]
+    _c0 = 1/a_x
+    _c1 = 1/d11
+    _c2 = 1/d33
+    _c3 = _c2*a_y
+    _c4 = _c1*a_x
+    _c5 = k20 - k21*k22
+    _c6 = k21 - k22**2
+    return [_c0, _c1, _c2, _c3, _c4, _c5, _c6, -a1, -k20, -k21, -k22, -d22, -a4, -a3, -_c1*_c3, -_c3*_c4, -_c0, -_c0*d22, -_c4, -k10, -k11, -k12, -_c1, -k13, -k14, -_c2, _c2*a4, -_c2*a3, _c0*_c2*a_dy, -a2, 2*_c0, -_c5, -_c6, k20*k22, _c4, a1, a2, a3, a4, k21, k22]
 
 
 def control_law_fast_ext(q, dq, xi, r1, r2, tau, kc):
@@ -420,47 +430,51 @@ def control_law_fast_ext(q, dq, xi, r1, r2, tau, kc):
     r1_0, r1_1, r1_2, r1_3, r1_4 = r1
     r2_0, r2_1, r2_2, r2_3, r2_4 = r2
     tau1_0, tau1_1, tau1_2, tau2_0, tau2_1, tau2_2, tau3_0 = tau
-    kc0, kc1, kc2, kc3, kc4, kc5, kc6, a1, a2, a3, a4, a_dy, a_x, d22, k10, k11, k12, k13, k14, k20, k21, k22 = kc
+    kc0, kc1, kc2, kc3, kc4, kc5, kc6, kc7, kc8, kc9, kc10, kc11, kc12, kc13, kc14, kc15, kc16, kc17, kc18, kc19, kc20, kc21, kc22, kc23, kc24, kc25, kc26, kc27, kc28, kc29, kc30, kc31, kc32, kc33, kc34, a1, a2, a3, a4, k21, k22 = kc
     _c0 = cos(q3)
     _c1 = 1/_c0
-    _c2 = q2 - r2_0
-    _c3 = -_c2*k21 - e2I*k20 - k22*(dq2 - r2_1) + r2_2
-    _c4 = cos(q2)
-    _c5 = sin(q2)
-    _c6 = _c0*_c5
-    _c7 = sin(q3)
-    _c8 = _c5*_c7
-    _c9 = _c8*a4
-    _c10 = _c6*a3 + _c9
-    _c11 = _c10 + _c4*a1 - _c5*a2
-    _c12 = -_c11 - _c3*d22 - tau2_0
-    _c13 = _c1*_c12
-    _c14 = _c13*kc0
-    _c15 = _c12*kc1
-    _c16 = _c15*_c4
-    _c17 = -_c6*a4 + _c8*a3
-    _c18 = _c1*kc0
-    _c19 = _c12*kc0
-    _c20 = _c7/_c0**2
-    _c21 = _c17*_c18 + _c19*_c20
-    _c22 = _c4*_c7
-    _c23 = _c13*_c22*kc1
-    _c24 = -_c23 - kc1*tau1_0 - r1_2
-    _c25 = _c22*a3
-    _c26 = _c0*_c4*a4*kc2 + _c1*_c12*a_dy*kc0*kc2 - _c25*kc2 - kc2*tau3_0
-    _c27 = _c0*_c4
-    _c28 = -_c22*a4 - _c27*a3 + _c4*a2 + _c5*a1
-    _c29 = _c2*k20
-    _c30 = -_c29 - _c3*k22 - dq2*k21 + k21*r2_1 + k22*r2_2 + r2_3
-    _c31 = _c18*d22
-    _c32 = _c1*_c28*dq2*kc0 - _c18*tau2_1 + _c21*dq3 - _c30*_c31
-    _c33 = _c15*_c5
-    _c34 = _c32*kc4
-    _c35 = _c1*_c12*_c5*_c7*dq2*kc1 - _c16*dq3 - _c22*_c34 - kc1*tau1_1 - r1_3
-    _c36 = _c20*kc0
-    _c37 = _c36*tau2_1
-    _c38 = _c30*_c36*d22
-    _c39 = _c18*(_c25 - _c27*a4)
-    _c40 = _c28*_c36
-    _c41 = _c7**2
-    return [_c14, (_c12*_c26*_c4*kc1 - _c13*_c3*_c8*kc1 - _c24*k13 - _c32*(-_c27*dq3*kc4 + _c8*dq2*kc4) - _c35*k14 + _c4*_c7*a_x*kc1*(_c1*_c28*_c3*kc0 - _c18*tau2_2 + _c21*_c26 - _c31*(_c29*k22 - _c3*kc6 - dq2*kc5 + kc5*r2_1 + kc6*r2_2 + r2_4) - _c37*dq3 - _c38*dq3 + dq2*(_c11*_c18*dq2 + dq3*(_c39 + _c40)) + dq3*(-_c37 - _c38 + _c39*dq2 + _c40*dq2 + dq3*(_c10*_c18 + _c14 + 2*_c17*_c36 + 2*_c19*_c41/_c0**3))) - dq2*(_c23*dq2 + _c33*dq3 + _c34*_c8) - dq3*(_c23*dq3 - _c27*_c34 + _c33*dq2) - e1I*k10 - k11*(q1 - r1_0) - k12*(dq1 - r1_1) + kc1*tau1_2 + r1_4)/(-_c16*kc3 - _c21*_c22*kc3*kc4), -_c0*_c9 + _c13 + _c41*_c5*a3, _c24, _c35, _c4, _c0]
+    _c2 = sin(q2)
+    _c3 = cos(q2)
+    _c4 = sin(q3)
+    _c5 = _c2*kc12
+    _c6 = _c4*_c5
+    _c7 = _c0*kc13
+    _c8 = q2 - r2_0
+    _c9 = _c8*kc9 + e2I*kc8 + kc10*(dq2 - r2_1) + r2_2
+    _c10 = _c2*_c7 + _c2*a2 + _c3*kc7 + _c6 + _c9*kc11 - tau2_0
+    _c11 = _c1*_c10
+    _c12 = _c11*kc0
+    _c13 = _c10*_c3
+    _c14 = _c4*a3
+    _c15 = _c0*_c5 + _c14*_c2
+    _c16 = _c1*kc0
+    _c17 = _c4/(_c0*_c0)
+    _c18 = _c17*kc0
+    _c19 = _c10*_c18 + _c15*_c16
+    _c20 = _c3*_c4
+    _c21 = _c11*_c20
+    _c22 = _c21*kc22 + kc22*tau1_0 - r1_2
+    _c23 = _c2*_c4
+    _c24 = _c11*_c23
+    _c25 = _c0*_c3
+    _c26 = _c11*kc28 + _c20*kc27 + _c25*kc26 + kc25*tau3_0
+    _c27 = _c23*kc4
+    _c28 = _c1*kc16
+    _c29 = _c2*a1 + _c20*kc12 + _c3*_c7 + _c3*a2
+    _c30 = _c16*dq2
+    _c31 = _c8*kc8 + _c9*kc10 + dq2*kc9 + k21*r2_1 + k22*r2_2 + r2_3
+    _c32 = _c1*kc17
+    _c33 = _c19*dq3 + _c28*tau2_1 + _c29*_c30 + _c31*_c32
+    _c34 = dq3*kc1
+    _c35 = _c10*_c2
+    _c36 = dq2*kc1
+    _c37 = _c33*kc18
+    _c38 = _c13*dq3*kc22 + _c20*_c37 + _c24*_c36 + kc22*tau1_1 - r1_3
+    _c39 = _c17*kc16*tau2_1
+    _c40 = _c17*_c31*kc17
+    _c41 = _c2*a3
+    _c42 = _c0*_c41 + _c23*a4
+    _c43 = _c16*(_c14*_c3 + _c25*kc12)
+    _c44 = _c18*_c29
+    _c45 = (_c4*_c4)
+    return [_c12, (_c13*_c26*kc1 + _c20*kc34*(_c16*_c29*_c9 + _c19*_c26 + _c28*tau2_2 + _c32*(_c8*kc33 + _c9*kc32 + dq2*kc31 + kc5*r2_1 + kc6*r2_2 + r2_4) + _c39*dq3 + _c40*dq3 + dq2*(_c30*(_c2*kc29 + _c3*a1 + _c42) + dq3*(_c43 + _c44)) + dq3*(_c39 + _c40 + _c43*dq2 + _c44*dq2 + dq3*(_c12 + _c15*_c17*kc30 + _c16*_c42 + _c10*_c45*kc30/(_c0*_c0*_c0)))) + _c22*kc23 + _c24*_c9*kc22 - _c33*(_c25*dq3*kc18 + _c27*dq2) + _c38*kc24 - dq2*(_c21*_c36 + _c27*_c33 + _c34*_c35) - dq3*(_c21*_c34 + _c25*_c37 + _c35*_c36) + e1I*kc19 + kc1*tau1_2 + kc20*(q1 - r1_0) + kc21*(dq1 - r1_1) + r1_4)/(_c13*kc14 + _c19*_c20*kc15), _c0*_c6 + _c11 + _c41*_c45, _c22, _c38, _c3, _c0]

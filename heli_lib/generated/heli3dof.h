@@ -7,7 +7,7 @@
 #define HELI3DOF_H
 
 #define HELI_N_C 8  /* coefficients of (27) */
-#define HELI_N_KC 19  /* per-rig constants of the controller law */
+#define HELI_N_KC 37  /* per-rig constants of the controller law */
 #define HELI_N_PLANT_K 25  /* per-rig constants of the plant model */
 #define HELI_N_PARAMS 38  /* parameters, in the order of heli_lib.params.PARAM_NAMES */
 
@@ -25,7 +25,7 @@ void heli_coefficients(const double p[38], double c[8]);
  * Per-rig constants kc of heli_control_law from c and the gains
  * k = (k10, k11, k12, k13, k14, k20, k21, k22); compute once.
  */
-void heli_control_constants(const double c[8], const double k[8], double kc[19]);
+void heli_control_constants(const double c[8], const double k[8], double kc[37]);
 
 /*
  * (u1, u2, w, e1dd, e1ddd, cos q2, cos q3) of the controller (29), (32): w = a_x u1 + a3 s2 s3^2, e1dd, e1ddd = 2nd, 3rd derivative of e1.
@@ -33,7 +33,7 @@ void heli_control_constants(const double c[8], const double k[8], double kc[19])
  * r1, r2: jets (y, y', ..., y'''') of travel and elevation; kc from heli_control_constants.
  * Thrusts: F_b = (u1 + u2)/2, F_f = (u1 - u2)/2.
  */
-void heli_control_law(const double q[3], const double dq[3], const double xi[2], const double r1[5], const double r2[5], const double kc[19], double out[7]);
+void heli_control_law(const double q[3], const double dq[3], const double xi[2], const double r1[5], const double r2[5], const double kc[37], double out[7]);
 
 /*
  * Monomial coefficients k of the full model's D, g, B from p; compute once.

@@ -65,14 +65,34 @@ def cse_nested(expr):
     return repl, red[0]
 
 
-def _printer(module: str):
-    """SymPy's Python code printer for ``module``: plain names (``sin``), as imported above."""
+def _printer(module: str, products: bool = False):
+    """SymPy's Python code printer for ``module``: plain names (``sin``), as imported above.
+
+    ``products``: small integer powers as products (``(x*x)``, ``(1/(x*x*x))``), as the C
+    printer writes them; a float power is a call of ``pow``, several times a product's cost
+    in the Python interpreter.
+    """
     from sympy.printing.numpy import NumPyPrinter
     from sympy.printing.pycode import PythonCodePrinter
 
     cls = {"math": PythonCodePrinter, "numpy": NumPyPrinter}[module]
+    if products:
+        cls = type(f"Product{cls.__name__}", (_ProductPowers, cls), {})
     return cls({"fully_qualified_modules": False, "inline": True,
                 "allow_unknown_functions": True})
+
+
+class _ProductPowers:
+    """Printer mix-in: ``x**n`` for integer 2 <= |n| <= 4 as a parenthesized product."""
+
+    def _print_Pow(self, expr, rational=False):
+        from sympy.printing.precedence import PRECEDENCE
+
+        b, e = expr.base, expr.exp
+        if e.is_Integer and 2 <= abs(int(e)) <= 4:
+            prod = "*".join([self.parenthesize(b, PRECEDENCE["Mul"])] * abs(int(e)))
+            return f"({prod})" if int(e) > 0 else f"(1/({prod}))"
+        return super()._print_Pow(expr, rational=rational)
 
 
 def _code(printer, expr) -> str:
@@ -83,7 +103,7 @@ def _code(printer, expr) -> str:
 
 
 def function_source(name: str, args: Sequence[tuple[str, Sequence[sp.Symbol]]], expr,
-                    doc: str = "", module: str = "math") -> str:
+                    doc: str = "", module: str = "math", products: bool = False) -> str:
     """Python source of ``def name(arg1, arg2, ...)`` computing ``expr`` (cse, SymPy's printer).
 
     ``args`` pairs each argument name with the symbols it unpacks into, so the function
@@ -91,7 +111,8 @@ def function_source(name: str, args: Sequence[tuple[str, Sequence[sp.Symbol]]], 
     nested lists (numpy arrays are made by the caller where wanted). The common
     subexpressions (:func:`cse_nested`) become local variables; each expression is printed
     by :class:`sympy.printing.pycode.PythonCodePrinter` (``math``) or
-    :class:`sympy.printing.numpy.NumPyPrinter` (``numpy``).
+    :class:`sympy.printing.numpy.NumPyPrinter` (``numpy``); with ``products``, small integer
+    powers are written as products.
 
     >>> x, y = sp.symbols("x y")
     >>> print(function_source("f", [("v", [x, y])], [sp.sin(x) * y, y**2], "Example."))
@@ -103,7 +124,7 @@ def function_source(name: str, args: Sequence[tuple[str, Sequence[sp.Symbol]]], 
     """
     if isinstance(expr, sp.MatrixBase):
         expr = expr.tolist()
-    printer = _printer(module)
+    printer = _printer(module, products)
     repl, reduced = cse_nested(expr)
     quote = "'" * 3
     lines = [f"def {name}({', '.join(a for a, _ in args)}):", f"    {quote}{doc}{quote}"]

@@ -24,7 +24,8 @@ from . import controller as SC
 from . import flat as SF
 from .jets import gain_symbols, integrator_symbols, reference_jets
 
-__all__ = ["generate", "function_exprs", "hoist_constants", "CONTROL_OUTPUTS", "FLAT_OUTPUTS"]
+__all__ = ["generate", "function_exprs", "hoist_constants", "fold_constants", "CONTROL_OUTPUTS",
+           "FLAT_OUTPUTS"]
 
 CONTROL_OUTPUTS = ("u1", "u2", "w", "e1dd", "e1ddd", "c2", "c3")
 FLAT_OUTPUTS = ("dq3", "ddq3", "u1", "u2", "dR_dq3")
@@ -150,8 +151,50 @@ def hoist_constants(exprs: list, constants: set) -> tuple[list, list, list]:
             e = e.xreplace({prev: pe})
         values.append(e)
     rest = [r.xreplace(ren) for r in red]
+    # constant factors and terms left inside the per-sample expressions (-k20 in
+    # -k20 e2I, a_x kc1 in a_x kc1 dq3 ...) become per-rig constants too
+    rest, folded = fold_constants(rest, set(names) | set(constants))
+    start = len(names)
+    expand = dict(zip(names, values))
+    for i, (sym, e) in enumerate(folded.items()):
+        names.append(sp.Symbol(f"kc{start + i}", real=True))
+        values.append(e.xreplace(expand))
+    rest = [r.xreplace({sym: n for sym, n in zip(folded, names[start:])}) for r in rest]
     used = sorted({s for r in rest for s in r.free_symbols} & set(constants), key=str)
     return names + used, values + used, rest
+
+
+def fold_constants(exprs: list, constants: set) -> tuple[list, dict]:
+    """Group the constant factors of every product, and the constant terms of every sum,
+    of ``exprs`` into one new symbol each.
+
+    Returns the rewritten expressions and ``{new symbol: the group it stands for}``; a
+    group that is a single symbol or a number stays as it is, a lone negated symbol
+    (``-k20``) becomes a new constant, so the evaluation saves the negation too.
+
+    >>> a, b, x, y = sp.symbols("a b x y")
+    >>> fold_constants([-a * b * x + a * y + 2 * a * b], {a, b})
+    ([_k0*x + _k1 + a*y], {_k0: -a*b, _k1: 2*a*b})
+    """
+    groups: dict = {}
+
+    def fold(e):
+        if e.is_Atom:
+            return e
+        args = [fold(a) for a in e.args]
+        if e.is_Mul or e.is_Add:
+            const = [a for a in args if a.free_symbols <= constants]
+            var = [a for a in args if not a.free_symbols <= constants]
+            if var and (len(const) >= 2 or (len(const) == 1 and not const[0].is_Atom)):
+                g = e.func(*const)
+                if not g.is_Number:
+                    if g not in groups:
+                        groups[g] = sp.Symbol(f"_k{len(groups)}", real=True)
+                    return e.func(groups[g], *var)
+        return e.func(*args)
+
+    out = [fold(e) for e in exprs]
+    return out, {sym: g for g, sym in groups.items()}
 
 
 def _fast_control(kind: str, suffix: str = "") -> list[str]:
@@ -164,9 +207,10 @@ def _fast_control(kind: str, suffix: str = "") -> list[str]:
                            f"Per-rig constants kc of control_law_fast{suffix} from {c} and k; compute once.",
                            kind)
     state = [args[a] for a in an[:5]] + ([args["tau"]] if suffix else [])
+    # the law runs at every sample: powers as products (the constants run once per rig)
     body = function_source(f"control_law_fast{suffix}", state + [("kc", names)], rest,
                            doc + f" Same as control_law{suffix} with kc = control_constants{suffix}({c}, k).",
-                           kind)
+                           kind, products=True)
     return [head, body]
 
 
