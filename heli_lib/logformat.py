@@ -16,7 +16,10 @@ loops (Numba, the compiled engine's compiler):
 text) from the same mantissas: ``M / 10**(9 - X)`` is one correctly rounded operation on
 exact operands, as the reader's decimal conversion is (Python's ``float`` for the rest).
 
-Without Numba both fall back to formatting number by number; the text is the same.
+The compiled loops are used once Numba is loaded (by the compiled engine: a simulation that
+runs compiled formats its log compiled too); loading Numba only to format a log would cost
+more than it saves, so until then, and without Numba, both functions go number by number.
+The text is the same either way.
 
 Examples
 --------
@@ -32,9 +35,11 @@ True
 """
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
-__all__ = ["format_rows", "as_logged", "FORMAT"]
+__all__ = ["format_rows", "as_logged", "compiled", "FORMAT"]
 
 #: The format of one number in a run log.
 FORMAT = "%.10g"
@@ -194,9 +199,17 @@ _KERNELS: list = []
 
 
 def _kernels():
+    """The compiled loops, or None while Numba is not loaded (or not installed)."""
     if not _KERNELS:
+        if "numba" not in sys.modules:
+            return None
         _KERNELS.append(_define_kernels())
     return _KERNELS[0]
+
+
+def compiled() -> bool:
+    """True when :func:`format_rows` and :func:`as_logged` run compiled (Numba is loaded)."""
+    return _kernels() is not None
 
 
 def _classified(x: np.ndarray, kernels):

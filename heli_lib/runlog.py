@@ -23,10 +23,10 @@ from __future__ import annotations
 
 import io
 import json
-from array import array
 import math
 import os
 import warnings
+from array import array
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 

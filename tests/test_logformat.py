@@ -1,8 +1,12 @@
 """The run log's numbers formatted in blocks: the same characters as ``%.10g`` row by row."""
+import subprocess
+import sys
+
+import numba  # noqa: F401  (loaded, as by the compiled engine: the compiled loops run)
 import numpy as np
 import pytest
 
-from heli_lib.logformat import _python_rows, as_logged, format_rows
+from heli_lib.logformat import _python_rows, as_logged, compiled, format_rows
 from heli_lib.runlog import BASE_COLUMNS, RunLog, read_run
 from heli_lib.sim.closed_loop import COLUMNS
 
@@ -37,6 +41,7 @@ def _cases():
 
 @pytest.mark.parametrize("name", list(_cases()))
 def test_block_text_equals_the_row_wise_writer(name):
+    assert compiled()
     x = _cases()[name]
     for cols in (1, 4, 24):
         a = x[: x.size // cols * cols].reshape(-1, cols)
@@ -106,3 +111,14 @@ def test_buffered_log_flushes_every_so_many_rows_and_refuses_non_numbers(tmp_pat
     log.close()
     cols, meta = read_run(path)
     assert meta["rows"] == 16 and len(cols["t"]) == 16 and np.all(cols["t"] == 0.5)
+
+
+def test_without_numba_loaded_the_text_is_the_same_and_numba_stays_unloaded():
+    # a run of the readable loop does not load Numba just to format its log
+    code = ("import sys, numpy as np; from heli_lib import logformat as f; "
+            "a = np.array([[0.1, -2.5e-07, 1e10], [np.nan, -0.0, 123456.789012]]); "
+            "print(f.format_rows(a) == f._python_rows(a), f.compiled(), "
+            "f.as_logged(a[1, 2:]).tolist(), 'numba' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["True", "False", "[123456.789]", "False"]

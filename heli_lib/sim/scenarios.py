@@ -220,10 +220,18 @@ def run_scenario(name: str, out: str | Path | None = None, plant: str = "full",
 
 def _plot_logged(res: SimResult, csv: Path, png: Path) -> None:
     """``plot_log(csv, png)`` from the numbers in memory: the same figure (the columns as the
-    log holds them, ten digits, and its sidecar) without reading back the file just written."""
-    from ..logformat import as_logged
-    from ..plots import PLOTTED_COLUMNS, plot_run
+    log holds them, ten digits, and its sidecar) without reading back the file just written.
+
+    Reads the file back after all where the ten-digit numbers would be computed one by one
+    (:func:`heli_lib.logformat.compiled` is False: a run of the readable loop), which is
+    slower than reading them.
+    """
+    from ..logformat import as_logged, compiled
+    from ..plots import PLOTTED_COLUMNS, plot_log, plot_run
     from ..runlog import _read_sidecar
 
+    if not compiled():
+        plot_log(csv, png)
+        return
     cols = {c: as_logged(v) for c, v in res.columns().items() if c in PLOTTED_COLUMNS}
     plot_run(cols, png, meta={"file": csv.name} | _read_sidecar(csv))
