@@ -44,7 +44,8 @@ __all__ = ["format_rows", "as_logged", "compiled", "FORMAT"]
 #: The format of one number in a run log.
 FORMAT = "%.10g"
 
-# what _classify says of each number
+# what classify (below) finds of a number: its text reads back by one rounding; it needs
+# Python to read back (a magnitude beyond 1e-13 .. 1e31); zero; Python formats it
 _EXACT, _SCALED, _ZERO, _PYTHON = 0, 1, 2, 3
 _MAX_CHARS = 24                     # "-1.234567891e-308," is 18
 _POW10 = np.array([float(10 ** k) for k in range(23)])     # exact doubles, 1 .. 1e22
