@@ -25,7 +25,8 @@ from typing import Any, Mapping
 import numpy as np
 
 __all__ = ["plot_run", "plot_log", "tracking_summary", "run_phases", "run_source", "shade_phases",
-           "figure_title", "plot_voltages", "finish_figure", "PHASE_STYLE", "RUN_LAYOUT", "PLOTTED_COLUMNS"]
+           "figure_title", "plot_voltages", "finish_figure", "PHASE_STYLE", "RUN_LAYOUT",
+           "PLOTTED_COLUMNS"]
 
 _GROUPS = ("q1", "q2", "q3", "q1_ref", "q2_ref", "V_b", "V_f")
 
@@ -36,7 +37,7 @@ PLOTTED_COLUMNS = ("t", "q1", "q2", "q3", "q1_ref", "q2_ref", "V_b", "V_f",
 #: The fixed layout of :func:`plot_run` (figure fractions): what ``tight_layout`` finds for
 #: simulated and rig runs, with room for the phase names above the first panel and for
 #: wider tick labels. Fixed, because ``tight_layout`` draws the whole figure once more
-#: just to measure its text (a third of a second for a 70 s run at 1 kHz).
+#: just to measure its text (more than a tenth of a second for a 70 s run at 1 kHz).
 RUN_LAYOUT = {"left": 0.135, "right": 0.88, "bottom": 0.056, "top": 0.915, "hspace": 0.1}
 
 
