@@ -92,7 +92,7 @@ class Scenario:
         (:func:`~heli_lib.sim.closed_loop.simulate`), ``"compiled"`` the same loop compiled
         (:mod:`heli_lib.fast`, equal to rounding), ``"auto"`` the compiled one when it
         supports the scenario's parts and else the readable one; ``res.meta["engine"]``
-        says which ran.
+        says which ran. The log is handed to the operating system every simulated second.
         """
         from ..fast import resolve
 
@@ -101,9 +101,11 @@ class Scenario:
         if log_path is not None:
             from ..runlog import RunLog
 
+            # rows in blocks of one simulated second, formatted together (the same text)
             log = RunLog(log_path, extra_columns=COLUMNS[len(BASE_COLUMNS):],
                          meta=self.meta() | {"duration": duration or self.reference.duration,
-                                             "engine": used})
+                                             "engine": used},
+                         flush_every=max(1, round(1.0 / self.Ts)), buffered=True)
         try:
             if used == "compiled":
                 res = simulate_scenario(self.plant, self.controller, self.reference, duration,
@@ -208,11 +210,28 @@ def run_scenario(name: str, out: str | Path | None = None, plant: str = "full",
         res = scn.run(duration=duration, log_path=outputs.staged("csv"), progress=progress,
                       engine=engine)
         if plot:
-            from ..plots import plot_log
-
-            plot_log(outputs.staged("csv"), outputs.staged("png"))
+            _plot_logged(res, outputs.staged("csv"), outputs.staged("png"))
     except BaseException:
         outputs.keep_failed()
         raise
     outputs.commit()
     return res, dict(outputs.targets)
+
+
+def _plot_logged(res: SimResult, csv: Path, png: Path) -> None:
+    """``plot_log(csv, png)`` from the numbers in memory: the same figure (the columns as the
+    log holds them, ten digits, and its sidecar) without reading back the file just written.
+
+    Reads the file back after all where the ten-digit numbers would be computed one by one
+    (:func:`heli_lib.logformat.compiled` is False: a run of the readable loop), which is
+    slower than reading them.
+    """
+    from ..logformat import as_logged, compiled
+    from ..plots import PLOTTED_COLUMNS, plot_log, plot_run
+    from ..runlog import _read_sidecar
+
+    if not compiled():
+        plot_log(csv, png)
+        return
+    cols = {c: as_logged(v) for c, v in res.columns().items() if c in PLOTTED_COLUMNS}
+    plot_run(cols, png, meta={"file": csv.name} | _read_sidecar(csv))
