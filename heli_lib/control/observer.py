@@ -30,11 +30,10 @@ The model, per joint j, with ``a(q, u)`` from (27), ``u1 = K_f (V_b + V_f)``,
     y_j = q_j + quantization
 
 Prediction uses the nonlinear (27) at the current estimate; the gain is the steady-state
-Kalman gain of this map linearised at hover, computed once (its Riccati equation solved by
-:func:`~heli_lib.control.riccati.solve_filter_dare`, which agrees with
-``scipy.linalg.solve_discrete_are``). One :meth:`~ModelObserver.update` is a prediction
-with the voltages held since the previous sample, then the correction with the new angles
-("current estimator": the estimate at sample k already uses sample k).
+Kalman gain of this map linearised at hover (``scipy.linalg.solve_discrete_are``), computed
+once. One :meth:`~ModelObserver.update` is a prediction with the voltages held since the
+previous sample, then the correction with the new angles ("current estimator": the
+estimate at sample k already uses sample k).
 
 Examples
 --------
@@ -61,7 +60,6 @@ from ..generated import controller_math
 from ..generated import controller_numpy
 from ..params import Parameters
 from .coefficients import Coefficients
-from .riccati import solve_filter_dare
 
 __all__ = ["ObserverTuning", "ModelObserver", "BatchModelObserver", "ENCODER_COUNTS"]
 
@@ -104,6 +102,8 @@ def _design(c: tuple, K_f: float, v_hover: float, dt: float, tuning: ObserverTun
             counts=ENCODER_COUNTS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(L, A, P): Kalman gain (9, 3), the linearised one-sample map (9, 9), and the a
     priori error covariance, at hover."""
+    from scipy.linalg import solve_discrete_are
+
     u_h = (2 * K_f * v_hover, 0.0)
 
     def step(x):
@@ -127,7 +127,7 @@ def _design(c: tuple, K_f: float, v_hover: float, dt: float, tuning: ObserverTun
                 + [(s * s) * dt for s in tuning.disturbance_std])
     res = 2 * math.pi / np.asarray(counts, float)
     R = np.diag(res ** 2 * (1.0 / 12.0 + tuning.noise_counts ** 2))
-    P = solve_filter_dare(A, C, Q, R)
+    P = solve_discrete_are(A.T, C.T, Q, R)
     L = P @ C.T @ np.linalg.inv(C @ P @ C.T + R)
     return L, A, P
 
