@@ -5,8 +5,9 @@ with the masses' raised to 5 %, seed 2004):
 
 1. **default file**: chapter 10's study (the default controller, batched, on chapter 10's
    manoeuvre); how many rigs fail (a singular configuration);
-2. **identified file**: every rig flies the shortened experiment set on the simulated rig
-   (take-off, safety layer, landing; encoder noise; true parameters hidden), the linear
+2. **identified file**: every rig flies the bootstrap and the shortened experiment set on
+   the simulated rig (take-off, safety layer, landing; encoder noise; true parameters
+   hidden), the linear
    step fits it, and the identified file flies chapter 10's manoeuvre and the travel and
    elevation presets on the full plant with friction. Reported: failures (where in the
    chain, and whether the true parameters fly the rig at all), the worst tracking errors,
@@ -21,30 +22,23 @@ Run: ``python bench/bench_identify_mc.py [--rigs 100] [--seed 2004] [--workers 2
 from __future__ import annotations
 
 import argparse
-import functools
 import math
 import time
 
 import numpy as np
 
-from heli_lib.identify.experiments import experiment_set, total_rig_time
-from heli_lib.identify.montecarlo import (SEED, draw_rigs, run_study, short_experiments,
-                                          study_rig)
-
-
-#: The full set without ``validate`` (the Monte Carlo judges the file by flying it).
-FULL = functools.partial(experiment_set, ["balance", "excite", "travel"])
+from heli_lib.identify.montecarlo import (SEED, draw_rigs, full_experiments, rig_time,
+                                          run_study, short_experiments, study_rig)
 
 
 def time_one(seed: int) -> None:
     rig = draw_rigs(100, seed)[2]   # a rig that takes off with the start file
     res = {}
-    for name, make in (("full", FULL), ("short", short_experiments)):
-        refs = make(scale=1.0)
+    for name, make in (("full", full_experiments), ("short", short_experiments)):
         t0 = time.perf_counter()
         r = study_rig(2, rig, make, seed, compare_true=False)
         res[name] = (time.perf_counter() - t0, r)
-        print(f"one rig, {name} set ({total_rig_time(refs):.0f} s of rig time): "
+        print(f"one rig, {name} set ({rig_time(make):.0f} s of rig time): "
               f"{res[name][0]:.1f} s wall ({', '.join(f'{k} {v:.1f} s' for k, v in r.wall.items())}); "
               f"{r.stage}; lumped {100 * r.lumped_error:.2f} %, friction "
               f"{100 * r.friction_error:.1f} %", flush=True)
@@ -65,10 +59,10 @@ def main() -> int:
         ap.error(f"--rigs must be at least 1, got {args.rigs}")
     if args.time_one:
         time_one(args.seed)
-    make = FULL if args.full_set else short_experiments
+    make = full_experiments if args.full_set else short_experiments
     refs = make(scale=1.0)
-    print(f"experiments: {', '.join(f'{k} {r.duration:.0f} s' for k, r in refs.items())}; "
-          f"{total_rig_time(refs):.0f} s of rig time with take-offs and landings", flush=True)
+    print(f"experiments: the bootstrap, then {', '.join(f'{k} {r.duration:.0f} s' for k, r in refs.items())}; "
+          f"{rig_time(make):.0f} s of rig time with take-offs and landings", flush=True)
     st = run_study(args.rigs, args.seed, args.workers, make)
     for line in st.summary():
         print(line)

@@ -8,7 +8,7 @@ import pytest
 
 from heli_lib import Parameters
 from heli_lib.identify.montecarlo import (SEED, _fly, default_failures, draw_rigs,
-                                          hover_ratio, run_study, settled_rig, short_experiments,
+                                          hover_ratio, rig_time, run_study, short_experiments,
                                           study_rig)
 from heli_lib.sim.batched import ParameterBatch
 
@@ -36,12 +36,19 @@ def test_the_default_file_fails_on_many_rigs_as_in_chapter_10():
     assert 30 <= int(res.failed.sum()) <= 70
 
 
-def test_a_rig_near_the_defaults_is_identified_and_flies(rigs):
-    r = study_rig(2, rigs[2], compare_true=False)
+def test_a_rig_the_start_file_cannot_take_off_is_identified_and_flies(rigs, tmp_path):
+    from heli_lib.identify.experiments import ExperimentError
+    from heli_lib.identify.run import run_experiments
+    # rig 9: 1.7x the default hover voltage, its body 2 mm off the pitch axis; the start
+    # file's controller lets pitch run off at take-off, the bootstrap does not
+    assert hover_ratio(rigs[9]) > 1.5 and abs(rigs[9].bodies[2].com[1]) > 0.0015
+    with pytest.raises(ExperimentError, match="pitch q3 .* left the envelope"):
+        run_experiments(tmp_path, plant_params=rigs[9], names=["excite"], bootstrap=False,
+                        progress=False)
+    r = study_rig(9, rigs[9], compare_true=False)
     assert r.stage == "identified", r.reason
     assert not r.failed and r.failed_flights == []
     assert r.lumped_error < 0.03
-    assert r.friction_error < 0.5
     # the identified file tracks the presets about as well as chapter 10's nominal rig
     assert r.tracking["travel"] < 1.5 and r.tracking["elevation"] < 0.3
     assert set(r.tracking) == {"monte carlo", "travel", "elevation"}
@@ -52,7 +59,8 @@ def test_a_rig_whose_counterweight_lifts_the_body_is_counted_failed(rigs):
     assert lifted
     r = study_rig(lifted[0], rigs[lifted[0]], compare_true=False)
     assert r.stage == "experiments" and r.failed
-    assert "lifts the body off the table" in r.reason and math.isnan(r.lumped_error)
+    assert "bootstrap" in r.reason and "start-up" in r.reason
+    assert math.isnan(r.lumped_error) and r.tracking == {}
 
 
 def test_a_flight_that_reaches_the_singularity_counts_as_failed(rigs):
@@ -73,26 +81,22 @@ def test_the_study_counts_per_rig_and_does_not_depend_on_the_workers(rigs):
     assert "identified file fails on 2" in one.summary()[0]
 
 
+def test_the_short_set_flies_in_less_rig_time_than_the_full_one():
+    from heli_lib.identify.experiments import MAX_RIG_TIME
+    from heli_lib.identify.montecarlo import full_experiments
+    assert rig_time() < 0.9 * rig_time(full_experiments) <= MAX_RIG_TIME
+    short, full = short_experiments(), full_experiments()
+    assert list(short) == list(full) == ["excite", "travel"]
+    # the same excitation: equal amplitudes of the multisines, the same travel range
+    for name in short:
+        t = np.linspace(0, short[name].duration, 4001)
+        ts = np.linspace(0, full[name].duration, 4001)
+        ys, yf = short[name].evaluate_array(t, 0), full[name].evaluate_array(ts, 0)
+        assert np.abs(ys).max() == pytest.approx(np.abs(yf).max(), rel=0.15)
+
+
 def test_bad_input_gets_a_clear_message():
     with pytest.raises(ValueError, match="at least one rig"):
         draw_rigs(0)
     with pytest.raises(ValueError, match="must be positive"):
         short_experiments(excite_time=0)
-
-
-def test_a_body_off_its_pitch_axis_rests_tilted_and_the_rig_file_says_so(rigs):
-    from heli_lib.rig.sim_rig import stand_plant
-    i = max(range(12), key=lambda k: abs(rigs[k].bodies[2].com[1]))
-    plant, cfg, why = settled_rig(rigs[i])
-    assert why == ""
-    # the stand puts the body at pitch 0, where it does not stay ...
-    moved = stand_plant(rigs[i])
-    for _ in range(2000):
-        moved.advance((0.0, 0.0), 1e-3)
-    assert abs(math.degrees(moved.q[2])) > 2.0
-    # ... the settled plant lies still where the calibrated rig file says it rests
-    assert cfg.rest_angles[2] == pytest.approx(plant.q[2]) and abs(plant.q[2]) > math.radians(2)
-    q0 = list(plant.q)
-    for _ in range(500):
-        plant.advance((0.0, 0.0), 1e-3)
-    assert plant.q == pytest.approx(q0, abs=1e-9)

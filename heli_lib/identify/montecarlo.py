@@ -8,9 +8,11 @@ about half of them fail. This module repeats that study with identification in b
    :data:`SPREAD` ``mass = 0.05``) and count the failures of the default controller on
    chapter 10's manoeuvre (:func:`default_failures`, :func:`~heli_lib.sim.batched.simulate_batch`
    exactly as chapter 10 runs it);
-2. for each rig (:func:`study_rig`): fly a shortened experiment set (:func:`short_experiments`)
-   on the simulated rig through the rig runtime (take-off, safety layer, landing; encoder
-   quantization and noise), the rig's true parameters hidden from the estimator; fit the
+2. for each rig (:func:`study_rig`): fly the bootstrap (:mod:`heli_lib.identify.bootstrap`:
+   model-free take-off and hover, which fits the gravity) and then a shortened experiment
+   set (:func:`short_experiments`) on the simulated rig through the rig runtime (take-off,
+   safety layer, landing; encoder quantization and noise), the rig's true parameters
+   hidden from the estimator; fit the
    linear step (:func:`heli_lib.identify.fit.linear_fit`); compare what the controller
    uses with the truth (:func:`heli_lib.identify.hidden.recovery_errors`);
 3. fly chapter 10's manoeuvre and the travel and elevation presets on the full plant with
@@ -47,7 +49,7 @@ from .experiments import ExcitedSignal, Multisine
 
 __all__ = ["SPREAD", "SEED", "chapter10_reference", "draw_rigs", "rig_parameters",
            "default_failures", "short_experiments", "study_rig", "RigOutcome", "run_study",
-           "Study", "hover_ratio", "settled_rig"]
+           "Study", "hover_ratio", "full_experiments", "rig_time"]
 
 #: Relative spreads of :meth:`ParameterBatch.perturbed`: chapter 10's, masses at 5 %.
 SPREAD = dict(mass=0.05, inertia=0.10, com=0.001, friction=0.3, K_f=0.05)
@@ -150,34 +152,29 @@ def _schroeder(n):
     return tuple(-math.pi * k * (k + 1) / n for k in range(1, n + 1))
 
 
-def short_experiments(balance_hold: float = 2.0, excite_time: float = 30.0,
-                      travel_time: float = 12.0, scale: float = 1.0) -> dict[str, Reference]:
-    """A shortened version of :func:`heli_lib.identify.experiments.experiment_set`.
+def short_experiments(excite_time: float = 30.0, travel_time: float = 12.0,
+                      scale: float = 1.0) -> dict[str, Reference]:
+    """A shortened version of the experiments flown after the bootstrap
+    (:data:`heli_lib.identify.run.DEFAULT_SET`).
 
-    The same excitation (levels, multisine lines and amplitudes, travel range) in less
-    time: ``balance`` holds each of its four elevations ``balance_hold`` s (4 s in the full
-    set); ``excite`` lasts ``excite_time`` s (45 s) with the same lines; ``travel`` turns
-    out by 160° and back in ``travel_time`` s each way (16 s). ``validate`` is left out:
-    the Monte Carlo judges the identified file by flying it. ``scale`` multiplies every
-    amplitude, as in :func:`~heli_lib.identify.experiments.experiment_set`.
+    The same excitation (multisine lines and amplitudes, travel range) in less time:
+    ``excite`` lasts ``excite_time`` s (45 s in the full set) with the same lines;
+    ``travel`` turns out by 160° and back in ``travel_time`` s each way (16 s).
+    ``validate`` is left out: the Monte Carlo judges the identified file by flying it.
+    ``scale`` multiplies every amplitude, as in
+    :func:`~heli_lib.identify.experiments.experiment_set`.
 
     >>> refs = short_experiments()
     >>> {k: r.duration for k, r in refs.items()}
-    {'balance': 26.0, 'excite': 30.0, 'travel': 27.0}
+    {'excite': 30.0, 'travel': 27.0}
     """
-    if not min(balance_hold, excite_time, travel_time, scale) > 0:
+    if not min(excite_time, travel_time, scale) > 0:
         raise ValueError("short_experiments: the times and the scale must be positive, got "
-                         f"{balance_hold}, {excite_time}, {travel_time}, {scale}")
+                         f"{excite_time}, {travel_time}, {scale}")
 
     def deg(x):
         return math.radians(scale * x)
 
-    trs, t, prev = [], 2.0, 0.0
-    for lv in (-20.0, -10.0, 10.0, 0.0):
-        trs.append(Transition(t, 4.0, deg(prev), deg(lv)))
-        t += 4.0 + balance_hold
-        prev = lv
-    balance = Reference(Signal(0.0), Signal(0.0, tuple(trs)), t, "balance")
     T = excite_time
     f2, a2 = (0.12, 0.23, 0.41, 0.63, 0.9), (2.1, 1.4, 0.7, 0.3, 0.1)
     f1, a1 = (0.07, 0.13, 0.21, 0.3, 0.55), (2.4, 1.8, 1.0, 0.5, 0.25)
@@ -190,12 +187,19 @@ def short_experiments(balance_hold: float = 2.0, excite_time: float = 30.0,
     travel = Reference(Signal(0.0, (Transition(1.0, travel_time, 0.0, a),
                                     Transition(2.0 + travel_time, travel_time, a, 0.0))),
                        Signal(0.0), 3.0 + 2 * travel_time, "travel")
-    return {"balance": balance, "excite": excite, "travel": travel}
+    return {"excite": excite, "travel": travel}
 
 
-#: What the logs up to an experiment determine (as :mod:`heli_lib.identify.run` stages it):
-#: after ``balance`` the hover balance and the elevation friction, after ``excite`` all.
-STAGES = {"balance": ("d22", "a1", "a2", "b2", "c2"), "excite": None}
+def full_experiments(scale: float = 1.0) -> dict[str, Reference]:
+    """The full experiments flown after the bootstrap, without ``validate``.
+
+    >>> list(full_experiments())
+    ['excite', 'travel']
+    """
+    from .experiments import experiment_set
+    from .run import DEFAULT_SET
+
+    return experiment_set([n for n in DEFAULT_SET if n != "validate"], scale=scale)
 
 
 # -- one rig ----------------------------------------------------------------------------
@@ -261,49 +265,27 @@ def _fly(ctl_params, true, name: str, seed: int) -> float:
         return math.inf
 
 
-def settled_rig(true, config=None, max_seconds: float = 60.0):
-    """The sim rig's plant for ``true`` come to rest with the motors off, and the rig file
-    calibrated to it; or ``(None, None, reason)`` when it does not rest on its table.
+def rig_time(experiments=None) -> float:
+    """Rig time, s, of the bootstrap and ``experiments(scale=1)`` (default
+    :func:`short_experiments`), take-offs and landings included.
 
-    :func:`~heli_lib.rig.sim_rig.stand_plant` puts the body on the table at pitch 0, but a
-    body whose centre of mass lies off the pitch axis (y3 ≠ 0) rolls from there to its own
-    rest pitch, and the start-up check refuses a body that moves. On a lab rig the
-    encoders are zeroed where the body lies and the rig file's offsets say which angles
-    that is (book/notation.md, "The lab rig"); so here the plant is first left to settle
-    (0 V until no joint has moved for a second) and the rig file's pitch offset set to
-    the angle where it came to rest. Returns ``(plant, config, "")``.
-
-    >>> from heli_lib import Parameters
-    >>> plant, cfg, why = settled_rig(Parameters.default())
-    >>> why, [round(math.degrees(x), 2) for x in cfg.rest_angles]
-    ('', [0.0, 27.5, 0.0])
+    >>> round(rig_time()), round(rig_time(full_experiments))
+    (128, 150)
     """
     from ..rig.config import RigConfig
-    from ..rig.sim_rig import stand_plant
+    from .bootstrap import bootstrap_plan
+    from .experiments import total_rig_time
 
-    cfg = RigConfig.example() if config is None else config
-    plant = stand_plant(true, config=cfg)
-    dt, still = 1e-3, 0
-    for _ in range(int(round(max_seconds / dt))):
-        plant.advance((0.0, 0.0), dt)
-        still = still + 1 if max(abs(x) for x in plant.v) < 1e-6 else 0
-        if still >= 1000:
-            break
-    else:
-        return None, None, f"the body does not come to rest within {max_seconds:g} s"
-    q = [float(x) for x in plant.q]
-    table = float(cfg.rest_angles[1])
-    if abs(q[1] - table) > math.radians(0.5):
-        return None, None, (f"the counterweight lifts the body off the table (it rests at "
-                            f"{math.degrees(q[1]):.1f}°, the table at {math.degrees(table):.1f}°)")
-    enc = list(cfg.encoders)
-    enc[2] = dataclasses.replace(enc[2], offset=q[2])
-    return plant, dataclasses.replace(cfg, encoders=tuple(enc)), ""
+    cfg = RigConfig.example()
+    plan, _ = bootstrap_plan(float(cfg.rest_angles[1]), sample_time=1.0 / cfg.board.sample_rate)
+    make = short_experiments if experiments is None else experiments
+    return plan.duration + total_rig_time(make(scale=1.0))
 
 
-#: Amplitude factors tried, in order, when a refitted rig needs more pitch than allowed
-#: (as :func:`heli_lib.identify.run.run_experiments` does).
-SCALES = (1.0, 0.85, 0.7, 0.55)
+#: Amplitude factors tried, in order, when the rig as fitted so far needs more pitch than
+#: allowed; as :func:`heli_lib.identify.run.run_experiments` does, and further down: a light
+#: rig's small thrust needs much pitch for the travel's acceleration.
+SCALES = (1.0, 0.85, 0.7, 0.55, 0.4, 0.3)
 
 
 def _safe(make, name, params, cfg):
@@ -321,41 +303,40 @@ def _safe(make, name, params, cfg):
 
 
 def _fly_experiments(out_dir: Path, true, make, seed: int):
-    """Fly the experiments ``make(scale=1)`` on the settled sim rig of ``true``; staged as
-    :func:`heli_lib.identify.run.run_experiments` stages them. Returns the log paths."""
+    """The bootstrap (:func:`heli_lib.identify.bootstrap.run_bootstrap`), then the
+    experiments of ``make``, each fitted before the next flies, on the sim rig whose plant
+    is ``true``: what :func:`heli_lib.identify.run.run_experiments` does, with the
+    experiments' amplitudes scaled further down where needed. Returns the log paths."""
     from ..params import Parameters
     from ..rig import connect
+    from ..rig.config import RigConfig
     from ..rig.experiment import run_experiment
-    from .data import IdentificationError, load_logs, prepare
-    from .experiments import LANDING_TIME, TAKEOFF_TIME, check_envelope
-    from .fit import identified_parameters, linear_fit
+    from .bootstrap import run_bootstrap
+    from .experiments import LANDING_TIME, TAKEOFF_TIME
+    from .run import _flyable, _stage_update
 
-    start = fly = Parameters.default()
-    plant, cfg, why = settled_rig(true)
-    if plant is None:
-        raise RuntimeError(why)
-    refs = make(scale=1.0)
-    check_envelope(refs, start, cfg)
-    rest = (list(plant.q), list(plant.v), list(plant.stuck), list(plant.dirs))
-    paths = []
-    for k, name in enumerate(refs):
-        ref = refs[name] if fly is start else _safe(make, name, fly, cfg)
-        plant.reset(rest[0], rest[1])     # every experiment starts from the body at rest
-        plant.stuck, plant.dirs = list(rest[2]), list(rest[3])
-        rig = connect("sim", cfg, speedup=math.inf, params=true, seed=seed + k,
-                      noise_counts=0.2, plant=plant)
-        result, path = run_experiment(rig, ref, out=out_dir / f"{name}.csv", params=fly,
+    start = Parameters.default()
+    cfg = RigConfig.example()
+    names = list(make(scale=1.0))
+
+    def rig(k):
+        return connect("sim", cfg, speedup=math.inf, params=true, seed=seed + k,
+                       noise_counts=0.2)
+
+    boot = run_bootstrap(rig(0), out_dir / "bootstrap.csv", params=start)
+    if boot.result.status != "complete":
+        raise RuntimeError(f"the bootstrap ended by {boot.result.status}: {boot.result.reason}")
+    paths = [Path(boot.path)]
+    fly = _flyable(boot.params)
+    for k, name in enumerate(names, start=1):
+        ref = _safe(make, name, fly, cfg)
+        result, path = run_experiment(rig(k), ref, out=out_dir / f"{name}.csv", params=fly,
                                       takeoff_time=TAKEOFF_TIME, landing_time=LANDING_TIME)
         if result.status != "complete":
             raise RuntimeError(f"{name} ended by {result.status}: {result.reason}")
         paths.append(Path(path))
-        if name in STAGES and k < len(refs) - 1:
-            try:
-                est = linear_fit(prepare(load_logs(paths)), start, names=STAGES[name])
-            except IdentificationError:
-                continue
-            new = identified_parameters(est, start)
-            fly = dataclasses.replace(new, lumped=dataclasses.replace(new.lumped, a4=0.0))
+        if k < len(names):
+            fly = _stage_update(paths, start, None, fly)
     return paths
 
 
@@ -370,14 +351,13 @@ def study_rig(index: int, true, experiments=None, seed: int = SEED,
     """
     from ..params import Parameters
     from .data import load_logs, prepare
-    from .experiments import total_rig_time
     from .fit import identified_parameters, linear_fit
     from .hidden import recovery_errors
 
     make = short_experiments if experiments is None else experiments
     noise = 1000 * seed + 10 * index
     out = RigOutcome(index, hover_ratio(true), "experiments",
-                     rig_time=total_rig_time(make(scale=1.0)))
+                     rig_time=rig_time(make))
     start = Parameters.default()
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
         t0 = time.perf_counter()
