@@ -58,9 +58,18 @@ def test_a_rig_whose_counterweight_lifts_the_body_is_counted_failed(rigs):
     lifted = [i for i in range(100) if hover_ratio(rigs[i]) < -1.0]
     assert lifted
     r = study_rig(lifted[0], rigs[lifted[0]], compare_true=False)
-    assert r.stage == "experiments" and r.failed
-    assert "bootstrap" in r.reason and "start-up" in r.reason
+    assert r.stage == "bootstrap" and r.failed
+    assert r.reason.startswith("ended by fault: start-up: elevation reads")
     assert math.isnan(r.lumped_error) and r.tracking == {}
+
+
+def test_a_light_rig_hovers_but_its_flatness_take_off_is_refused(rigs):
+    # rig 6: 0.43x the default hover voltage; from the table to hover u1 passes near 0
+    assert 0.3 < hover_ratio(rigs[6]) < 0.5
+    r = study_rig(6, rigs[6], compare_true=False)
+    assert r.stage == "experiments" and r.failed
+    assert r.reason.startswith("excite: PlanError: plan check: the plan is infeasible")
+    assert "w = a_x u1" in r.reason
 
 
 def test_a_flight_that_reaches_the_singularity_counts_as_failed(rigs):

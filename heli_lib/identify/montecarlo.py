@@ -209,10 +209,10 @@ class RigOutcome:
     """What happened to one rig of the study.
 
     ``stage`` is ``"identified"`` when the experiments flew and the fit succeeded, else
-    where it stopped (``"experiments"``, ``"fit"``) with ``reason``. ``tracking`` holds the
-    largest tracking error (deg, travel or elevation) of each flight of :data:`FLIGHTS`
-    with the identified file, ``inf`` for a failed flight; ``failed_flights`` names those
-    that reached a singular configuration. ``true_tracking`` is the same with the true
+    where it stopped (``"bootstrap"``, ``"experiments"``, ``"fit"``) with ``reason``.
+    ``tracking`` holds the largest tracking error (deg, travel or elevation) of each flight
+    of :data:`FLIGHTS` with the identified file, ``inf`` for a failed flight;
+    ``failed_flights`` names those that reached a singular configuration. ``true_tracking`` is the same with the true
     parameters, flown only where the identified file failed (is the rig flyable at all?).
     """
 
@@ -302,6 +302,14 @@ def _safe(make, name, params, cfg):
     raise last
 
 
+class _Stopped(RuntimeError):
+    """Identification stopped at ``stage`` ("bootstrap" or "experiments") for ``reason``."""
+
+    def __init__(self, stage: str, reason: str):
+        super().__init__(reason)
+        self.stage, self.reason = stage, reason
+
+
 def _fly_experiments(out_dir: Path, true, make, seed: int):
     """The bootstrap (:func:`heli_lib.identify.bootstrap.run_bootstrap`), then the
     experiments of ``make``, each fitted before the next flies, on the sim rig whose plant
@@ -323,17 +331,24 @@ def _fly_experiments(out_dir: Path, true, make, seed: int):
         return connect("sim", cfg, speedup=math.inf, params=true, seed=seed + k,
                        noise_counts=0.2)
 
-    boot = run_bootstrap(rig(0), out_dir / "bootstrap.csv", params=start)
+    try:
+        boot = run_bootstrap(rig(0), out_dir / "bootstrap.csv", params=start)
+    except Exception as exc:   # noqa: BLE001 -- refused before the rig started
+        raise _Stopped("bootstrap", f"{type(exc).__name__}: {exc}") from None
     if boot.result.status != "complete":
-        raise RuntimeError(f"the bootstrap ended by {boot.result.status}: {boot.result.reason}")
+        raise _Stopped("bootstrap", f"ended by {boot.result.status}: {boot.result.reason}")
     paths = [Path(boot.path)]
     fly = _flyable(boot.params)
     for k, name in enumerate(names, start=1):
-        ref = _safe(make, name, fly, cfg)
-        result, path = run_experiment(rig(k), ref, out=out_dir / f"{name}.csv", params=fly,
-                                      takeoff_time=TAKEOFF_TIME, landing_time=LANDING_TIME)
+        try:
+            ref = _safe(make, name, fly, cfg)
+            result, path = run_experiment(rig(k), ref, out=out_dir / f"{name}.csv",
+                                          params=fly, takeoff_time=TAKEOFF_TIME,
+                                          landing_time=LANDING_TIME)
+        except Exception as exc:   # noqa: BLE001 -- the envelope or the plan check refused it
+            raise _Stopped("experiments", f"{name}: {type(exc).__name__}: {exc}") from None
         if result.status != "complete":
-            raise RuntimeError(f"{name} ended by {result.status}: {result.reason}")
+            raise _Stopped("experiments", f"{name} ended by {result.status}: {result.reason}")
         paths.append(Path(path))
         if k < len(names):
             fly = _stage_update(paths, start, None, fly)
@@ -363,8 +378,8 @@ def study_rig(index: int, true, experiments=None, seed: int = SEED,
         t0 = time.perf_counter()
         try:
             paths = _fly_experiments(Path(tmp), true, make, noise)
-        except Exception as exc:   # noqa: BLE001 -- any refusal or fault is this rig's outcome
-            out.reason = f"{type(exc).__name__}: {exc}"
+        except _Stopped as exc:   # a refusal or a fault is this rig's outcome
+            out.stage, out.reason = exc.stage, exc.reason
             out.wall["experiments"] = time.perf_counter() - t0
             return out
         out.wall["experiments"] = time.perf_counter() - t0
