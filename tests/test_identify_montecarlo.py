@@ -66,10 +66,13 @@ def test_a_rig_whose_counterweight_lifts_the_body_is_counted_failed(rigs):
 def test_a_light_rig_hovers_but_its_flatness_take_off_is_refused(rigs):
     # rig 6: 0.43x the default hover voltage; from the table to hover u1 passes near 0
     assert 0.3 < hover_ratio(rigs[6]) < 0.5
-    r = study_rig(6, rigs[6], compare_true=False)
+    r = study_rig(6, rigs[6])
     assert r.stage == "experiments" and r.failed
     assert r.reason.startswith("excite: PlanError: plan check: the plan is infeasible")
     assert "w = a_x u1" in r.reason
+    # from hover, the true parameters fly it: the take-off from the table is the limit
+    assert r.tracking == {} and set(r.true_tracking) == {"monte carlo", "travel", "elevation"}
+    assert all(math.isfinite(e) for e in r.true_tracking.values())
 
 
 def test_a_flight_that_reaches_the_singularity_counts_as_failed(rigs):

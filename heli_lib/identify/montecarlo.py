@@ -212,8 +212,9 @@ class RigOutcome:
     where it stopped (``"bootstrap"``, ``"experiments"``, ``"fit"``) with ``reason``.
     ``tracking`` holds the largest tracking error (deg, travel or elevation) of each flight
     of :data:`FLIGHTS` with the identified file, ``inf`` for a failed flight;
-    ``failed_flights`` names those that reached a singular configuration. ``true_tracking`` is the same with the true
-    parameters, flown only where the identified file failed (is the rig flyable at all?).
+    ``failed_flights`` names those that reached a singular configuration.
+    ``true_tracking`` is the same with the true parameters, flown only where the identified
+    file failed or was not made (is the rig flyable at all?).
     """
 
     index: int
@@ -302,6 +303,14 @@ def _safe(make, name, params, cfg):
     raise last
 
 
+def _true_flights(out: RigOutcome, true, noise: int) -> RigOutcome:
+    t0 = time.perf_counter()
+    for k, name in enumerate(FLIGHTS):
+        out.true_tracking[name] = _fly(true, true, name, noise + k)
+    out.wall["true flights"] = time.perf_counter() - t0
+    return out
+
+
 class _Stopped(RuntimeError):
     """Identification stopped at ``stage`` ("bootstrap" or "experiments") for ``reason``."""
 
@@ -362,10 +371,11 @@ def study_rig(index: int, true, experiments=None, seed: int = SEED,
     module docstring).
 
     ``seed`` and ``index`` fix the encoder noise. With ``compare_true`` the flights that
-    failed are flown again with the true parameters.
+    failed, or all of them when the rig was not identified, are flown with the true
+    parameters: is the rig flyable at all?
     """
     from ..params import Parameters
-    from .data import load_logs, prepare
+    from .data import IdentificationError, load_logs, prepare
     from .fit import identified_parameters, linear_fit
     from .hidden import recovery_errors
 
@@ -381,15 +391,15 @@ def study_rig(index: int, true, experiments=None, seed: int = SEED,
         except _Stopped as exc:   # a refusal or a fault is this rig's outcome
             out.stage, out.reason = exc.stage, exc.reason
             out.wall["experiments"] = time.perf_counter() - t0
-            return out
+            return _true_flights(out, true, noise) if compare_true else out
         out.wall["experiments"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         out.stage = "fit"
         try:
             ident = identified_parameters(linear_fit(prepare(load_logs(paths)), start), start)
-        except Exception as exc:   # noqa: BLE001
+        except IdentificationError as exc:
             out.reason = f"{type(exc).__name__}: {exc}"
-            return out
+            return _true_flights(out, true, noise) if compare_true else out
         out.wall["fit"] = time.perf_counter() - t0
     out.stage = "identified"
     out.errors = {k: float(v) for k, v in recovery_errors(ident, true).items()}
