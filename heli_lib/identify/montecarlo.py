@@ -152,7 +152,7 @@ def _schroeder(n):
     return tuple(-math.pi * k * (k + 1) / n for k in range(1, n + 1))
 
 
-def short_experiments(excite_time: float = 30.0, travel_time: float = 12.0,
+def short_experiments(excite_time: float = 20.0, travel_time: float = 8.0,
                       scale: float = 1.0) -> dict[str, Reference]:
     """A shortened version of the experiments flown after the bootstrap
     (:data:`heli_lib.identify.run.DEFAULT_SET`).
@@ -164,9 +164,17 @@ def short_experiments(excite_time: float = 30.0, travel_time: float = 12.0,
     ``scale`` multiplies every amplitude, as in
     :func:`~heli_lib.identify.experiments.experiment_set`.
 
+    The defaults are the shortest set tried that identifies as well as the full one: on
+    eight rigs of the study (indices 0-4 and 8-10, seed 2004) the full set (150 s of rig
+    time with the bootstrap) recovered the lumped ratios within 1.5 % and the friction
+    within 100 % (the pitch's viscous coefficient b3, 0.002 N m s/rad on the defaults,
+    estimated at 0 on one rig); these defaults (110 s) within 1.9 % and 25.6 %. Fifteen seconds of
+    ``excite`` (104 s) gave 2.0 % and 26.9 %, and three rigs over 25 %; the faster
+    travel moves pitch faster, which the pitch friction needs.
+
     >>> refs = short_experiments()
     >>> {k: r.duration for k, r in refs.items()}
-    {'excite': 30.0, 'travel': 27.0}
+    {'excite': 20.0, 'travel': 19.0}
     """
     if not min(excite_time, travel_time, scale) > 0:
         raise ValueError("short_experiments: the times and the scale must be positive, got "
@@ -271,7 +279,7 @@ def rig_time(experiments=None) -> float:
     :func:`short_experiments`), take-offs and landings included.
 
     >>> round(rig_time()), round(rig_time(full_experiments))
-    (128, 150)
+    (110, 150)
     """
     from ..rig.config import RigConfig
     from .bootstrap import bootstrap_plan
