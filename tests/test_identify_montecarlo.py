@@ -1,0 +1,114 @@
+"""The Monte Carlo harness of identification on a few rigs: it identifies, flies and counts."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from heli_lib import Parameters
+from heli_lib.identify.montecarlo import (SEED, _fly, default_failures, draw_rigs,
+                                          hover_ratio, rig_time, run_study, short_experiments,
+                                          study_rig)
+from heli_lib.sim.batched import ParameterBatch
+
+
+@pytest.fixture(scope="module")
+def rigs():
+    return draw_rigs(100, SEED)
+
+
+def test_the_rigs_are_chapter_10s_batch_at_a_five_percent_mass_spread(rigs):
+    from heli_lib.identify.montecarlo import SPREAD
+    b = ParameterBatch.perturbed(Parameters.default(), 100, seed=SEED, include_nominal=False,
+                                 **SPREAD)
+    assert SPREAD["mass"] == 0.05
+    for i in (0, 41, 99):
+        assert np.array_equal(rigs[i].vector(), b.p[:, i])
+        assert rigs[i].actuator.K_f == b.K_f[i]
+        assert np.array_equal(rigs[i].friction.coulomb, b.coulomb[:, i])
+    masses = np.array([r.bodies[2].mass for r in rigs]) / Parameters.default().bodies[2].mass
+    assert 0.03 < np.std(masses) < 0.07
+
+
+def test_the_default_file_fails_on_many_rigs_as_in_chapter_10():
+    res = default_failures(100, SEED)
+    assert 30 <= int(res.failed.sum()) <= 70
+
+
+def test_a_rig_the_start_file_cannot_take_off_is_identified_and_flies(rigs, tmp_path):
+    from heli_lib.identify.experiments import ExperimentError
+    from heli_lib.identify.run import run_experiments
+    # rig 9: 1.7x the default hover voltage, its body 2 mm off the pitch axis; the start
+    # file's controller lets pitch run off at take-off, the bootstrap does not
+    assert hover_ratio(rigs[9]) > 1.5 and abs(rigs[9].bodies[2].com[1]) > 0.0015
+    with pytest.raises(ExperimentError, match="pitch q3 .* left the envelope"):
+        run_experiments(tmp_path, plant_params=rigs[9], names=["excite"], bootstrap=False,
+                        progress=False)
+    r = study_rig(9, rigs[9], compare_true=False)
+    assert r.stage == "identified", r.reason
+    assert not r.failed and r.failed_flights == []
+    assert r.lumped_error < 0.03
+    # the identified file tracks the presets about as well as chapter 10's nominal rig
+    assert r.tracking["travel"] < 1.5 and r.tracking["elevation"] < 0.3
+    assert set(r.tracking) == {"monte carlo", "travel", "elevation"}
+
+
+def test_a_rig_whose_counterweight_lifts_the_body_is_counted_failed(rigs):
+    lifted = [i for i in range(100) if hover_ratio(rigs[i]) < -1.0]
+    assert lifted
+    r = study_rig(lifted[0], rigs[lifted[0]], compare_true=False)
+    assert r.stage == "bootstrap" and r.failed
+    assert r.reason.startswith("ended by fault: start-up: elevation reads")
+    assert math.isnan(r.lumped_error) and r.tracking == {}
+
+
+def test_a_light_rig_hovers_but_its_flatness_take_off_is_refused(rigs):
+    # rig 6: 0.43x the default hover voltage; from the table to hover u1 passes near 0
+    assert 0.3 < hover_ratio(rigs[6]) < 0.5
+    r = study_rig(6, rigs[6])
+    assert r.stage == "experiments" and r.failed
+    assert r.reason.startswith("excite: PlanError: plan check: the plan is infeasible")
+    assert "w = a_x u1" in r.reason
+    # from hover, the true parameters fly it: the take-off from the table is the limit
+    assert r.tracking == {} and set(r.true_tracking) == {"monte carlo", "travel", "elevation"}
+    assert all(math.isfinite(e) for e in r.true_tracking.values())
+
+
+def test_a_flight_that_reaches_the_singularity_counts_as_failed(rigs):
+    # hover thrust about zero: u1 passes through 0 on the elevation preset, true file or not
+    i = min(range(100), key=lambda k: abs(hover_ratio(rigs[k])))
+    assert abs(hover_ratio(rigs[i])) < 0.05
+    assert _fly(rigs[i], rigs[i], "elevation", seed=0) == math.inf
+    assert math.isfinite(_fly(Parameters.default(), Parameters.default(), "monte carlo", 0))
+
+
+def test_the_study_counts_per_rig_and_does_not_depend_on_the_workers(rigs):
+    lifted = [i for i in range(100) if hover_ratio(rigs[i]) < -1.0][:2]
+    one = run_study(100, SEED, workers=1, rigs=lifted, progress=False)
+    two = run_study(100, SEED, workers=2, rigs=lifted, progress=False)
+    assert one.failed == two.failed == lifted
+    assert [r.reason for r in one.rigs] == [r.reason for r in two.rigs]
+    assert int(one.default_failed.sum()) == int(two.default_failed.sum())
+    assert "identified file fails on 2" in one.summary()[0]
+
+
+def test_the_short_set_flies_in_less_rig_time_than_the_full_one():
+    from heli_lib.identify.experiments import MAX_RIG_TIME
+    from heli_lib.identify.montecarlo import full_experiments
+    assert rig_time() < 0.9 * rig_time(full_experiments) <= MAX_RIG_TIME
+    short, full = short_experiments(), full_experiments()
+    assert list(short) == list(full) == ["excite", "travel"]
+    # the same excitation: equal amplitudes of the multisines, the same travel range
+    for name in short:
+        t = np.linspace(0, short[name].duration, 4001)
+        ts = np.linspace(0, full[name].duration, 4001)
+        ys, yf = short[name].evaluate_array(t, 0), full[name].evaluate_array(ts, 0)
+        assert np.abs(ys).max() == pytest.approx(np.abs(yf).max(), rel=0.15)
+
+
+def test_bad_input_gets_a_clear_message():
+    with pytest.raises(ValueError, match="at least one rig"):
+        draw_rigs(0)
+    with pytest.raises(ValueError, match="must be positive"):
+        short_experiments(excite_time=0)
