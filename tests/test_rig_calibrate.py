@@ -55,3 +55,19 @@ def test_wrong_channel_is_found():
                      hand=lift_front(fake))
     with pytest.raises(CalibrationError, match=r"encoders\.pitch\.channel"):
         check_move(samples, "pitch", "front up")
+
+
+def test_a_hand_moves_the_body_the_sim_rigs_table_holds():
+    # The sim rig's table holds pitch and travel while the body lies on it, against the
+    # dynamics; a hand that moves the body moves where it is held, as on the lab rig.
+    rig = connect("sim", speedup=math.inf, noise_counts=0.0)
+
+    def hand(k):
+        rig.plant.q[2] = math.radians(-8.0 * k / 199)
+        rig.plant.v[2] = 0.0
+
+    samples = record(rig, 200, hand=hand)
+    assert math.degrees(samples[-1, 2] - samples[0, 2]) == pytest.approx(-8.0, abs=0.05)
+    assert "as expected" in check_move(samples, "pitch", "front up")
+    still = record(connect("sim", speedup=math.inf, noise_counts=0.0), 200)
+    assert abs(still[:, 2] - still[0, 2]).max() == 0.0       # untouched, it stays level

@@ -82,6 +82,19 @@ class TableStops:
         self.elevation, self.pitch = stops.elevation, stops.pitch
         self._held: float | None = None
 
+    def begin(self, q, v) -> None:
+        """Start of a sample: a body moved on the table between samples (by a hand, as in
+        calibration) is held where it now lies, not put back where it touched down.
+
+        >>> from heli_lib.sim.plant import EndStops
+        >>> s = TableStops(EndStops((-0.6, 0.48), (-0.56, 0.56)))
+        >>> q, v = [0.0, 0.48, 0.0], [0.0, 0.0, 0.0]
+        >>> s.apply(q, v); q[2] = -0.1; s.begin(q, v); s.apply(q, v); q
+        [0.0, 0.48, -0.1]
+        """
+        if self._held is not None:
+            self._held = (q[0], q[2])
+
     def apply(self, q: list, v: list) -> None:
         self.stops.apply(q, v)
         if q[1] >= self.elevation[1] and v[1] >= 0.0:

@@ -230,6 +230,10 @@ class ModelPlant(ABC):
         F = self.thrusts(V)
         h = T / n_sub
         stops = self.stops
+        # Stops that hold a state (a table) learn of a move made between samples, by hand.
+        begin = getattr(stops, "begin", None)
+        if begin is not None:
+            begin(self.q, self.v)
         for _ in range(n_sub):
             self._step_with_events(F, h)
             if stops is not None:
