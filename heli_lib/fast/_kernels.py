@@ -6,8 +6,11 @@ operations run in the same order on the same numbers, so both paths agree to rou
 ``heli_lib/generated`` compiled as they are: no formula is written here.
 
 A run's state lives in one float array ``S`` (its layout is in :mod:`._plant_kernels`,
-with the plant's step); a batch is ``S`` of shape (N, NS) and the runs are spread over the
-cores (``numba.prange``).
+with the plant's step); a batch is ``S`` of shape (N, NS). The batch steps its runs in
+blocks of ``BLOCK`` side by side (:func:`batch_block`): the model terms and the controller
+law, most of the arithmetic, are evaluated for a whole block in loops that the compiler
+turns into vector instructions, bit for bit the scalar arithmetic; the blocks are spread
+over the cores (``numba.prange``).
 """
 from __future__ import annotations
 
@@ -15,6 +18,8 @@ import math
 
 import numba
 import numpy as np
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from ._jit import jit
@@ -24,21 +29,20 @@ from ._jit import jit
 from ._plant_kernels import *  # noqa: F401,F403
 
 
-@jit
-def controller_step(S, t, qc, dqc, r1, r2, cp, kc):
-    """``FlatnessController.sample`` (anti-windup, the actuator's ``command``); returns
-    the command's (F_b, F_f, status), its voltages in S[VB], S[VF], its limit bit in S[SAT].
-
-    ``status`` is SINGULAR when the law meets a configuration the readable controller
-    refuses (its inputs are left in S for the caller to raise the same error).
-    """
+@jit(inline="always")
+def controller_integrate(S, t, cp):
+    """``FlatnessController.sample``, its first part: the integrators up to time t."""
     if S[HASPREV] != 0.0:
         dt = t - S[TPREV]
         if not (cp[C_AW] != 0.0 and S[HOLD] != 0.0):
             S[XI] += dt * S[EPREV]
             S[XI + 1] += dt * S[EPREV + 1]
-    out = control_law_fast(qc, dqc, (S[XI], S[XI + 1]), r1, r2, kc)
-    u1, u2, w, c2, c3 = out[0], out[1], out[2], out[5], out[6]
+
+
+@jit(inline="always")
+def controller_command(S, t, qc, dqc, r1, r2, cp, u1, u2, w, c2, c3):
+    """``FlatnessController.sample``, its last part: the law's output (u1, u2, w, cos q2,
+    cos q3) checked and turned into the actuator's command (see :func:`controller_step`)."""
     tol = cp[C_TOL]
     if abs(c3) < tol or abs(c2) < tol or not abs(w) >= cp[C_WMIN] or not math.isfinite(u2):
         for j in range(3):
@@ -63,14 +67,29 @@ def controller_step(S, t, qc, dqc, r1, r2, cp, kc):
     return K_f * V_b, K_f * V_f, OK
 
 
+@jit
+def controller_step(S, t, qc, dqc, r1, r2, cp, kc):
+    """``FlatnessController.sample`` (anti-windup, the actuator's ``command``); returns
+    the command's (F_b, F_f, status), its voltages in S[VB], S[VF], its limit bit in S[SAT].
+
+    ``status`` is SINGULAR when the law meets a configuration the readable controller
+    refuses (its inputs are left in S for the caller to raise the same error). The batch
+    calls its two parts around the law evaluated for a block of runs at once.
+    """
+    controller_integrate(S, t, cp)
+    out = control_law_fast(qc, dqc, (S[XI], S[XI + 1]), r1, r2, kc)
+    return controller_command(S, t, qc, dqc, r1, r2, cp, out[0], out[1], out[2], out[5],
+                              out[6])
+
+
 @jit(inline="always")
-def measure(q, noise, k, use_noise, en):
-    """``Encoders.measure_scalar`` with the k-th row of pre-drawn noise (counts)."""
+def measure(q, nz, use_noise, en):
+    """``Encoders.measure_scalar`` with pre-drawn noise ``nz`` (counts of the 3 joints)."""
     r1, r2, r3 = en[0], en[1], en[2]
     z1, z2, z3 = en[3], en[4], en[5]
     c1, c2, c3 = (q[0] - z1) / r1, (q[1] - z2) / r2, (q[2] - z3) / r3
     if use_noise:
-        c1, c2, c3 = c1 + noise[k, 0], c2 + noise[k, 1], c3 + noise[k, 2]
+        c1, c2, c3 = c1 + nz[0], c2 + nz[1], c3 + nz[2]
     return (round(c1) * r1 + z1, round(c2) * r2 + z2, round(c3) * r3 + z3)
 
 
@@ -105,21 +124,39 @@ def estimate(S, qm, ep):
 
 
 @jit(inline="always")
-def observer_settle(S, vb, vf, ep):
-    """``ModelObserver._settle``: disturbances that hold the model at rest under (vb, vf)."""
+def observer_settle(S, vb, vf, ep, trig):
+    """``ModelObserver._settle``: disturbances that hold the model at rest under (vb, vf)
+    (``trig``: :func:`observer_trig`)."""
     kf = ep[E_KF]
     c = (ep[E_C], ep[E_C + 1], ep[E_C + 2], ep[E_C + 3], ep[E_C + 4], ep[E_C + 5],
          ep[E_C + 6], ep[E_C + 7])
-    a = simplified_rhs((S[OX], S[OX + 1], S[OX + 2]), (kf * (vb + vf), kf * (vb - vf)), c)
+    a = simplified_rhs_trig(trig, (S[OX], S[OX + 1], S[OX + 2]),
+                            (kf * (vb + vf), kf * (vb - vf)), c)
     S[OX + 6] = -a[0]
     S[OX + 7] = -a[1]
     S[OX + 8] = -a[2]
+
+
+@jit(inline="always")
+def observer_trig(S):
+    """(sin, cos) of the observer's pitch and elevation estimates, which its model is
+    evaluated at in the next update."""
+    return (math.sin(S[OX + 1]), math.cos(S[OX + 1]), math.sin(S[OX + 2]),
+            math.cos(S[OX + 2]))
 
 
 @jit
 def observe(S, qm, vb, vf, ep):
     """``ModelObserver.update``: predict with the voltages (vb, vf) applied over the
     previous sample, correct with the angles ``qm``; returns (angles, rates)."""
+    return observe_with(S, qm, vb, vf, ep, observer_trig(S))
+
+
+@jit
+def observe_with(S, qm, vb, vf, ep, trig):
+    """:func:`observe` with the sines and cosines of :func:`observer_trig` given: they are
+    those of the angles the controller's law was last evaluated at (the observer's last
+    estimate), which the batch has at hand."""
     if S[OSTART] < 2.0:
         if S[OSTART] == 0.0:         # the start: correct the angles only
             S[OSTART] = 1.0
@@ -134,7 +171,7 @@ def observe(S, qm, vb, vf, ep):
         vm = ep[E_VMAX]         # Actuator.clip: NaN is 0 V
         sb = 0.0 if vb != vb else (vm if vb > vm else (-vm if vb < -vm else vb))
         sf = 0.0 if vf != vf else (vm if vf > vm else (-vm if vf < -vm else vf))
-        observer_settle(S, sb, sf, ep)
+        observer_settle(S, sb, sf, ep, trig)
     vm, kf, T = ep[E_VMAX], ep[E_KF], ep[E_DT]
     vb = vm if vb > vm else (-vm if vb < -vm else vb)
     vf = vm if vf > vm else (-vm if vf < -vm else vf)
@@ -142,7 +179,8 @@ def observe(S, qm, vb, vf, ep):
          ep[E_C + 6], ep[E_C + 7])
     x0, x1, x2, x3, x4, x5, x6, x7, x8 = (S[OX], S[OX + 1], S[OX + 2], S[OX + 3], S[OX + 4],
                                           S[OX + 5], S[OX + 6], S[OX + 7], S[OX + 8])
-    a1, a2, a3 = simplified_rhs((x0, x1, x2), (kf * (vb + vf), kf * (vb - vf)), c)
+    a1, a2, a3 = simplified_rhs_trig(trig, (x0, x1, x2), (kf * (vb + vf), kf * (vb - vf)),
+                                     c)
     c1, c2, c3 = a1 + x6, a2 + x7, a3 + x8
     h2 = 0.5 * T * T
     p1 = x0 + T * x3 + h2 * c1
@@ -191,7 +229,9 @@ def run_single(S, k0, k1, Ts, n_sub, yd, noise, use_noise, exact, en, ep, cp, kc
         t = k * Ts
         q = (S[Q], S[Q + 1], S[Q + 2])
         v = (S[V], S[V + 1], S[V + 2])
-        qm = measure(q, noise, k - k0, use_noise, en)
+        nz = (noise[k - k0, 0], noise[k - k0, 1], noise[k - k0, 2]) if use_noise else \
+            (0.0, 0.0, 0.0)
+        qm = measure(q, nz, use_noise, en)
         if exact:
             qc, dqc = q, v
         elif observer:
@@ -221,74 +261,302 @@ def run_single(S, k0, k1, Ts, n_sub, yd, noise, use_noise, exact, en, ep, cp, kc
     return k1
 
 
+@jit(inline="always")
+def w_terms(W, i):
+    """Run i's model terms from the rows W_T.. of a block's work array."""
+    B = BLOCK
+    return (W[W_T * B + i], W[(W_T + 1) * B + i], W[(W_T + 2) * B + i], W[(W_T + 3) * B + i],
+            W[(W_T + 4) * B + i], W[(W_T + 5) * B + i], W[(W_T + 6) * B + i],
+            W[(W_T + 7) * B + i], W[(W_T + 8) * B + i], W[(W_T + 9) * B + i],
+            W[(W_T + 10) * B + i], W[(W_T + 11) * B + i], W[(W_T + 12) * B + i],
+            W[(W_T + 13) * B + i], W[(W_T + 14) * B + i])
+
+
+@jit(inline="always")
+def w_put(W, i, q, v):
+    """Where run i's model terms are to be evaluated next: (q, v) into W's rows."""
+    B = BLOCK
+    for j in range(3):
+        W[(W_Q + j) * B + i] = q[j]
+        W[(W_V + j) * B + i] = v[j]
+
+
+# a run's Runge-Kutta stages between the block's terms evaluations (scratch R, per run)
+R_Q0, R_V0, R_T0, R_S, R_D, R_A0, R_F0, R_HF0, R_X, R_E, R_Y, R_FB, R_FF = (
+    0, 3, 6, 21, 24, 27, 30, 33, 34, 37, 40, 43, 44)
+NR = 45
+
+
+@jit(inline="always")
+def r_get3(R, i, o):
+    return (R[i, o], R[i, o + 1], R[i, o + 2])
+
+
+@jit(inline="always")
+def r_put3(R, i, o, x):
+    R[i, o] = x[0]
+    R[i, o + 1] = x[1]
+    R[i, o + 2] = x[2]
+
+
 @jit
-def batch_run(S, k, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, fp, K, L, dg, rec_every,
-              q_rec, max_err, max_v):
-    """One run of ``simulate_batch`` over samples k <= sample < k1 (noise rows from k)."""
-    fp, K, L, dg = (to_fixed_tuple(fp, NF), to_fixed_tuple(K, NK), to_fixed_tuple(L, NL),
-                    to_fixed_tuple(dg, 3))
+def batch_estimate(S, kk, Ts, nz, use_noise, en, ep, cp, observer):
+    """One run of ``simulate_batch`` at sample kk up to the controller's law: encoders,
+    estimator, the controller's integrators; returns the law's (angles, rates)."""
+    q = (S[Q], S[Q + 1], S[Q + 2])
+    qm = measure(q, nz, use_noise, en)
+    if observer:
+        # the sines and cosines of the law's last angles, if those are still the
+        # observer's estimate (always, but for the first sample of a run)
+        if S[LVALID] != 0.0 and S[LANG] == S[OX + 1] and S[LANG + 1] == S[OX + 2]:
+            trig = (S[LTRIG], S[LTRIG + 1], S[LTRIG + 2], S[LTRIG + 3])
+        else:
+            trig = observer_trig(S)
+        qc, dqc = observe_with(S, qm, S[PVB], S[PVF], ep, trig)
+    else:
+        dqc = estimate(S, qm, ep)
+        qc = qm
+    controller_integrate(S, kk * Ts, cp)
+    return qc, dqc
+
+
+@jit
+def batch_command(S, kk, Ts, qc, dqc, r1, r2, cp, u1, u2, w, c2, c3):
+    """One run of ``simulate_batch`` at sample kk from the law's output to the command (a
+    refused law: 0 V from then on); returns the commanded voltages."""
+    t = kk * Ts
+    Fb, Ff, status = controller_command(S, t, qc, dqc, r1, r2, cp, u1, u2, w, c2, c3)
+    if status != OK:
+        S[FAILED] = 1.0
+    if S[FAILED] != 0.0:
+        # a failed run gets 0 V from then on; its controller memory goes on as in the
+        # batched controller (integrators grow with the error, nothing saturates)
+        S[TPREV] = t
+        S[HASPREV] = 1.0
+        S[EPREV] = qc[0] - r1[0]
+        S[EPREV + 1] = qc[1] - r2[0]
+        S[HOLD] = 0.0
+        S[SAT] = 0.0
+        S[VB] = 0.0
+        S[VF] = 0.0
+    return S[VB], S[VF]
+
+
+@jit
+def block_law(W, nb, r1, r2, kc):
+    """``control_law_fast`` of the first ``nb`` runs of a block at their (angles, rates,
+    integrators) in W's rows W_Q, W_V, W_XI, into the rows W_U.. (u1, u2, w, cos q2,
+    cos q3): the sines and cosines in one loop, the arithmetic in a vectorized second one
+    (bit for bit the scalar law). All runs share the reference jets r1, r2 and the
+    nominal controller's constants kc."""
+    B = BLOCK
+    for i in range(nb):
+        x2, x3 = W[(W_Q + 1) * B + i], W[(W_Q + 2) * B + i]
+        W[W_TRIG * B + i] = math.sin(x2)
+        W[(W_TRIG + 1) * B + i] = math.cos(x2)
+        W[(W_TRIG + 2) * B + i] = math.sin(x3)
+        W[(W_TRIG + 3) * B + i] = math.cos(x3)
+    for i in range(nb):
+        o = control_law_trig(
+            (W[W_TRIG * B + i], W[(W_TRIG + 1) * B + i], W[(W_TRIG + 2) * B + i],
+             W[(W_TRIG + 3) * B + i]),
+            (W[W_Q * B + i], W[(W_Q + 1) * B + i], W[(W_Q + 2) * B + i]),
+            (W[W_V * B + i], W[(W_V + 1) * B + i], W[(W_V + 2) * B + i]),
+            (W[W_XI * B + i], W[(W_XI + 1) * B + i]), r1, r2, kc)
+        W[W_U * B + i] = o[0]
+        W[(W_U + 1) * B + i] = o[1]
+        W[(W_U + 2) * B + i] = o[2]
+        W[(W_U + 3) * B + i] = o[5]
+        W[(W_U + 4) * B + i] = o[6]
+
+
+def _load_row(name, n):
+    """``name(A, i)``: the row i of a 2-D array A as a tuple of n elements, written out (no
+    view of A, whose reference count the threads would share)."""
+    items = ", ".join(f"A[i, {j}]" for j in range(n))
+    namespace = {}
+    exec(compile(f"def {name}(A, i):\n    return ({items},)\n", __file__, "exec"), namespace)
+    return jit(namespace[name], inline="always")
+
+
+load_fp = _load_row("load_fp", NF)
+
+
+@intrinsic
+def borrowed(typingctx, A):
+    """The array ``A`` without its reference: the same data, shape and strides, but nothing
+    to count (it must not outlive ``A``, which the caller keeps).
+
+    Numba counts references to an array at every assignment and call that hands it on,
+    with an atomic operation, and atomic operations on a count that two threads share
+    make them wait for each other. In the lockstep loop, where every run and every sample
+    hands the block's arrays to the inlined helpers, that cost more than the model terms.
+    Views of a borrowed array hold no reference either.
+    """
+    if not isinstance(A, types.Array):
+        return None
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        out = context.make_array(sig.return_type)(context, builder)
+        context.populate_array(out, data=ary.data, shape=ary.shape, strides=ary.strides,
+                               itemsize=ary.itemsize, meminfo=None)
+        return out._getvalue()
+
+    return A(A), codegen
+
+
+@jit
+def batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, ep, cp, kc,
+                K, L, dg, rec_every, q_rec):
+    """Runs g0 <= g < g0 + nb of ``simulate_batch`` (state SB[g - g0], plant parameters
+    FB[g - g0], largest errors and voltage MX[:, g - g0]) over samples k0 <= k < k1 (noise
+    rows from k0), in lockstep.
+
+    Each run does what a single run does (:func:`run_single`): the controller split at
+    its law, which :func:`block_law` evaluates for the whole block at once, and
+    :func:`plant_step` split at its three model-terms evaluations (the Bogacki-Shampine
+    stages 2 and 3 and the step's end), which :func:`block_terms` does for the block; the
+    rest (sensors, estimator, command, modes, events, end stops) run by run. The reference
+    is read once per sample for all runs. The plants are full models stepped by
+    Bogacki-Shampine over the sample. All arrays are used here :func:`borrowed`: nothing
+    in the loop updates a reference count.
+    """
+    L, dg = to_fixed_tuple(L, NL), to_fixed_tuple(dg, 3)
     en, ep, cp, kc = (to_fixed_tuple(en, 6), to_fixed_tuple(ep, NE), to_fixed_tuple(cp, 5),
                       to_fixed_tuple(kc, NKC))
-    vm, kf = fp[F_VMAX], fp[F_KF]
     observer = ep[E_KIND] == EST_OBSERVER
-    k0 = k
-    for kk in range(k, k1):
-        t = kk * Ts
-        q = (S[Q], S[Q + 1], S[Q + 2])
-        qm = measure(q, noise, kk - k0, use_noise, en)
-        if observer:
-            qc, dqc = observe(S, qm, S[PVB], S[PVF], ep)
-        else:
-            dqc = estimate(S, qm, ep)
-            qc = qm
+    SB, FB, MX, R, W = borrowed(SB), borrowed(FB), borrowed(MX), borrowed(R), borrowed(W)
+    yd, noise, K, q_rec = borrowed(yd), borrowed(noise), borrowed(K), borrowed(q_rec)
+    B = BLOCK
+    for i in range(nb):
+        for j in range(NK):
+            W[(W_K + j) * B + i] = K[g0 + i, j]
+    for kk in range(k0, k1):
         r1, r2 = jets(yd, kk)
-        Fb, Ff, status = controller_step(S, t, qc, dqc, r1, r2, cp, kc)
-        if status != OK:
-            S[FAILED] = 1.0
-        if S[FAILED] != 0.0:
-            # a failed run gets 0 V from then on; its controller memory goes on as in the
-            # batched controller (integrators grow with the error, nothing saturates)
-            S[TPREV] = t
-            S[HASPREV] = 1.0
-            S[EPREV] = qc[0] - yd[0, 0, kk]
-            S[EPREV + 1] = qc[1] - yd[1, 0, kk]
-            S[HOLD] = 0.0
-            S[SAT] = 0.0
-            S[VB] = 0.0
-            S[VF] = 0.0
-        Vb, Vf = S[VB], S[VF]
-        e1 = abs(q[0] - yd[0, 0, kk])
-        e2 = abs(q[1] - yd[1, 0, kk])
-        if e1 > max_err[0]:
-            max_err[0] = e1
-        if e2 > max_err[1]:
-            max_err[1] = e2
-        m = max(abs(Vb), abs(Vf))
-        if m > max_v[0]:
-            max_v[0] = m
-        if kk % rec_every == 0:
-            j = kk // rec_every
-            for i in range(3):
-                q_rec[i, j] = q[i]
-        Vb, Vf = plant_volts(Vb, Vf, vm)
-        S[PVB] = Vb           # what the estimator hears at the next sample
-        S[PVF] = Vf
-        plant_step(S, kf * Vb, kf * Vf, Ts, fp, K, L, dg)
-        apply_stops(S, fp)
+        for i in range(nb):          # the sample, up to the controller's law
+            S = SB[i]
+            c = 3 * (g0 + i)
+            nz = (noise[kk - k0, c], noise[kk - k0, c + 1], noise[kk - k0, c + 2]) \
+                if use_noise else (0.0, 0.0, 0.0)
+            qc, dqc = batch_estimate(S, kk, Ts, nz, use_noise, en, ep, cp, observer)
+            w_put(W, i, qc, dqc)
+            W[W_XI * B + i] = S[XI]
+            W[(W_XI + 1) * B + i] = S[XI + 1]
+        block_law(W, nb, r1, r2, kc)
+        for i in range(nb):          # the command, up to the plant's second stage
+            S = SB[i]
+            for j in range(4):        # for the observer's next update
+                S[LTRIG + j] = W[(W_TRIG + j) * B + i]
+            S[LANG] = W[(W_Q + 1) * B + i]
+            S[LANG + 1] = W[(W_Q + 2) * B + i]
+            S[LVALID] = 1.0
+            g = g0 + i
+            fp = load_fp(FB, i)
+            qc = (W[W_Q * B + i], W[(W_Q + 1) * B + i], W[(W_Q + 2) * B + i])
+            dqc = (W[W_V * B + i], W[(W_V + 1) * B + i], W[(W_V + 2) * B + i])
+            Vb, Vf = batch_command(S, kk, Ts, qc, dqc, r1, r2, cp, W[W_U * B + i],
+                                   W[(W_U + 1) * B + i], W[(W_U + 2) * B + i],
+                                   W[(W_U + 3) * B + i], W[(W_U + 4) * B + i])
+            q = (S[Q], S[Q + 1], S[Q + 2])
+            e1 = abs(q[0] - r1[0])
+            e2 = abs(q[1] - r2[0])
+            if e1 > MX[0, i]:
+                MX[0, i] = e1
+            if e2 > MX[1, i]:
+                MX[1, i] = e2
+            m = max(abs(Vb), abs(Vf))
+            if m > MX[2, i]:
+                MX[2, i] = m
+            if kk % rec_every == 0:
+                jr = kk // rec_every
+                for j in range(3):
+                    q_rec[j, g, jr] = q[j]
+            vm, kf = fp[F_VMAX], fp[F_KF]
+            Vb, Vf = plant_volts(Vb, Vf, vm)
+            S[PVB] = Vb           # what the estimator hears at the next sample
+            S[PVF] = Vf
+            Fb, Ff = kf * Vb, kf * Vf
+            q0, v0, t0, s, d, a0, f0, have_f0 = step_begin(S, Fb, Ff, -1, -1, fp,
+                                                           load_k(W, i), L, dg, KIND_FULL)
+            r_put3(R, i, R_Q0, q0)
+            r_put3(R, i, R_V0, v0)
+            for j in range(15):
+                R[i, R_T0 + j] = t0[j]
+            for j in range(3):
+                R[i, R_S + j] = 1.0 if s[j] else 0.0
+            r_put3(R, i, R_D, d)
+            r_put3(R, i, R_A0, a0)
+            r_put3(R, i, R_F0, f0)
+            R[i, R_HF0] = 1.0 if have_f0 else 0.0
+            R[i, R_FB] = Fb
+            R[i, R_FF] = Ff
+            qs, x = bs3_stage2(q0, v0, Ts, a0)
+            r_put3(R, i, R_X, x)
+            w_put(W, i, qs, x)
+        block_terms(W, nb)
+        for i in range(nb):          # the third stage
+            fp = load_fp(FB, i)
+            x = r_get3(R, i, R_X)
+            e = acc(w_terms(W, i), x[0], x[1], x[2], R[i, R_FB], R[i, R_FF],
+                    R[i, R_S] != 0.0, R[i, R_S + 1] != 0.0, R[i, R_S + 2] != 0.0,
+                    R[i, R_D], R[i, R_D + 1], R[i, R_D + 2], fp)
+            qs, y = bs3_stage3(r_get3(R, i, R_Q0), r_get3(R, i, R_V0), x, Ts, e)
+            r_put3(R, i, R_E, e)
+            r_put3(R, i, R_Y, y)
+            w_put(W, i, qs, y)
+        block_terms(W, nb)
+        for i in range(nb):          # the step's end
+            fp = load_fp(FB, i)
+            y = r_get3(R, i, R_Y)
+            f = acc(w_terms(W, i), y[0], y[1], y[2], R[i, R_FB], R[i, R_FF],
+                    R[i, R_S] != 0.0, R[i, R_S + 1] != 0.0, R[i, R_S + 2] != 0.0,
+                    R[i, R_D], R[i, R_D + 1], R[i, R_D + 2], fp)
+            qn, vn = bs3_last(r_get3(R, i, R_Q0), r_get3(R, i, R_V0), r_get3(R, i, R_X), y,
+                              Ts, r_get3(R, i, R_A0), r_get3(R, i, R_E), f)
+            w_put(W, i, qn, vn)
+        block_terms(W, nb)
+        for i in range(nb):          # events within the step, end stops
+            S = SB[i]
+            fp = load_fp(FB, i)
+            t0 = (R[i, R_T0], R[i, R_T0 + 1], R[i, R_T0 + 2], R[i, R_T0 + 3], R[i, R_T0 + 4],
+                  R[i, R_T0 + 5], R[i, R_T0 + 6], R[i, R_T0 + 7], R[i, R_T0 + 8],
+                  R[i, R_T0 + 9], R[i, R_T0 + 10], R[i, R_T0 + 11], R[i, R_T0 + 12],
+                  R[i, R_T0 + 13], R[i, R_T0 + 14])
+            s = (R[i, R_S] != 0.0, R[i, R_S + 1] != 0.0, R[i, R_S + 2] != 0.0)
+            qn = (W[W_Q * B + i], W[(W_Q + 1) * B + i], W[(W_Q + 2) * B + i])
+            vn = (W[W_V * B + i], W[(W_V + 1) * B + i], W[(W_V + 2) * B + i])
+            step_finish(S, r_get3(R, i, R_Q0), r_get3(R, i, R_V0), t0, s,
+                        r_get3(R, i, R_D), r_get3(R, i, R_A0), r_get3(R, i, R_F0),
+                        R[i, R_HF0] != 0.0, qn, vn, w_terms(W, i), Ts, R[i, R_FB],
+                        R[i, R_FF], fp, load_k(W, i), L, dg, KIND_FULL)
+            apply_stops(S, fp)
 
 
 @jit(parallel=True)
 def run_batch(S, k0, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, FP, K, L, dg, rec_every,
               q_rec, max_err, max_v):
-    """All runs of a batch over samples k0 <= k < k1, spread over the cores."""
+    """All runs of a batch over samples k0 <= k < k1, in blocks of BLOCK runs spread over
+    the cores; ``noise`` (rows, 3 N): run g's three joints in columns 3 g .. 3 g + 2."""
     n = S.shape[0]
-    for i in numba.prange(n):
-        # a private copy of the run's state: views of S would share one reference count,
-        # which the threads would then fight over at every call
-        s = S[i].copy()
-        batch_run(s, k0, k1, Ts, yd, noise[:, :, i], use_noise, en, ep, cp, kc, FP[i],
-                  K[i], L, dg, rec_every, q_rec[:, i, :], max_err[:, i], max_v[i:i + 1])
-        S[i] = s
+    nblocks = (n + BLOCK - 1) // BLOCK
+    for b in numba.prange(nblocks):
+        g0 = b * BLOCK
+        nb = min(BLOCK, n - g0)
+        # private copies of what a block writes or reads at every sample: the threads
+        # would otherwise update one reference count, and share cache lines, at each access
+        SB = S[g0:g0 + nb].copy()
+        FB = FP[g0:g0 + nb].copy()
+        MX = np.empty((3, nb))
+        MX[:2] = max_err[:, g0:g0 + nb]
+        MX[2] = max_v[g0:g0 + nb]
+        W = np.zeros(NW * BLOCK)
+        R = np.zeros((BLOCK, NR))
+        batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, ep, cp,
+                    kc, K, L, dg, rec_every, q_rec)
+        S[g0:g0 + nb] = SB
+        max_err[:, g0:g0 + nb] = MX[:2]
+        max_v[g0:g0 + nb] = MX[2]
 
 
 # -- the batch: everything inlined into one loop ----------------------------------------------
@@ -316,7 +584,7 @@ def _inlined(helpers, drivers, parallel):
     return [g[name] for name in drivers]
 
 
-batch_run, run_batch = _inlined(
-    ("terms", "acc", "holding", "bs3", "rk_step", "find_event", "plant_step",
-     "controller_step"),
-    ("batch_run", "run_batch"), parallel=("run_batch",))
+batch_block, run_batch = _inlined(
+    ("terms", "acc", "holding", "bs3", "rk_step", "find_event", "step_begin", "step_finish",
+     "observe_with", "batch_estimate", "batch_command"),
+    ("batch_block", "run_batch"), parallel=("run_batch",))

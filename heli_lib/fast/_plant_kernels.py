@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ast
 import inspect
+import math
 import textwrap
 
 import numpy as np
@@ -41,10 +42,65 @@ def _tuple_returning(fn):
 
 
 plant_terms = _tuple_returning(plant_math.plant_terms)
+
+
+def _trig_given(fn, angles):
+    """The generated function ``fn`` with its sines and cosines of ``angles`` taken as a
+    first argument ``trig`` = (sin a, cos a for a in angles), its lists made tuples, compiled.
+
+    The same expressions as ``fn``, for a loop over many runs that evaluates the sines and
+    cosines in a loop of their own: what is left is plain arithmetic, which the compiler
+    then turns into vector instructions (several runs per instruction). A generated ``fn``
+    with any other call fails here, at import.
+    """
+    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
+    names = {(f, a): f"_trig_{f}_{a}" for a in angles for f in ("sin", "cos")}
+
+    class Given(ast.NodeTransformer):
+        def visit_Call(self, node):
+            key = (getattr(node.func, "id", None),
+                   getattr(node.args[0], "id", None) if len(node.args) == 1 else None)
+            if key not in names:
+                raise ValueError(f"{fn.__name__}: unexpected call {ast.unparse(node)}")
+            return ast.copy_location(ast.Name(names[key], ast.Load()), node)
+
+        def visit_List(self, node):
+            self.generic_visit(node)
+            return ast.copy_location(ast.Tuple(node.elts, ast.Load()), node)
+
+        def visit_BinOp(self, node):
+            # x**(-n) as 1.0 / x**n: what Numba computes for a constant negative power, in a
+            # form the vectorizer takes (its own inversion is a call it does not look into)
+            self.generic_visit(node)
+            e = node.right
+            n = (-e.operand.value if isinstance(e, ast.UnaryOp) and isinstance(e.op, ast.USub)
+                 and isinstance(e.operand, ast.Constant) else
+                 e.value if isinstance(e, ast.Constant) else None)
+            if isinstance(node.op, ast.Pow) and isinstance(n, int) and n < 0:
+                power = ast.BinOp(node.left, ast.Pow(), ast.Constant(-n))
+                return ast.copy_location(ast.BinOp(ast.Constant(1.0), ast.Div(), power), node)
+            return node
+
+    fdef = tree.body[0]
+    Given().visit(fdef)
+    fdef.name = f"{fn.__name__}_trig"          # its own name in the compile cache
+    fdef.args.args.insert(0, ast.arg("trig"))
+    unpack = ast.parse(", ".join(names[(f, a)] for a in angles for f in ("sin", "cos"))
+                       + " = trig").body[0]
+    fdef.body.insert(1 if isinstance(fdef.body[0].value, ast.Constant) else 0, unpack)
+    ast.fix_missing_locations(tree)
+    ast.increment_lineno(tree, fn.__code__.co_firstlineno - 1)
+    namespace = dict(vars(inspect.getmodule(fn)))
+    exec(compile(tree, inspect.getfile(fn), "exec"), namespace)
+    return jit(namespace[fdef.name], inline="always")
+
+
+plant_terms_trig = _trig_given(plant_math.plant_terms, ("q2", "q3"))
+control_law_trig = _trig_given(controller_math.control_law_fast, ("q2", "q3"))
+simplified_rhs_trig = _trig_given(controller_math.simplified_rhs, ("q2", "q3"))
 gravity_vector = _tuple_returning(model_math.gravity_vector)
 input_matrix_modified = _tuple_returning(model_math.input_matrix_modified)
 control_law_fast = _tuple_returning(controller_math.control_law_fast)
-simplified_rhs = _tuple_returning(controller_math.simplified_rhs)
 
 # lengths of the constant vectors (compile-time constants: the kernels take them as tuples,
 # which live in registers, where arrays would be reference-counted at every call)
@@ -67,7 +123,8 @@ TERMS, TVALID = 30, 45                   # model terms at the current state (fir
 QC, DQC = 46, 49                         # controller inputs of the last sample (for errors)
 OX, OSTART = 52, 61                      # model observer: state (q, q', d), start counter
 PVB, PVF = 62, 63                        # voltages applied over the previous sample
-NS = 64
+LTRIG, LANG, LVALID = 64, 68, 70          # batch: sin, cos of the law's last (q2, q3)
+NS = 71
 
 # -- layout of the plant parameters fp ------------------------------------------------------
 F_ACTIVE, F_VISC, F_COUL, F_STATIC, F_VSTICK, F_TAU, F_KF, F_VMAX, F_KIND, F_METHOD = (
@@ -92,6 +149,69 @@ OK, SINGULAR = 0, 1
 NCOL = 24        # columns of a single run's log (heli_lib.sim.closed_loop.COLUMNS)
 
 TINY = 2.2250738585072014e-308     # the smallest normal float64 (np.finfo(float).tiny)
+
+# -- a block of runs in lockstep (the batch) ----------------------------------------------
+# The batch steps BLOCK runs side by side; the model terms of their Runge-Kutta stages are
+# evaluated for all of them in one loop (block_terms), which the compiler vectorizes. The
+# block's work array W holds one row of BLOCK values per quantity (row r, run i at
+# W[r * BLOCK + i]); BLOCK is a compile-time constant, so the compiler knows the rows
+# apart and needs no run-time overlap checks to vectorize.
+BLOCK = 16
+# rows: the runs' model constants K; (q, v) where the terms are wanted (the law's angles
+# and rates before); sines and cosines; the terms; the law's integrators and its output
+W_K, W_Q, W_V, W_TRIG, W_T, W_XI, W_U = 0, NK, NK + 3, NK + 6, NK + 10, NK + 25, NK + 27
+NW = NK + 32
+
+
+
+def _load_k():
+    """``load_k(W, i)``: run i's model constants K from the rows W_K.. of W, as a tuple of
+    NK elements written out (NK is only known once the generated code is loaded)."""
+    items = ", ".join(f"W[{W_K + j} * BLOCK + i]" for j in range(NK))
+    src = f"def load_k(W, i):\n    return ({items},)\n"
+    namespace = {"BLOCK": BLOCK}
+    exec(compile(src, __file__, "exec"), namespace)
+    return jit(namespace["load_k"], inline="always")
+
+
+load_k = _load_k()
+
+@jit
+def block_terms(W, nb):
+    """``plant_terms`` of the first ``nb`` runs of a block at their (q, v) in ``W``, into
+    the rows W_T..W_T+14: the sines and cosines in one loop, the arithmetic in a second
+    one (vector instructions, bit for bit the scalar arithmetic)."""
+    B = BLOCK
+    for i in range(nb):
+        x2, x3 = W[(W_Q + 1) * B + i], W[(W_Q + 2) * B + i]
+        W[W_TRIG * B + i] = math.sin(x2)
+        W[(W_TRIG + 1) * B + i] = math.cos(x2)
+        W[(W_TRIG + 2) * B + i] = math.sin(x3)
+        W[(W_TRIG + 3) * B + i] = math.cos(x3)
+    for i in range(nb):
+        t = plant_terms_trig(
+            (W[W_TRIG * B + i], W[(W_TRIG + 1) * B + i], W[(W_TRIG + 2) * B + i],
+             W[(W_TRIG + 3) * B + i]),
+            (W[W_Q * B + i], W[(W_Q + 1) * B + i], W[(W_Q + 2) * B + i]),
+            (W[W_V * B + i], W[(W_V + 1) * B + i], W[(W_V + 2) * B + i]),
+            load_k(W, i))
+        # one statement per row: a loop over the tuple would index it at run time, which
+        # keeps the compiler from vectorizing
+        W[W_T * B + i] = t[0]
+        W[(W_T + 1) * B + i] = t[1]
+        W[(W_T + 2) * B + i] = t[2]
+        W[(W_T + 3) * B + i] = t[3]
+        W[(W_T + 4) * B + i] = t[4]
+        W[(W_T + 5) * B + i] = t[5]
+        W[(W_T + 6) * B + i] = t[6]
+        W[(W_T + 7) * B + i] = t[7]
+        W[(W_T + 8) * B + i] = t[8]
+        W[(W_T + 9) * B + i] = t[9]
+        W[(W_T + 10) * B + i] = t[10]
+        W[(W_T + 11) * B + i] = t[11]
+        W[(W_T + 12) * B + i] = t[12]
+        W[(W_T + 13) * B + i] = t[13]
+        W[(W_T + 14) * B + i] = t[14]
 
 
 @jit
@@ -253,24 +373,47 @@ def settle_modes(S, t, rhs, stop, free, fp):
         S[V + i] = v[i]
 
 
+@jit(inline="always")
+def bs3_stage2(q, v, h, a):
+    """Bogacki-Shampine, where the second stage's model terms are evaluated: (q, v) there."""
+    h2 = 0.5 * h
+    return ((q[0] + h2 * v[0], q[1] + h2 * v[1], q[2] + h2 * v[2]),
+            (v[0] + h2 * a[0], v[1] + h2 * a[1], v[2] + h2 * a[2]))
+
+
+@jit(inline="always")
+def bs3_stage3(q, v, x, h, e):
+    """Bogacki-Shampine, where the third stage's model terms are evaluated: (q, v) there."""
+    h34 = 0.75 * h
+    return ((q[0] + h34 * x[0], q[1] + h34 * x[1], q[2] + h34 * x[2]),
+            (v[0] + h34 * e[0], v[1] + h34 * e[1], v[2] + h34 * e[2]))
+
+
+@jit(inline="always")
+def bs3_last(q, v, x, y, h, a, e, f):
+    """Bogacki-Shampine, the step's end from the stages' rates."""
+    w1, w2, w3 = 2.0 / 9.0 * h, 1.0 / 3.0 * h, 4.0 / 9.0 * h
+    return ((q[0] + w1 * v[0] + w2 * x[0] + w3 * y[0], q[1] + w1 * v[1] + w2 * x[1] + w3 * y[1],
+             q[2] + w1 * v[2] + w2 * x[2] + w3 * y[2]),
+            (v[0] + w1 * a[0] + w2 * e[0] + w3 * f[0], v[1] + w1 * a[1] + w2 * e[1] + w3 * f[1],
+             v[2] + w1 * a[2] + w2 * e[2] + w3 * f[2]))
+
+
 @jit
 def bs3(q, v, t, h, a, Fb, Ff, s1, s2, s3, d1, d2, d3, fp, K, L, dg, kind):
-    """``Plant._bs3``: one Bogacki-Shampine step from terms ``t``, first stage ``a``."""
-    q1, q2, q3 = q
-    v1, v2, v3 = v
-    h2, h34 = 0.5 * h, 0.75 * h
-    w1, w2, w3 = 2.0 / 9.0 * h, 1.0 / 3.0 * h, 4.0 / 9.0 * h
-    a1, a2, a3 = a
-    x1, x2, x3 = v1 + h2 * a1, v2 + h2 * a2, v3 + h2 * a3
-    e1, e2, e3 = acc(terms((q1 + h2 * v1, q2 + h2 * v2, q3 + h2 * v3), (x1, x2, x3), K, L, dg,
-                           kind), x1, x2, x3, Fb, Ff, s1, s2, s3, d1, d2, d3, fp)
-    y1, y2, y3 = v1 + h34 * e1, v2 + h34 * e2, v3 + h34 * e3
-    f1, f2, f3 = acc(terms((q1 + h34 * x1, q2 + h34 * x2, q3 + h34 * x3), (y1, y2, y3), K, L,
-                           dg, kind), y1, y2, y3, Fb, Ff, s1, s2, s3, d1, d2, d3, fp)
-    qn = (q1 + w1 * v1 + w2 * x1 + w3 * y1, q2 + w1 * v2 + w2 * x2 + w3 * y2,
-          q3 + w1 * v3 + w2 * x3 + w3 * y3)
-    vn = (v1 + w1 * a1 + w2 * e1 + w3 * f1, v2 + w1 * a2 + w2 * e2 + w3 * f2,
-          v3 + w1 * a3 + w2 * e3 + w3 * f3)
+    """``Plant._bs3``: one Bogacki-Shampine step from terms ``t``, first stage ``a``.
+
+    The stages are the helpers above, which the batch's lockstep step
+    (:func:`heli_lib.fast._kernels.batch_block`) calls with the model terms of many runs
+    evaluated at once: one formula for both.
+    """
+    qs, x = bs3_stage2(q, v, h, a)
+    e = acc(terms(qs, x, K, L, dg, kind), x[0], x[1], x[2], Fb, Ff, s1, s2, s3, d1, d2, d3,
+            fp)
+    qs, y = bs3_stage3(q, v, x, h, e)
+    f = acc(terms(qs, y, K, L, dg, kind), y[0], y[1], y[2], Fb, Ff, s1, s2, s3, d1, d2, d3,
+            fp)
+    qn, vn = bs3_last(q, v, x, y, h, a, e, f)
     return qn, vn, terms(qn, vn, K, L, dg, kind)
 
 
@@ -360,51 +503,68 @@ def find_event(t0, t1, a0, f0, have_f0, v0, v1, Fb, Ff, s1, s2, s3, d1, d2, d3, 
 
 
 @jit
-def plant_step(S, Fb, Ff, h, fp, K, L, dg):
-    """``Plant._step_with_events``: one step of length ``h``, events located within it."""
-    kind = int(fp[F_KIND])
+def step_begin(S, Fb, Ff, stop, free, fp, K, L, dg, kind):
+    """The start of one pass of ``Plant._step_with_events``: the terms and the modes at the
+    state in ``S`` (settled when a joint may change mode), the first stage's accelerations.
+
+    Returns (q0, v0, t0, (s1, s2, s3), (d1, d2, d3), a0, f0, have_f0).
+    """
+    active = fp[F_ACTIVE] != 0.0
+    q0 = (S[Q], S[Q + 1], S[Q + 2])
+    v0 = (S[V], S[V + 1], S[V + 2])
+    if S[TVALID] != 0.0:
+        t0 = load_terms(S)
+    else:
+        t0 = terms(q0, v0, K, L, dg, kind)
+    s1, s2, s3 = S[STUCK] != 0.0, S[STUCK + 1] != 0.0, S[STUCK + 2] != 0.0
+    d1, d2, d3 = S[DIRS], S[DIRS + 1], S[DIRS + 2]
+    have_a0 = False
+    a0 = (0.0, 0.0, 0.0)
+    f0 = (0.0, 0.0, 0.0)
+    have_f0 = False
+    if active:
+        anystuck = s1 or s2 or s3
+        need = (stop >= 0 or free >= 0 or (not s1 and v0[0] * d1 <= 0.0)
+                or (not s2 and v0[1] * d2 <= 0.0) or (not s3 and v0[2] * d3 <= 0.0))
+        if not need and anystuck:
+            a0 = acc(t0, v0[0], v0[1], v0[2], Fb, Ff, s1, s2, s3, d1, d2, d3, fp)
+            have_a0 = True
+            f0 = holding(t0, a0, Fb, Ff, s1, s2, s3, fp)
+            have_f0 = True
+            need = ((s1 and abs(f0[0]) > fp[F_STATIC])
+                    or (s2 and abs(f0[1]) > fp[F_STATIC + 1])
+                    or (s3 and abs(f0[2]) > fp[F_STATIC + 2]))
+        if need:
+            have_a0 = False
+            have_f0 = False
+            settle_modes(S, t0, rhs_of(t0, Fb, Ff, fp), stop, free, fp)
+            v0n = (S[V], S[V + 1], S[V + 2])
+            if v0n[0] != v0[0] or v0n[1] != v0[1] or v0n[2] != v0[2]:
+                v0 = v0n      # a velocity was zeroed: the Coriolis terms change
+                t0 = terms(q0, v0, K, L, dg, kind)
+            s1, s2, s3 = S[STUCK] != 0.0, S[STUCK + 1] != 0.0, S[STUCK + 2] != 0.0
+            d1, d2, d3 = S[DIRS], S[DIRS + 1], S[DIRS + 2]
+    if not have_a0:
+        a0 = acc(t0, v0[0], v0[1], v0[2], Fb, Ff, s1, s2, s3, d1, d2, d3, fp)
+    return q0, v0, t0, (s1, s2, s3), (d1, d2, d3), a0, f0, have_f0
+
+
+@jit
+def step_finish(S, q0, v0, t0, s, d, a0, f0, have_f0, q1, v1, t1, h, Fb, Ff, fp, K, L, dg,
+                kind):
+    """The rest of ``Plant._step_with_events`` once the first pass's Runge-Kutta step (q1,
+    v1, t1) is known: locate an event in it, step to the event and go on from there."""
     active = fp[F_ACTIVE] != 0.0
     stop, free = -1, -1
     left = h
-    for _ in range(8):
-        q0 = (S[Q], S[Q + 1], S[Q + 2])
-        v0 = (S[V], S[V + 1], S[V + 2])
-        if S[TVALID] != 0.0:
-            t0 = load_terms(S)
-        else:
-            t0 = terms(q0, v0, K, L, dg, kind)
-        s1, s2, s3 = S[STUCK] != 0.0, S[STUCK + 1] != 0.0, S[STUCK + 2] != 0.0
-        d1, d2, d3 = S[DIRS], S[DIRS + 1], S[DIRS + 2]
-        have_a0 = False
-        a0 = (0.0, 0.0, 0.0)
-        f0 = (0.0, 0.0, 0.0)
-        have_f0 = False
-        if active:
-            anystuck = s1 or s2 or s3
-            need = (stop >= 0 or free >= 0 or (not s1 and v0[0] * d1 <= 0.0)
-                    or (not s2 and v0[1] * d2 <= 0.0) or (not s3 and v0[2] * d3 <= 0.0))
-            if not need and anystuck:
-                a0 = acc(t0, v0[0], v0[1], v0[2], Fb, Ff, s1, s2, s3, d1, d2, d3, fp)
-                have_a0 = True
-                f0 = holding(t0, a0, Fb, Ff, s1, s2, s3, fp)
-                have_f0 = True
-                need = ((s1 and abs(f0[0]) > fp[F_STATIC])
-                        or (s2 and abs(f0[1]) > fp[F_STATIC + 1])
-                        or (s3 and abs(f0[2]) > fp[F_STATIC + 2]))
-            if need:
-                have_a0 = False
-                have_f0 = False
-                settle_modes(S, t0, rhs_of(t0, Fb, Ff, fp), stop, free, fp)
-                v0n = (S[V], S[V + 1], S[V + 2])
-                if v0n[0] != v0[0] or v0n[1] != v0[1] or v0n[2] != v0[2]:
-                    v0 = v0n      # a velocity was zeroed: the Coriolis terms change
-                    t0 = terms(q0, v0, K, L, dg, kind)
-                s1, s2, s3 = S[STUCK] != 0.0, S[STUCK + 1] != 0.0, S[STUCK + 2] != 0.0
-                d1, d2, d3 = S[DIRS], S[DIRS + 1], S[DIRS + 2]
-        if not have_a0:
-            a0 = acc(t0, v0[0], v0[1], v0[2], Fb, Ff, s1, s2, s3, d1, d2, d3, fp)
-        q1, v1, t1 = rk_step(q0, v0, t0, left, a0, Fb, Ff, s1, s2, s3, d1, d2, d3, fp, K, L,
-                             dg, kind)
+    for it in range(8):
+        if it > 0:
+            q0, v0, t0, s, d, a0, f0, have_f0 = step_begin(S, Fb, Ff, stop, free, fp, K, L,
+                                                           dg, kind)
+            q1, v1, t1 = rk_step(q0, v0, t0, left, a0, Fb, Ff, s[0], s[1], s[2], d[0], d[1],
+                                 d[2], fp, K, L, dg, kind)
+        s1, s2, s3 = s
+        d1, d2, d3 = d
         theta, stop, free = -1.0, -1, -1
         if active:
             theta, stop, free = find_event(t0, t1, a0, f0, have_f0, v0, v1, Fb, Ff, s1, s2,
@@ -424,6 +584,17 @@ def plant_step(S, Fb, Ff, h, fp, K, L, dg):
         store_terms(S, t1)
         if left <= 0.0:
             return
+
+
+@jit
+def plant_step(S, Fb, Ff, h, fp, K, L, dg):
+    """``Plant._step_with_events``: one step of length ``h``, events located within it."""
+    kind = int(fp[F_KIND])
+    q0, v0, t0, s, d, a0, f0, have_f0 = step_begin(S, Fb, Ff, -1, -1, fp, K, L, dg, kind)
+    q1, v1, t1 = rk_step(q0, v0, t0, h, a0, Fb, Ff, s[0], s[1], s[2], d[0], d[1], d[2], fp,
+                         K, L, dg, kind)
+    step_finish(S, q0, v0, t0, s, d, a0, f0, have_f0, q1, v1, t1, h, Fb, Ff, fp, K, L, dg,
+                kind)
 
 
 @jit(inline="always")

@@ -284,6 +284,8 @@ def simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_coun
         rp = batch.run_params(i)
         pl = FullPlant(rp, friction=StickSlip.from_params(rp) if friction else StickSlip.none())
         FP[i], K[i], _, _ = _plant_params(pl)
+        # the batch kernel steps full plants by Bogacki-Shampine (its lockstep stages)
+        assert FP[i, kn.F_KIND] == kn.KIND_FULL and FP[i, kn.F_METHOD] == kn.METHOD_BS3
         S[i] = _initial_state(pl, ctl, xe, [0.0] * 3, [0.0] * 3, xo)
     t_arr = np.arange(n_steps) * Ts
     yd = np.ascontiguousarray(reference.evaluate_array(t_arr, 4), dtype=float)
@@ -302,6 +304,9 @@ def simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_coun
     while k < n_steps:
         k1 = min(n_steps, k + chunk)
         noise, use_noise = _noise(enc, k1 - k, N)
+        # run g's noise in columns 3 g .. 3 g + 2 (the values as drawn, in a layout where a
+        # run's three joints lie side by side)
+        noise = np.ascontiguousarray(noise.transpose(0, 2, 1)).reshape(noise.shape[0], 3 * N)
         kn.run_batch(S, k, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, FP, K, np.zeros(kn.NL),
                      np.zeros(3), record_every, q_rec, max_err, max_v)
         if bar is not None:
