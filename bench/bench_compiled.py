@@ -91,10 +91,12 @@ def batches(quick: bool) -> None:
                                                     engine=engine))
         rows.append((engine, d, wall, cpu, r))
     print(f"   {'engine':9s} {'rigs x s':>10s} {'wall s':>8s} {'cpu s':>8s} "
-          f"{'sim s / wall s':>15s} {'sim s / cpu s':>14s} {'failed':>7s}")
+          f"{'sim s / wall s':>15s} {'sim s / cpu s':>14s} {'cpu us / rig-sample':>20s} "
+          f"{'failed':>7s}")
     for engine, d, wall, cpu, r in rows:
+        samples = n * round(d / 1e-3)          # rig-samples at the 1 ms hold
         print(f"   {engine:9s} {n:5d} x {d:<3.0f} {wall:8.2f} {cpu:8.2f} {n * d / wall:15.0f} "
-              f"{n * d / cpu:14.0f} {int(r.failed.sum()):7d}")
+              f"{n * d / cpu:14.0f} {cpu / samples * 1e6:20.3f} {int(r.failed.sum()):7d}")
     (_, dp, wp, cp, _), (_, dc, wc, cc, rc) = rows
     thr = n * dc / wc
     print(f"   compiled / python throughput: wall {thr / (n * dp / wp):.1f}x, "

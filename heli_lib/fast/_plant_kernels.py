@@ -87,7 +87,9 @@ def _trig_given(fn, angles):
     fdef.args.args.insert(0, ast.arg("trig"))
     unpack = ast.parse(", ".join(names[(f, a)] for a in angles for f in ("sin", "cos"))
                        + " = trig").body[0]
-    fdef.body.insert(1 if isinstance(fdef.body[0].value, ast.Constant) else 0, unpack)
+    has_doc = isinstance(fdef.body[0], ast.Expr) and isinstance(fdef.body[0].value,
+                                                                ast.Constant)
+    fdef.body.insert(1 if has_doc else 0, unpack)      # after the docstring
     ast.fix_missing_locations(tree)
     ast.increment_lineno(tree, fn.__code__.co_firstlineno - 1)
     namespace = dict(vars(inspect.getmodule(fn)))
@@ -163,7 +165,6 @@ W_K, W_Q, W_V, W_TRIG, W_T, W_XI, W_U = 0, NK, NK + 3, NK + 6, NK + 10, NK + 25,
 NW = NK + 32
 
 
-
 def _load_k():
     """``load_k(W, i)``: run i's model constants K from the rows W_K.. of W, as a tuple of
     NK elements written out (NK is only known once the generated code is loaded)."""
@@ -175,6 +176,7 @@ def _load_k():
 
 
 load_k = _load_k()
+
 
 @jit
 def block_terms(W, nb):
