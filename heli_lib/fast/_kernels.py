@@ -172,13 +172,24 @@ def observe_with(S, qm, vb, vf, ep, trig):
         sb = 0.0 if vb != vb else (vm if vb > vm else (-vm if vb < -vm else vb))
         sf = 0.0 if vf != vf else (vm if vf > vm else (-vm if vf < -vm else vf))
         observer_settle(S, sb, sf, ep, trig)
+    xn = observer_step((S[OX], S[OX + 1], S[OX + 2], S[OX + 3], S[OX + 4], S[OX + 5],
+                        S[OX + 6], S[OX + 7], S[OX + 8]), qm, vb, vf, ep, trig)
+    for i in range(9):
+        S[OX + i] = xn[i]
+    return (S[OX], S[OX + 1], S[OX + 2]), (S[OX + 3], S[OX + 4], S[OX + 5])
+
+
+@jit(inline="always")
+def observer_step(x, qm, vb, vf, ep, trig):
+    """``ModelObserver.update`` once started: the state ``x`` predicted with the voltages
+    (vb, vf) and corrected with the angles ``qm``; the new state. Written out without
+    loops, so that the batch can run it for a block of runs in vector instructions."""
     vm, kf, T = ep[E_VMAX], ep[E_KF], ep[E_DT]
     vb = vm if vb > vm else (-vm if vb < -vm else vb)
     vf = vm if vf > vm else (-vm if vf < -vm else vf)
     c = (ep[E_C], ep[E_C + 1], ep[E_C + 2], ep[E_C + 3], ep[E_C + 4], ep[E_C + 5],
          ep[E_C + 6], ep[E_C + 7])
-    x0, x1, x2, x3, x4, x5, x6, x7, x8 = (S[OX], S[OX + 1], S[OX + 2], S[OX + 3], S[OX + 4],
-                                          S[OX + 5], S[OX + 6], S[OX + 7], S[OX + 8])
+    x0, x1, x2, x3, x4, x5, x6, x7, x8 = x
     a1, a2, a3 = simplified_rhs_trig(trig, (x0, x1, x2), (kf * (vb + vf), kf * (vb - vf)),
                                      c)
     c1, c2, c3 = a1 + x6, a2 + x7, a3 + x8
@@ -187,11 +198,16 @@ def observe_with(S, qm, vb, vf, ep, trig):
     p2 = x1 + T * x4 + h2 * c2
     p3 = x2 + T * x5 + h2 * c3
     e1, e2, e3 = qm[0] - p1, qm[1] - p2, qm[2] - p3
-    pred = (p1, p2, p3, x3 + T * c1, x4 + T * c2, x5 + T * c3, x6, x7, x8)
-    for i in range(9):
-        r = E_L + 3 * i
-        S[OX + i] = pred[i] + ep[r] * e1 + ep[r + 1] * e2 + ep[r + 2] * e3
-    return (S[OX], S[OX + 1], S[OX + 2]), (S[OX + 3], S[OX + 4], S[OX + 5])
+    L = E_L
+    return (p1 + ep[L] * e1 + ep[L + 1] * e2 + ep[L + 2] * e3,
+            p2 + ep[L + 3] * e1 + ep[L + 4] * e2 + ep[L + 5] * e3,
+            p3 + ep[L + 6] * e1 + ep[L + 7] * e2 + ep[L + 8] * e3,
+            x3 + T * c1 + ep[L + 9] * e1 + ep[L + 10] * e2 + ep[L + 11] * e3,
+            x4 + T * c2 + ep[L + 12] * e1 + ep[L + 13] * e2 + ep[L + 14] * e3,
+            x5 + T * c3 + ep[L + 15] * e1 + ep[L + 16] * e2 + ep[L + 17] * e3,
+            x6 + ep[L + 18] * e1 + ep[L + 19] * e2 + ep[L + 20] * e3,
+            x7 + ep[L + 21] * e1 + ep[L + 22] * e2 + ep[L + 23] * e3,
+            x8 + ep[L + 24] * e1 + ep[L + 25] * e2 + ep[L + 26] * e3)
 
 
 @jit(inline="always")
@@ -284,7 +300,8 @@ def w_put(W, i, q, v):
 # a run's Runge-Kutta stages between the block's terms evaluations (scratch R, per run)
 R_Q0, R_V0, R_T0, R_S, R_D, R_A0, R_F0, R_HF0, R_X, R_E, R_Y, R_FB, R_FF = (
     0, 3, 6, 21, 24, 27, 30, 33, 34, 37, 40, 43, 44)
-NR = 45
+R_OBS = 45                    # 1: the observer's update of this sample done for the block
+NR = 46
 
 
 @jit(inline="always")
@@ -300,24 +317,51 @@ def r_put3(R, i, o, x):
 
 
 @jit
-def batch_estimate(S, kk, Ts, nz, use_noise, en, ep, cp, observer):
-    """One run of ``simulate_batch`` at sample kk up to the controller's law: encoders,
-    estimator, the controller's integrators; returns the law's (angles, rates)."""
-    q = (S[Q], S[Q + 1], S[Q + 2])
-    qm = measure(q, nz, use_noise, en)
+def batch_estimate(S, qm, ep, observer):
+    """One run of ``simulate_batch``: the estimator's update with the measured angles
+    ``qm`` (the observer's start, or the differentiator); the law's (angles, rates)."""
     if observer:
-        # the sines and cosines of the law's last angles, if those are still the
-        # observer's estimate (always, but for the first sample of a run)
-        if S[LVALID] != 0.0 and S[LANG] == S[OX + 1] and S[LANG + 1] == S[OX + 2]:
-            trig = (S[LTRIG], S[LTRIG + 1], S[LTRIG + 2], S[LTRIG + 3])
-        else:
-            trig = observer_trig(S)
-        qc, dqc = observe_with(S, qm, S[PVB], S[PVF], ep, trig)
+        qc, dqc = observe_with(S, qm, S[PVB], S[PVF], ep, law_trig(S))
     else:
         dqc = estimate(S, qm, ep)
         qc = qm
-    controller_integrate(S, kk * Ts, cp)
     return qc, dqc
+
+
+@jit(inline="always")
+def law_trig(S):
+    """The sines and cosines of the law's last angles if those are still the observer's
+    estimate (always, but for the first sample of a run), else of the estimate."""
+    if S[LVALID] != 0.0 and S[LANG] == S[OX + 1] and S[LANG + 1] == S[OX + 2]:
+        return (S[LTRIG], S[LTRIG + 1], S[LTRIG + 2], S[LTRIG + 3])
+    return observer_trig(S)
+
+
+@jit
+def block_observe(W, nb, ep):
+    """:func:`observer_step` for the first ``nb`` runs of a block, from W's rows W_OX (the
+    state), W_QM (the measured angles), W_VV (the voltages applied over the last sample)
+    and W_OT (the sines and cosines) into the rows W_ON (the new state), in vector
+    instructions; bit for bit the scalar update."""
+    B = BLOCK
+    for i in range(nb):
+        xn = observer_step(
+            (W[W_OX * B + i], W[(W_OX + 1) * B + i], W[(W_OX + 2) * B + i],
+             W[(W_OX + 3) * B + i], W[(W_OX + 4) * B + i], W[(W_OX + 5) * B + i],
+             W[(W_OX + 6) * B + i], W[(W_OX + 7) * B + i], W[(W_OX + 8) * B + i]),
+            (W[W_QM * B + i], W[(W_QM + 1) * B + i], W[(W_QM + 2) * B + i]),
+            W[W_VV * B + i], W[(W_VV + 1) * B + i], ep,
+            (W[W_OT * B + i], W[(W_OT + 1) * B + i], W[(W_OT + 2) * B + i],
+             W[(W_OT + 3) * B + i]))
+        W[W_ON * B + i] = xn[0]
+        W[(W_ON + 1) * B + i] = xn[1]
+        W[(W_ON + 2) * B + i] = xn[2]
+        W[(W_ON + 3) * B + i] = xn[3]
+        W[(W_ON + 4) * B + i] = xn[4]
+        W[(W_ON + 5) * B + i] = xn[5]
+        W[(W_ON + 6) * B + i] = xn[6]
+        W[(W_ON + 7) * B + i] = xn[7]
+        W[(W_ON + 8) * B + i] = xn[8]
 
 
 @jit
@@ -434,15 +478,41 @@ def batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, 
             W[(W_K + j) * B + i] = K[g0 + i, j]
     for kk in range(k0, k1):
         r1, r2 = jets(yd, kk)
-        for i in range(nb):          # the sample, up to the controller's law
-            S = SB[i]
+        for i in range(nb):          # the sample: encoders, the estimator unless it is
+            S = SB[i]                # the observer running steady (done for the block)
             c = 3 * (g0 + i)
             nz = (noise[kk - k0, c], noise[kk - k0, c + 1], noise[kk - k0, c + 2]) \
                 if use_noise else (0.0, 0.0, 0.0)
-            qc, dqc = batch_estimate(S, kk, Ts, nz, use_noise, en, ep, cp, observer)
-            w_put(W, i, qc, dqc)
-            W[W_XI * B + i] = S[XI]
-            W[(W_XI + 1) * B + i] = S[XI + 1]
+            qm = measure((S[Q], S[Q + 1], S[Q + 2]), nz, use_noise, en)
+            if observer and S[OSTART] == 2.0:
+                R[i, R_OBS] = 1.0
+                for j in range(9):
+                    W[(W_OX + j) * B + i] = S[OX + j]
+                for j in range(3):
+                    W[(W_QM + j) * B + i] = qm[j]
+                W[W_VV * B + i] = S[PVB]
+                W[(W_VV + 1) * B + i] = S[PVF]
+                trig = law_trig(S)
+                for j in range(4):
+                    W[(W_OT + j) * B + i] = trig[j]
+            else:
+                R[i, R_OBS] = 0.0
+                qc, dqc = batch_estimate(S, qm, ep, observer)
+                controller_integrate(S, kk * Ts, cp)
+                w_put(W, i, qc, dqc)
+                W[W_XI * B + i] = S[XI]
+                W[(W_XI + 1) * B + i] = S[XI + 1]
+        if observer:
+            block_observe(W, nb, ep)
+            for i in range(nb):      # the observer's estimate, up to the controller's law
+                if R[i, R_OBS] != 0.0:
+                    S = SB[i]
+                    for j in range(9):
+                        S[OX + j] = W[(W_ON + j) * B + i]
+                    controller_integrate(S, kk * Ts, cp)
+                    w_put(W, i, (S[OX], S[OX + 1], S[OX + 2]), (S[OX + 3], S[OX + 4], S[OX + 5]))
+                    W[W_XI * B + i] = S[XI]
+                    W[(W_XI + 1) * B + i] = S[XI + 1]
         block_law(W, nb, r1, r2, kc)
         for i in range(nb):          # the command, up to the plant's second stage
             S = SB[i]

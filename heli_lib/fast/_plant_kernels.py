@@ -162,7 +162,10 @@ BLOCK = 16
 # rows: the runs' model constants K; (q, v) where the terms are wanted (the law's angles
 # and rates before); sines and cosines; the terms; the law's integrators and its output
 W_K, W_Q, W_V, W_TRIG, W_T, W_XI, W_U = 0, NK, NK + 3, NK + 6, NK + 10, NK + 25, NK + 27
-NW = NK + 32
+# and the model observer's update: its state, the measured angles, the applied voltages,
+# the sines and cosines of its angles, its new state
+W_OX, W_QM, W_VV, W_OT, W_ON = NK + 32, NK + 41, NK + 44, NK + 46, NK + 50
+NW = NK + 59
 
 
 def _load_k():
