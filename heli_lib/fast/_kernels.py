@@ -7,10 +7,10 @@ operations run in the same order on the same numbers, so both paths agree to rou
 
 A run's state lives in one float array ``S`` (its layout is in :mod:`._plant_kernels`,
 with the plant's step); a batch is ``S`` of shape (N, NS). The batch steps its runs in
-blocks of ``BLOCK`` side by side (:func:`batch_block`): the model terms and the controller
-law, most of the arithmetic, are evaluated for a whole block in loops that the compiler
-turns into vector instructions, bit for bit the scalar arithmetic; the blocks are spread
-over the cores (``numba.prange``).
+blocks of ``BLOCK`` side by side (:func:`batch_block`): the model terms, the controller
+law and the observer's update, most of the arithmetic, are evaluated for a whole block in
+loops that the compiler turns into vector instructions, bit for bit the scalar arithmetic;
+the blocks are spread over the cores (``numba.prange``).
 """
 from __future__ import annotations
 
@@ -306,11 +306,13 @@ NR = 46
 
 @jit(inline="always")
 def r_get3(R, i, o):
+    """Run i's three values at column o of the scratch R."""
     return (R[i, o], R[i, o + 1], R[i, o + 2])
 
 
 @jit(inline="always")
 def r_put3(R, i, o, x):
+    """Run i's three values ``x`` into column o of the scratch R."""
     R[i, o] = x[0]
     R[i, o + 1] = x[1]
     R[i, o + 2] = x[2]
