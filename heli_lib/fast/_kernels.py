@@ -29,7 +29,7 @@ from ._jit import jit
 from ._plant_kernels import *  # noqa: F401,F403
 
 
-@jit(inline="always")
+@jit
 def controller_integrate(S, t, cp):
     """``FlatnessController.sample``, its first part: the integrators up to time t."""
     if S[HASPREV] != 0.0:
@@ -39,7 +39,7 @@ def controller_integrate(S, t, cp):
             S[XI + 1] += dt * S[EPREV + 1]
 
 
-@jit(inline="always")
+@jit
 def controller_command(S, t, qc, dqc, r1, r2, cp, u1, u2, w, c2, c3):
     """``FlatnessController.sample``, its last part: the law's output (u1, u2, w, cos q2,
     cos q3) checked and turned into the actuator's command (see :func:`controller_step`)."""
@@ -137,7 +137,7 @@ def observer_settle(S, vb, vf, ep, trig):
     S[OX + 8] = -a[2]
 
 
-@jit(inline="always")
+@jit
 def observer_trig(S):
     """(sin, cos) of the observer's pitch and elevation estimates, which its model is
     evaluated at in the next update."""
@@ -179,7 +179,7 @@ def observe_with(S, qm, vb, vf, ep, trig):
     return (S[OX], S[OX + 1], S[OX + 2]), (S[OX + 3], S[OX + 4], S[OX + 5])
 
 
-@jit(inline="always")
+@jit
 def observer_step(x, qm, vb, vf, ep, trig):
     """``ModelObserver.update`` once started: the state ``x`` predicted with the voltages
     (vb, vf) and corrected with the angles ``qm``; the new state. Written out without
@@ -656,7 +656,12 @@ def _inlined(helpers, drivers, parallel):
     return [g[name] for name in drivers]
 
 
-batch_block, run_batch = _inlined(
-    ("terms", "acc", "holding", "bs3", "rk_step", "find_event", "step_begin", "step_finish",
-     "observe_with", "batch_estimate", "batch_command"),
-    ("batch_block", "run_batch"), parallel=("run_batch",))
+# the small helpers are plain functions for the single run (each inlined call site costs
+# compile time at the first `heli sim`); the batch inlines them, and its block loops
+# (drivers here) must: the vectorizer only sees through what is inlined
+block_observe, batch_block, run_batch = _inlined(
+    ("terms", "acc", "holding", "bs3", "bs3_stage2", "bs3_stage3", "bs3_last", "rk_step",
+     "find_event", "step_begin", "step_finish", "observe_with", "observer_trig",
+     "observer_step", "controller_integrate", "controller_command", "law_trig",
+     "batch_estimate", "batch_command"),
+    ("block_observe", "batch_block", "run_batch"), parallel=("run_batch",))

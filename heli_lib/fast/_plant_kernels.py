@@ -378,7 +378,7 @@ def settle_modes(S, t, rhs, stop, free, fp):
         S[V + i] = v[i]
 
 
-@jit(inline="always")
+@jit
 def bs3_stage2(q, v, h, a):
     """Bogacki-Shampine, where the second stage's model terms are evaluated: (q, v) there."""
     h2 = 0.5 * h
@@ -386,7 +386,7 @@ def bs3_stage2(q, v, h, a):
             (v[0] + h2 * a[0], v[1] + h2 * a[1], v[2] + h2 * a[2]))
 
 
-@jit(inline="always")
+@jit
 def bs3_stage3(q, v, x, h, e):
     """Bogacki-Shampine, where the third stage's model terms are evaluated: (q, v) there."""
     h34 = 0.75 * h
@@ -394,7 +394,7 @@ def bs3_stage3(q, v, x, h, e):
             (v[0] + h34 * e[0], v[1] + h34 * e[1], v[2] + h34 * e[2]))
 
 
-@jit(inline="always")
+@jit
 def bs3_last(q, v, x, y, h, a, e, f):
     """Bogacki-Shampine, the step's end from the stages' rates."""
     w1, w2, w3 = 2.0 / 9.0 * h, 1.0 / 3.0 * h, 4.0 / 9.0 * h
