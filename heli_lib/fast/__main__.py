@@ -20,6 +20,10 @@ def main() -> int:
     res = make_scenario("elevation").run(duration=0.01, engine="compiled")
     simulate_batch(ParameterBatch.perturbed(heli_lib.Parameters.default(), 2),
                    elevation_preset(), duration=0.01, engine="compiled")
+    # the log writer's loops, which the first logged run would otherwise compile
+    from ..logformat import as_logged, format_rows
+    format_rows([[0.1, 2.0, -3e-7]])
+    as_logged([0.1, 2.0])
     where = cache_dir()
     print(f"heli_lib.fast: kernels ready in {time.perf_counter() - t0:.1f} s "
           f"({res.meta['engine']}); cache: {where if where else 'none (not writable)'}")
