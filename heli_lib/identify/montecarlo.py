@@ -18,7 +18,7 @@ about half of them fail. This module repeats that study with identification in b
 3. fly chapter 10's manoeuvre and the travel and elevation presets on the full plant with
    friction, the controller given the identified file, and count failures as chapter 10
    does: a run *fails* when the flatness controller reaches a singular configuration
-   (|cos q3|, |cos q2| or the decoupling term w too small,
+   (``|cos q3|``, ``|cos q2|`` or the decoupling term w too small,
    :class:`~heli_lib.control.errors.SingularityError`).
 
 :func:`run_study` runs the rigs on a process pool with a progress bar; every random draw is
