@@ -396,12 +396,7 @@ def block_law(W, nb, r1, r2, kc):
     (bit for bit the scalar law). All runs share the reference jets r1, r2 and the
     nominal controller's constants kc."""
     B = BLOCK
-    for i in range(nb):
-        x2, x3 = W[(W_Q + 1) * B + i], W[(W_Q + 2) * B + i]
-        W[W_TRIG * B + i] = math.sin(x2)
-        W[(W_TRIG + 1) * B + i] = math.cos(x2)
-        W[(W_TRIG + 2) * B + i] = math.sin(x3)
-        W[(W_TRIG + 3) * B + i] = math.cos(x3)
+    block_trig(W, nb)
     for i in range(nb):
         o = control_law_trig(
             (W[W_TRIG * B + i], W[(W_TRIG + 1) * B + i], W[(W_TRIG + 2) * B + i],

@@ -181,11 +181,11 @@ def _load_k():
 load_k = _load_k()
 
 
-@jit
-def block_terms(W, nb):
-    """``plant_terms`` of the first ``nb`` runs of a block at their (q, v) in ``W``, into
-    the rows W_T..W_T+14: the sines and cosines in one loop, the arithmetic in a second
-    one (vector instructions, bit for bit the scalar arithmetic)."""
+@jit(inline="always")
+def block_trig(W, nb):
+    """sin q2, cos q2, sin q3, cos q3 of the first ``nb`` runs of a block (rows W_Q) into
+    the rows W_TRIG..W_TRIG+3: one scalar loop, so that the arithmetic after it, which
+    reads them, vectorizes."""
     B = BLOCK
     for i in range(nb):
         x2, x3 = W[(W_Q + 1) * B + i], W[(W_Q + 2) * B + i]
@@ -193,6 +193,15 @@ def block_terms(W, nb):
         W[(W_TRIG + 1) * B + i] = math.cos(x2)
         W[(W_TRIG + 2) * B + i] = math.sin(x3)
         W[(W_TRIG + 3) * B + i] = math.cos(x3)
+
+
+@jit
+def block_terms(W, nb):
+    """``plant_terms`` of the first ``nb`` runs of a block at their (q, v) in ``W``, into
+    the rows W_T..W_T+14: the sines and cosines in one loop, the arithmetic in a second
+    one (vector instructions, bit for bit the scalar arithmetic)."""
+    B = BLOCK
+    block_trig(W, nb)
     for i in range(nb):
         t = plant_terms_trig(
             (W[W_TRIG * B + i], W[(W_TRIG + 1) * B + i], W[(W_TRIG + 2) * B + i],
