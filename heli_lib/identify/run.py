@@ -120,16 +120,23 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
             raise ExperimentError(f"the bootstrap and the experiments take {total:.1f} s of rig "
                                   f"time, more than {MAX_RIG_TIME:g} s")
     out_dir.mkdir(parents=True, exist_ok=True)
-    confirmed = confirm is None
-    if bootstrap:
-        from ..rig.supervisor import PlanError
-        from .bootstrap import run_bootstrap
+    from ..rig.supervisor import PlanError
 
-        rig_obj = connect(rig, config, **sim_kw(len(refs)))
-        if not confirmed and not confirm(rig_obj):
+    confirmed = [confirm is None]
+
+    def connected(kw):
+        # asked once, before the first real motor spins
+        rig_obj = connect(rig, config, **kw)
+        if not confirmed[0] and not confirm(rig_obj):
             rig_obj.close()
             raise ExperimentError("not confirmed; the motors stayed off")
-        confirmed = True
+        confirmed[0] = True
+        return rig_obj
+
+    if bootstrap:
+        from .bootstrap import run_bootstrap
+
+        rig_obj = connected(sim_kw(len(refs)))
         if progress:
             print(f"bootstrap: model-free take-off and hover at three elevations "
                   f"({plan.duration:.0f} s)", file=sys.stderr)
@@ -149,16 +156,10 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
             ref, takeoff = _safe_version(name, ref, fly, cfg, _travel_scale(fly, start))
         else:
             takeoff = TAKEOFF_TIME
-        rig_obj = connect(rig, config, **kw)
-        if not confirmed and not confirm(rig_obj):
-            rig_obj.close()
-            raise ExperimentError("not confirmed; the motors stayed off")
-        confirmed = True
+        rig_obj = connected(kw)
         if progress:
             print(f"experiment {k + 1}/{len(refs)}: {name} ({ref.duration:.0f} s + take-off "
                   f"and landing)", file=sys.stderr)
-        from ..rig.supervisor import PlanError
-
         try:
             result, path = run_experiment(rig_obj, ref, out=out_dir / f"{name}.csv", params=fly,
                                           status=status, takeoff_time=takeoff,
