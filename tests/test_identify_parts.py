@@ -165,3 +165,27 @@ def test_the_filtered_equations_hold_with_the_filtered_coulomb_sign():
 
     filtered, hard = rms(data.directions()), rms(np.sign(data.dq))
     assert filtered < 0.3 * hard, (filtered, hard)
+
+
+def test_output_error_stick_slip_simulator_equals_the_plant_simulator():
+    """With ``static_ratio`` the windows' RK4 sticks and slips as FullPlant does: the
+    travel, started slowly against a small torque, stops and stays stuck; the smooth law
+    lets it creep on."""
+    p = Parameters.default()
+    plant = FullPlant(p, friction=True, method="rk4")
+    q0, v0 = (0.1, -0.2, 0.0), (0.01, 0.1, 0.0)
+    V = (4.1, 4.1)
+    plant.reset(q0, v0)
+    steps, track = 500, []
+    for _ in range(steps):
+        plant.advance(V, 0.002)
+        track.append(plant.v[0])
+    assert np.count_nonzero(np.array(track) == 0.0) > 100     # the travel did stick
+    w = Windows(np.array(q0)[:, None], np.array(v0)[:, None],
+                np.tile(np.array(V)[None, :, None], (steps, 1, 1)), np.zeros((1, 3, 1)),
+                0.002, steps, np.zeros(1, int), np.zeros(1))
+    th = theta_of(p)[:, None]
+    sim = simulate_windows(w, th, static_ratio=p.friction.static_ratio)
+    assert np.allclose(sim[-1, :, 0], plant.q, atol=1e-9)
+    smooth = simulate_windows(w, th, v_eps=0.01)
+    assert abs(smooth[-1, 0, 0] - plant.q[0]) > 1e-4

@@ -3,12 +3,20 @@
 The linear step fits accelerations, which filtering distorts a little; the output-error
 step compares what matters, the angles. The full model (D(q), C q' + g, B K_f written in the
 base parameters, ``heli_lib/generated/identify_numpy.py``) with viscous and Coulomb
-friction (the sign smoothed as tanh(v / v_eps), so the least squares sees a smooth
-problem) is simulated from the measured state over short windows (the open-loop plant
+friction is simulated from the measured state over short windows (the open-loop plant
 drifts: a window must be short enough for the simulation to stay near the measurement)
 and the estimated coordinates are moved to make simulated and measured angles agree
 (:func:`scipy.optimize.least_squares`, trust region). All windows, and for the Jacobian
 all parameter perturbations, are one batch of arrays: one RK4 pass per Jacobian.
+
+The friction is simulated as the plant's: stick-slip with the start file's breakaway ratio
+(``static_ratio``; :mod:`heli_lib.sim.friction`, the modes settled between steps). A
+smooth law (the sign as tanh(v / v_eps), ``static_ratio=None``) cannot hold a joint still:
+on the logs of a rig whose travel and elevation stick between slow reversals, the least
+squares made up for it by trading the viscous coefficients for the Coulomb ones (hidden
+rig 14: b1 and b2 driven to 0, the lumped ratios from 0.8 % to 1.7 %). With the stick-slip
+law the cost at the linear estimate is 14 times smaller there and the refinement keeps
+the linear step's accuracy.
 
 Standard errors from the Jacobian at the optimum, σ² (JᵀJ)⁻¹; the residuals are
 correlated along a window, so these too are optimistic.
@@ -84,20 +92,41 @@ def make_windows(logs, length_s: float = 2.0, stride_s: float = 3.0, h: float = 
                    np.stack(qms, axis=-1), h, every, np.array(li), np.array(t0s))
 
 
-def _acc(q, dq, V, th, v_eps):
+def _terms(q, dq, V, th):
+    """D (3, 3, N) and the generalized forces but friction, B K_f V - h (3, N)."""
     one = np.ones(q.shape[1])
-    D = np.array([[np.broadcast_to(x, one.shape) for x in row] for row in identify_numpy.mass_matrix(q, th)])
+    D = np.array([[np.broadcast_to(x, one.shape) for x in row]
+                  for row in identify_numpy.mass_matrix(q, th)])
     h = np.array([np.broadcast_to(x, one.shape) for x in identify_numpy.bias_forces(q, dq, th)])
-    BK = np.array([[np.broadcast_to(x, one.shape) for x in row] for row in identify_numpy.input_matrix(q, th)])
+    BK = np.array([[np.broadcast_to(x, one.shape) for x in row]
+                   for row in identify_numpy.input_matrix(q, th)])
+    return D, np.einsum("ijn,jn->in", BK, V) - h
+
+
+def _friction(th):
+    """Viscous and Coulomb coefficients (3, N) of the parameter sets θ (27, N)."""
     b = np.array([th[identify_numpy.BASE_NAMES.index(n)] for n in identify_numpy.FRICTION_NAMES[:3]])
     c = np.array([th[identify_numpy.BASE_NAMES.index(n)] for n in identify_numpy.FRICTION_NAMES[3:]])
-    rhs = np.einsum("ijn,jn->in", BK, V) - h - b * dq - c * np.tanh(dq / v_eps)
+    return b, c
+
+
+def _acc(q, dq, V, th, v_eps):
+    D, rhs = _terms(q, dq, V, th)
+    b, c = _friction(th)
+    rhs = rhs - b * dq - c * np.tanh(dq / v_eps)
     return np.linalg.solve(D.transpose(2, 0, 1), rhs.T[..., None])[..., 0].T
 
 
-def simulate_windows(w: Windows, th: np.ndarray, v_eps: float = 0.01) -> np.ndarray:
+def simulate_windows(w: Windows, th: np.ndarray, v_eps: float = 0.01,
+                     static_ratio: float | None = None) -> np.ndarray:
     """Simulated angles at the check points, (checks, 3, M) for θ of shape (27, M) where M
-    is a multiple of the number of windows (parameter sets repeat over the windows)."""
+    is a multiple of the number of windows (parameter sets repeat over the windows).
+
+    ``static_ratio`` None: the smooth friction ``b v + c tanh(v / v_eps)``. A number (the
+    breakaway over the Coulomb torque, >= 1): the plant's stick-slip friction
+    (:mod:`heli_lib.sim.friction`), its modes settled at the start of each step and held
+    within it, as the simulator does.
+    """
     S = w.q0.shape[1]
     M = th.shape[1]
     rep = M // S
@@ -105,25 +134,59 @@ def simulate_windows(w: Windows, th: np.ndarray, v_eps: float = 0.01) -> np.ndar
     dq = np.tile(w.dq0, rep)
     out = []
     h = w.h
+    if static_ratio is None:
+        def step(q, dq, V):
+            k1v, k1a = dq, _acc(q, dq, V, th, v_eps)
+            k2v = dq + 0.5 * h * k1a
+            k2a = _acc(q + 0.5 * h * k1v, k2v, V, th, v_eps)
+            k3v = dq + 0.5 * h * k2a
+            k3a = _acc(q + 0.5 * h * k2v, k3v, V, th, v_eps)
+            k4v = dq + h * k3a
+            k4a = _acc(q + h * k3v, k4v, V, th, v_eps)
+            return (q + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v),
+                    dq + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a))
+    else:
+        from ..sim.friction import accel_batch, settle_modes_batch
+
+        b, c = _friction(th)
+        b, c = np.maximum(b, 0.0), np.maximum(c, 0.0)
+        static = float(static_ratio) * c
+        # a joint measured at rest starts stuck; the others slip the way they move
+        modes = [dq == 0.0, np.where(dq < 0.0, -1.0, 1.0)]
+
+        def acc(q, dq, V, stuck, dirs):
+            D, rhs = _terms(q, dq, V, th)
+            return accel_batch(b, c, D, rhs, dq, stuck, dirs)[0]
+
+        def step(q, dq, V):
+            D, rhs = _terms(q, dq, V, th)
+            stuck, dirs, dq = settle_modes_batch(b, c, static, D, rhs, dq, modes[0], modes[1])
+            modes[:] = [stuck, dirs]
+            k1v, k1a = dq, accel_batch(b, c, D, rhs, dq, stuck, dirs)[0]
+            k2v = dq + 0.5 * h * k1a
+            k2a = acc(q + 0.5 * h * k1v, k2v, V, stuck, dirs)
+            k3v = dq + 0.5 * h * k2a
+            k3a = acc(q + 0.5 * h * k2v, k3v, V, stuck, dirs)
+            k4v = dq + h * k3a
+            k4a = acc(q + h * k3v, k4v, V, stuck, dirs)
+            return (q + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v),
+                    dq + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a))
     for k in range(w.V.shape[0]):
-        V = np.tile(w.V[k], rep)
-        k1v, k1a = dq, _acc(q, dq, V, th, v_eps)
-        k2v = dq + 0.5 * h * k1a
-        k2a = _acc(q + 0.5 * h * k1v, k2v, V, th, v_eps)
-        k3v = dq + 0.5 * h * k2a
-        k3a = _acc(q + 0.5 * h * k2v, k3v, V, th, v_eps)
-        k4v = dq + h * k3a
-        k4a = _acc(q + h * k3v, k4v, V, th, v_eps)
-        q = q + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
-        dq = dq + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
+        q, dq = step(q, dq, np.tile(w.V[k], rep))
         if (k + 1) % w.every == 0:
             out.append(q)
     return np.array(out)
 
 
 def output_error_fit(logs, linear: Estimate, max_nfev: int = 6, progress: bool = False,
-                     v_eps: float = 0.01, **window_kw) -> Estimate:
-    """Refine ``linear`` (a linear-step :class:`~heli_lib.identify.fit.Estimate`)."""
+                     v_eps: float = 0.01, static_ratio: float | None = None,
+                     **window_kw) -> Estimate:
+    """Refine ``linear`` (a linear-step :class:`~heli_lib.identify.fit.Estimate`).
+
+    ``static_ratio``: simulate the stick-slip friction with this breakaway ratio (the start
+    file's ``friction.static_ratio``); None: the smooth friction (see
+    :func:`simulate_windows`).
+    """
     from scipy.optimize import least_squares
 
     w = make_windows(logs, **window_kw)
@@ -142,7 +205,7 @@ def output_error_fit(logs, linear: Estimate, max_nfev: int = 6, progress: bool =
         return np.repeat(th, S, axis=1)
 
     def residual_sets(X):
-        sim = simulate_windows(w, thetas(X), v_eps)
+        sim = simulate_windows(w, thetas(X), v_eps, static_ratio)
         P = X.shape[1]
         r = (sim - np.tile(w.q_meas, P)) * weights[None, :, None]
         r = np.nan_to_num(r, nan=1e3, posinf=1e3, neginf=-1e3)

@@ -154,6 +154,9 @@ def fit_logs(paths, start, holdout: str | None = None, refine: bool = True,
     data = prepare(fit)
     lin = linear_fit(data, start)
     times["linear"] = time.perf_counter() - t0
+    # the plant's friction sticks: simulated as it does (the smooth tanh law, on stick-slip
+    # data, traded the viscous for the Coulomb coefficients and drove some to zero)
+    static_ratio = float(start.friction.static_ratio)
     notes = ["standard errors assume independent samples; the filtered samples are "
              "correlated, so the true uncertainty is larger (about 3x)"]
     refined = None
@@ -161,13 +164,13 @@ def fit_logs(paths, start, holdout: str | None = None, refine: bool = True,
         from .output_error import output_error_fit
 
         t1 = time.perf_counter()
-        refined = output_error_fit(fit, lin, progress=progress)
+        refined = output_error_fit(fit, lin, progress=progress, static_ratio=static_ratio)
         times["output-error"] = time.perf_counter() - t1
     vals = {}
     if held:
-        vals["linear"] = validate(held[0], lin)
+        vals["linear"] = validate(held[0], lin, static_ratio)
         if refined is not None:
-            vals["output-error"] = validate(held[0], refined)
+            vals["output-error"] = validate(held[0], refined, static_ratio)
     chosen = lin
     if refined is not None:
         if held and np.mean(vals["output-error"].fit_percent) < np.mean(vals["linear"].fit_percent):

@@ -65,12 +65,14 @@ class Validation:
         return finish_figure(fig, out_png)
 
 
-def validate(log, estimate, **window_kw) -> Validation:
-    """Simulate ``estimate`` on ``log`` (held out of the fit)."""
+def validate(log, estimate, static_ratio: float | None = None, **window_kw) -> Validation:
+    """Simulate ``estimate`` on ``log`` (held out of the fit); ``static_ratio``: with the
+    stick-slip friction of this breakaway ratio, else the smooth one
+    (:func:`~heli_lib.identify.output_error.simulate_windows`)."""
     w = make_windows([log], **window_kw)
     th = estimate.coords.theta(estimate.phi)
     S = w.q0.shape[1]
-    sim = simulate_windows(w, np.repeat(th[:, None], S, axis=1))
+    sim = simulate_windows(w, np.repeat(th[:, None], S, axis=1), static_ratio=static_ratio)
     return Validation(log.name, w.q_meas, sim, w.q0, w.h * w.every)
 
 
