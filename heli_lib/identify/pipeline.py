@@ -100,14 +100,25 @@ class FitResult:
 
 def rest_offset_of(logs, start):
     """The rest-angle offset fitted to the bootstrap log among ``logs`` (a
-    :class:`~heli_lib.identify.bootstrap.RestOffset`), or None if there is none."""
+    :class:`~heli_lib.identify.bootstrap.RestOffset`), or None if there is none.
+
+    Two passes: δ from the bootstrap log alone, then a linear fit of all ``logs`` shifted by
+    it gives the pitch row's inertial couplings (:data:`~heli_lib.identify.bootstrap.
+    PITCH_COUPLINGS`, which the other experiments excite and which hardly depend on δ),
+    and δ is fitted again with them held (:func:`~heli_lib.identify.bootstrap.
+    rest_offset_fit`).
+    """
     from .bootstrap import rest_offset_fit
 
     boot = [lg for lg in logs if lg.meta.get("bootstrap_windows")]
     if not boot:
         return None
     try:
-        return rest_offset_fit(boot[0], start)
+        first = rest_offset_fit(boot[0], start)
+        if len(logs) < 2:
+            return first
+        couplings = linear_fit(prepare(shift_elevation(logs, first.value)), start)
+        return rest_offset_fit(boot[0], start, couplings=couplings)
     except ValueError as exc:
         raise IdentificationError(f"rest-angle offset: {exc}") from None
 
@@ -138,9 +149,6 @@ def fit_logs(paths, start, holdout: str | None = None, refine: bool = True,
     times = {}
     t0 = time.perf_counter()
     logs = load_logs(paths)
-    ro = rest_offset_of(logs, start) if rest_offset else None
-    if ro is not None:
-        logs = shift_elevation(logs, ro.value)
     if holdout is None and len(logs) > 1:
         names = [lg.name for lg in logs]
         holdout = "validate" if "validate" in names else names[-1]
@@ -151,6 +159,12 @@ def fit_logs(paths, start, holdout: str | None = None, refine: bool = True,
     fit = [lg for lg in logs if lg.name != holdout]
     if not fit:
         raise IdentificationError("no log left to fit after holding one out")
+    # the offset from the logs fitted (the held-out one is judged, never fitted), unless
+    # the bootstrap's is the one held out
+    boot_in_fit = any(lg.meta.get("bootstrap_windows") for lg in fit)
+    ro = rest_offset_of(fit if boot_in_fit else logs, start) if rest_offset else None
+    if ro is not None:
+        fit, held = shift_elevation(fit, ro.value), shift_elevation(held, ro.value)
     data = prepare(fit)
     lin = linear_fit(data, start)
     times["linear"] = time.perf_counter() - t0
