@@ -189,3 +189,57 @@ def test_output_error_stick_slip_simulator_equals_the_plant_simulator():
     assert np.allclose(sim[-1, :, 0], plant.q, atol=1e-9)
     smooth = simulate_windows(w, th, v_eps=0.01)
     assert abs(smooth[-1, 0, 0] - plant.q[0]) > 1e-4
+
+
+def _synthetic(true, start, n=4000, q2max=0.002, noise=2.0, seed=0):
+    """Samples on which the model of ``true`` holds exactly (in ``start``'s gauge): random
+    states, each sample's travel acceleration and voltages solved from the three
+    equations, then noise on the voltages. Elevations within ``q2max`` leave the
+    q2-dependence of the travel inertia barely excited."""
+    from heli_lib.identify.data import Prepared
+
+    c = Coordinates()
+    rng = np.random.default_rng(seed)
+    phi = c.phi_vector(true)
+    k = c.names.index("Kf_ax")
+    phi *= c.phi_vector(start)[k] / phi[k]
+    q = np.vstack([rng.uniform(-3, 3, n), rng.uniform(-q2max, q2max, n),
+                   rng.uniform(-0.2, 0.2, n)])
+    dq = rng.uniform(0.1, 0.6, (3, n)) * rng.choice((-1, 1), (3, n))
+    ddq = rng.uniform(-1, 1, (3, n))
+
+    def E(ddq1, Vb, Vf):    # the equations are affine in q1'' and the voltages
+        dd = ddq.copy()
+        dd[0] = ddq1
+        Y = c.regressor(q, dq, dd, np.vstack([Vb, Vf]), np.sign(dq))
+        return np.einsum("ijn,j->in", Y, phi)
+
+    z, o = np.zeros(n), np.ones(n)
+    E0 = E(z, z, z)
+    M = np.stack([E(o, z, z) - E0, E(z, o, z) - E0, E(z, z, o) - E0], axis=-1)
+    x = np.linalg.solve(M.transpose(1, 0, 2), -E0.T[..., None])[..., 0].T
+    ddq[0] = x[0]
+    V = x[1:] + rng.normal(0.0, noise, (2, n))
+    return Prepared(np.arange(n) * 0.01, q, dq, ddq, V, np.zeros(n, int), ["synthetic"]), phi
+
+
+def test_a_barely_excited_inertial_parameter_stays_near_its_prior(monkeypatch):
+    """The q2-dependence of the travel inertia passes the excitation test on these samples
+    but is all noise: without the prior it came out 0.76 off (rig -1.06, start -1.08);
+    with it within 0.1. A well-excited product of inertia is the data's either way."""
+    from heli_lib.identify import fit
+
+    start, true = Parameters.default(), hidden_rig(7)
+    data, phi = _synthetic(true, start)
+    c = Coordinates()
+    weak = next(n for n in c.names if n.startswith("I2xx"))
+    strong = next(n for n in c.names if n.startswith("I3xz"))
+    est = fit.linear_fit(data, start)
+    assert weak in est.std and strong in est.std                  # both estimated
+    assert abs(est.value(weak) - phi[c.names.index(weak)]) < 0.1
+    assert abs(est.value(strong) - phi[c.names.index(strong)]) < 3 * est.std[strong]
+    assert est.value("d11") == pytest.approx(phi[c.names.index("d11")], rel=0.01)
+    monkeypatch.setattr(fit, "INERTIAL_PRIOR", (1e12, 1e12))     # no prior
+    loose = fit.linear_fit(data, start)
+    assert abs(loose.value(weak) - phi[c.names.index(weak)]) > 0.5
+    assert abs(loose.value(strong) - est.value(strong)) < 0.2 * est.std[strong]
