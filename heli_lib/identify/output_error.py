@@ -15,8 +15,11 @@ smooth law (the sign as tanh(v / v_eps), ``static_ratio=None``) cannot hold a jo
 on the logs of a rig whose travel and elevation stick between slow reversals, the least
 squares made up for it by trading the viscous coefficients for the Coulomb ones (hidden
 rig 14: b1 and b2 driven to 0, the lumped ratios from 0.8 % to 1.7 %). With the stick-slip
-law the cost at the linear estimate is 14 times smaller there and the refinement keeps
-the linear step's accuracy.
+law the cost at the linear estimate is 14 times smaller there. The rest of the misfit
+was the windows' start rates (filtered, a few mrad/s off, growing into angle errors along
+a window), which moved the lumped ratios of hidden rig 6 from 0.4 % to 1.4 %: they are
+estimated too (``free_rates``, multiple shooting), and the refinement then stays with the
+linear step's accuracy.
 
 Standard errors from the Jacobian at the optimum, σ² (JᵀJ)⁻¹; the residuals are
 correlated along a window, so these too are optimistic.
@@ -118,20 +121,20 @@ def _acc(q, dq, V, th, v_eps):
 
 
 def simulate_windows(w: Windows, th: np.ndarray, v_eps: float = 0.01,
-                     static_ratio: float | None = None) -> np.ndarray:
+                     static_ratio: float | None = None, dq0=None) -> np.ndarray:
     """Simulated angles at the check points, (checks, 3, M) for θ of shape (27, M) where M
     is a multiple of the number of windows (parameter sets repeat over the windows).
 
     ``static_ratio`` None: the smooth friction ``b v + c tanh(v / v_eps)``. A number (the
     breakaway over the Coulomb torque, >= 1): the plant's stick-slip friction
     (:mod:`heli_lib.sim.friction`), its modes settled at the start of each step and held
-    within it, as the simulator does.
+    within it, as the simulator does. ``dq0`` (3, M): start rates instead of the windows'.
     """
     S = w.q0.shape[1]
     M = th.shape[1]
     rep = M // S
     q = np.tile(w.q0, rep)
-    dq = np.tile(w.dq0, rep)
+    dq = np.tile(w.dq0, rep) if dq0 is None else np.asarray(dq0, float)
     out = []
     h = w.h
     if static_ratio is None:
@@ -180,21 +183,32 @@ def simulate_windows(w: Windows, th: np.ndarray, v_eps: float = 0.01,
 
 def output_error_fit(logs, linear: Estimate, max_nfev: int = 6, progress: bool = False,
                      v_eps: float = 0.01, static_ratio: float | None = None,
-                     **window_kw) -> Estimate:
+                     names=None, free_rates: bool = True, **window_kw) -> Estimate:
     """Refine ``linear`` (a linear-step :class:`~heli_lib.identify.fit.Estimate`).
 
     ``static_ratio``: simulate the stick-slip friction with this breakaway ratio (the start
     file's ``friction.static_ratio``); None: the smooth friction (see
-    :func:`simulate_windows`).
+    :func:`simulate_windows`). ``names``: the coordinates refined (default
+    :data:`~heli_lib.identify.model.ESTIMATED`); the others keep the linear estimate.
+
+    ``free_rates``: each window's start rates are estimated too (multiple shooting). The
+    filtered rates a window starts from are off by a few mrad/s, and an open-loop
+    simulation turns that into an angle error growing along the window, which the least
+    squares otherwise puts into the parameters. A window's start rates act on its own
+    residuals only, so their Jacobian is block-diagonal: three more simulated sets (each
+    rate of all windows moved at once) give all of it.
     """
     from scipy.optimize import least_squares
 
     w = make_windows(logs, **window_kw)
     coords = linear.coords
-    est = coords.est
+    est = coords.est if names is None else [coords.names.index(n) for n in names]
     phi_lin = linear.phi.copy()
     scale = np.maximum(np.abs(phi_lin[est]), 1e-4 * np.abs(phi_lin[est]).max())
+    m = len(est)
     S = w.q0.shape[1]
+    n_rate = 3 * S if free_rates else 0
+    v_scale = 0.01          # rad/s: the size of a filtered rate's error
     weights = 1.0 / np.maximum(np.std(w.q_meas - w.q0[None], axis=(0, 2)), 1e-3)  # per angle
 
     def thetas(X):  # X (m, P): scaled parameter sets -> θ (27, P * S) repeated per window
@@ -205,8 +219,12 @@ def output_error_fit(logs, linear: Estimate, max_nfev: int = 6, progress: bool =
         return np.repeat(th, S, axis=1)
 
     def residual_sets(X):
-        sim = simulate_windows(w, thetas(X), v_eps, static_ratio)
         P = X.shape[1]
+        dq0 = None
+        if free_rates:      # columns p*S + s: window s of set p
+            dv = X[m:].reshape(3, S, P).transpose(0, 2, 1).reshape(3, P * S)
+            dq0 = np.tile(w.dq0, P) + v_scale * dv
+        sim = simulate_windows(w, thetas(X[:m]), v_eps, static_ratio, dq0)
         r = (sim - np.tile(w.q_meas, P)) * weights[None, :, None]
         r = np.nan_to_num(r, nan=1e3, posinf=1e3, neginf=-1e3)
         return r.reshape(r.shape[0], 3, P, S).transpose(2, 0, 1, 3).reshape(P, -1)
@@ -221,31 +239,52 @@ def output_error_fit(logs, linear: Estimate, max_nfev: int = 6, progress: bool =
             cache[key] = residual_sets(x[:, None])[0]
         return cache[key]
 
-    def jac(x):
-        eps = 1e-4 * np.maximum(1.0, np.abs(x))
-        X = np.repeat(x[:, None], len(x) + 1, axis=1)
-        X[np.arange(len(x)), np.arange(1, len(x) + 1)] += eps
+    def jac(x, params=True):
+        # sets: x itself, each coordinate moved (if ``params``), each rate of all windows
+        eps = 1e-4 * np.maximum(1.0, np.abs(x[:m]))
+        k = 3 if free_rates else 0
+        mp = m if params else 0
+        X = np.repeat(x[:, None], mp + 1 + k, axis=1)
+        X[np.arange(mp), np.arange(1, mp + 1)] += eps[:mp]
+        eps_v = 1e-3
+        for i in range(k):      # rate i of every window at once
+            X[m + i * S:m + (i + 1) * S, mp + 1 + i] += eps_v
         R = residual_sets(X)
         if progress:
             import sys
             print(f"  output error: cost {0.5 * float(R[0] @ R[0]):.4g} "
                   f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
-        return ((R[1:] - R[0]) / eps[:, None]).T
+        J = np.zeros((R.shape[1], mp + n_rate))
+        J[:, :mp] = ((R[1:mp + 1] - R[0]) / eps[:mp, None]).T
+        rows = np.arange(R.shape[1])
+        for i in range(k):      # each residual belongs to one window: rows % S
+            J[rows, mp + i * S + rows % S] = (R[mp + 1 + i] - R[0]) / eps_v
+        return J
 
-    x0 = phi_lin[est] / scale
+    x0 = np.concatenate([phi_lin[est] / scale, np.zeros(n_rate)])
     cost0 = 0.5 * float(fun(x0) @ fun(x0))
+    if free_rates:
+        # first the start rates alone (four sets a Jacobian), at the linear estimate: the
+        # joint problem then starts near its optimum in the rates. Their trust region in
+        # units of v_scale: scaled by the Jacobian, the first steps were so long that the
+        # stick-slip made every one fail
+        p0 = x0[:m]
+        pre = least_squares(lambda y: fun(np.concatenate([p0, y])), x0[m:],
+                            jac=lambda y: jac(np.concatenate([p0, y]), params=False),
+                            method="trf", max_nfev=max_nfev, x_scale=1.0, ftol=1e-3)
+        x0 = np.concatenate([p0, pre.x])
     sol = least_squares(fun, x0, jac=jac, method="trf", max_nfev=max_nfev, x_scale="jac",
                         ftol=1e-3, xtol=1e-6)
     phi = phi_lin.copy()
-    phi[est] = sol.x * scale
+    phi[est] = sol.x[:m] * scale
     J = sol.jac
     dof = max(1, J.shape[0] - J.shape[1])
     s2 = float(sol.fun @ sol.fun) / dof
     try:
         cov = s2 * np.linalg.inv(J.T @ J)
-        se = np.sqrt(np.abs(np.diag(cov))) * scale
+        se = np.sqrt(np.abs(np.diag(cov)[:m])) * scale
     except np.linalg.LinAlgError:
-        se = np.full(len(est), math.nan)
+        se = np.full(m, math.nan)
     names = [coords.names[i] for i in est]
     out = Estimate(coords, phi, dict(zip(names, se.tolist())), linear.start, linear.sigma,
                    int(sol.fun.size), "output-error")
