@@ -187,11 +187,15 @@ def fit_logs(paths, start, holdout: str | None = None, refine: bool = True,
             vals["output-error"] = validate(held[0], refined, static_ratio)
     chosen = lin
     if refined is not None:
-        if held and np.mean(vals["output-error"].fit_percent) < np.mean(vals["linear"].fit_percent):
-            notes.append("the output-error refinement fitted the held-out log worse than the "
-                         "linear estimate, which is used")
-        else:
+        # the refinement is kept only where a log it has not seen says it is better
+        if not held:
+            notes.append("no held-out log to judge the output-error refinement by: the "
+                         "linear estimate is used")
+        elif np.mean(vals["output-error"].fit_percent) > np.mean(vals["linear"].fit_percent):
             chosen = refined
+        else:
+            notes.append("the output-error refinement fitted the held-out log no better than "
+                         "the linear estimate, which is used")
     for name in ("d11", "d22", "d33"):
         if not chosen.value(name) > 0:
             raise IdentificationError(f"the estimate of {name} = {chosen.value(name):.3g} is not "
