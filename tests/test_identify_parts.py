@@ -243,3 +243,37 @@ def test_a_barely_excited_inertial_parameter_stays_near_its_prior(monkeypatch):
     loose = fit.linear_fit(data, start)
     assert abs(loose.value(weak) - phi[c.names.index(weak)]) > 0.5
     assert abs(loose.value(strong) - est.value(strong)) < 0.2 * est.std[strong]
+
+
+def test_output_error_with_free_start_rates_stays_at_the_plant():
+    """A log of the stick-slip plant itself: simulated from the filtered start rates, the
+    window misses the measured angles (they are a few mrad/s off); with the start rates
+    estimated too (multiple shooting) the misfit is gone and the parameters stay where
+    the plant has them."""
+    import math
+
+    from heli_lib.identify.data import FLIGHT, Log
+    from heli_lib.identify.fit import Estimate
+    from heli_lib.identify.output_error import output_error_fit
+
+    p = Parameters.default()
+    plant = FullPlant(p, friction=True, method="rk4")
+    Vh = plant.hover_voltages((0.0, 0.0, 0.0))
+    n = 4000
+    t = np.arange(n) * 1e-3
+    cols = {k: np.zeros(n) for k in ("q1", "q2", "q3", "V_b", "V_f")}
+    for k in range(n):
+        a, b = 0.4 * math.sin(4.4 * t[k]), 0.3 * math.sin(8.2 * t[k])
+        cols["q1"][k], cols["q2"][k], cols["q3"][k] = plant.q
+        cols["V_b"][k], cols["V_f"][k] = Vh[0] + a + b, Vh[1] + a - b
+        plant.advance((cols["V_b"][k], cols["V_f"][k]), 1e-3)
+    cols |= {"t": t, "phase": np.full(n, FLIGHT)}
+    c = Coordinates()
+    phi = c.phi_vector(p)
+    start = Estimate(c, phi.copy(), {}, phi.copy(), np.ones(3))
+    oe = output_error_fit([Log(None, cols, {})], start, static_ratio=p.friction.static_ratio,
+                          max_nfev=3, length_s=1.0)
+    cost0, cost = oe.cost
+    assert cost < 0.2 * cost0
+    for name in ("d11", "d22", "d33", "a1", "a2", "a3", "b2", "c2", "b3", "c3"):
+        assert oe.value(name) == pytest.approx(phi[c.names.index(name)], rel=5e-3), name
