@@ -16,6 +16,7 @@ Exit status: 0 done, 1 the simulation failed, 2 bad arguments, 130 interrupted.
 """
 from __future__ import annotations
 
+import gc
 import math
 import sys
 from pathlib import Path
@@ -57,6 +58,20 @@ def register(sub) -> None:
 
 
 def _run(args) -> int:
+    # Python's cycle collector off while the command runs: the run allocates a few hundred
+    # thousand short-lived containers (log rows, figure artists), which reference counting
+    # frees, and each collection it would trigger walks every object of NumPy, Numba and
+    # Matplotlib too (about a tenth of a second in all; the peak memory is the same)
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        return _simulate(args)
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def _simulate(args) -> int:
     from .. import ParameterError, Parameters
     from ..outfiles import OutputError, failed_path, run_outputs
     from ..runlog import RunLogError
