@@ -194,3 +194,38 @@ def test_rig_loop_with_noisy_encoders_does_not_fault(tmp_path):
     flight = flight_of_log(path)
     assert flight.meta["estimator"]["tuning"]["noise_counts"] == 1.0
     assert hold_ripple(flight)["std"] <= 0.15
+
+
+def test_design_is_read_back_from_disk_bit_for_bit(tmp_path, monkeypatch):
+    from heli_lib.control import observer as ob
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    tuning = ObserverTuning(noise_counts=0.37)           # inputs no other test designs for
+    first = ModelObserver(P, tuning=tuning)
+    files = list((tmp_path / "heli_lib-observer").glob("observer-*.npy"))
+    assert len(files) == 1
+    solved = ob._solve_design(first._c, first.K_f, first.v_hover, first.dt, tuning,
+                              first.counts_per_rev)
+    monkeypatch.setattr(ob, "_solve_design", lambda *a: pytest.fail("solved again"))
+    again = ModelObserver(P, tuning=tuning)
+    for got, want in zip((again.L, again.A, again.P), solved):
+        assert got.flags.c_contiguous and np.array_equal(got, want)
+    # other inputs are another design; a damaged file is solved again, not trusted
+    monkeypatch.undo()
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    other = ModelObserver(P, tuning=tuning.with_noise(0.5))
+    assert not np.array_equal(other.L, again.L)
+    assert len(list((tmp_path / "heli_lib-observer").glob("observer-*.npy"))) == 2
+    files[0].write_bytes(files[0].read_bytes()[:100])
+    assert np.array_equal(ModelObserver(P, tuning=tuning).L, solved[0])
+
+
+def test_design_without_a_writable_cache_is_solved(tmp_path, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(blocker / "a"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(blocker / "b"))
+    monkeypatch.setenv("HOME", str(blocker / "c"))
+    monkeypatch.setattr(sys, "platform", "linux")
+    obs = ModelObserver(P, tuning=ObserverTuning(noise_counts=0.41))
+    assert obs.L.shape == (9, 3) and np.all(obs.poles.real < 0)

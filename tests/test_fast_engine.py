@@ -166,7 +166,7 @@ def test_cache_directory_choice(tmp_path, monkeypatch):
     blocker.write_text("")
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(blocker / "a"))
     monkeypatch.setenv("XDG_CACHE_HOME", str(blocker / "b"))
-    monkeypatch.setattr(_jit.sys, "platform", "linux")
+    monkeypatch.setattr(sys, "platform", "linux")
     with pytest.warns(RuntimeWarning, match="NUMBA_CACHE_DIR"):
         assert _jit._choose_cache_dir() is None
     monkeypatch.delenv("NUMBA_CACHE_DIR")

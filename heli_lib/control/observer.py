@@ -101,7 +101,28 @@ class ObserverTuning:
 def _design(c: tuple, K_f: float, v_hover: float, dt: float, tuning: ObserverTuning,
             counts=ENCODER_COUNTS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(L, A, P): Kalman gain (9, 3), the linearised one-sample map (9, 9), and the a
-    priori error covariance, at hover."""
+    priori error covariance, at hover.
+
+    Computed once per set of inputs and kept on disk (``heli_lib._cache.cached_array``,
+    keyed by the inputs' exact values, this module's and the generated model's sources and
+    the NumPy and SciPy versions): read back bit for bit, it spares a process the import of
+    ``scipy.linalg`` and the Riccati equation (a tenth of ``heli sim``'s start-up).
+    """
+    import scipy
+
+    from .._cache import cached_array
+
+    inputs = (tuple(float(v) for v in c), float(K_f), float(v_hover), float(dt),
+              tuning.to_dict(), tuple(int(n) for n in counts), scipy.__version__)
+    LAP = cached_array("observer", inputs,
+                       lambda: np.hstack(_solve_design(c, K_f, v_hover, dt, tuning, counts)),
+                       sources=(__file__, controller_math.__file__))
+    return LAP[:, :3].copy(), LAP[:, 3:12].copy(), LAP[:, 12:].copy()
+
+
+def _solve_design(c: tuple, K_f: float, v_hover: float, dt: float, tuning: ObserverTuning,
+                  counts=ENCODER_COUNTS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_design` computed: the steady-state Kalman filter of the one-sample map."""
     from scipy.linalg import solve_discrete_are
 
     u_h = (2 * K_f * v_hover, 0.0)

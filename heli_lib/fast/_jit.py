@@ -13,17 +13,18 @@ and controller code, the kernels themselves) and of the Numba version:
   ``~/Library/Caches`` on macOS, ``%LOCALAPPDATA%`` on Windows),
 - and, if neither can be written, no disk cache (every process compiles again, with a
   warning that says how to fix it).
+
+(:mod:`heli_lib._cache`: the same roots hold the other things computed once.)
 """
 from __future__ import annotations
 
 import hashlib
-import os
-import sys
-import tempfile
 import warnings
 from pathlib import Path
 
 import numba
+
+from .._cache import candidates, writable
 
 __all__ = ["jit", "cache_dir", "fingerprint"]
 
@@ -47,36 +48,14 @@ def fingerprint() -> str:
     return h.hexdigest()[:16]
 
 
-def _user_cache_root() -> Path:
-    if sys.platform == "win32":
-        base = Path(os.environ.get("LOCALAPPDATA", Path.home() / "AppData" / "Local"))
-    elif sys.platform == "darwin":
-        base = Path.home() / "Library" / "Caches"
-    else:
-        base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    return base / "heli_lib"
-
-
-def _writable(d: Path) -> bool:
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=d):
-            pass
-        return True
-    except OSError:
-        return False
-
-
 def _choose_cache_dir() -> Path | None:
     fp = fingerprint()
-    user = os.environ.get("NUMBA_CACHE_DIR")
-    candidates = ([Path(user) / f"heli_lib-{fp}"] if user else []) + \
-        [_user_cache_root() / f"numba-{fp}"]
-    for d in candidates:
-        if _writable(d):
+    tried = candidates(fp, user_name=f"numba-{fp}")
+    for d in tried:
+        if writable(d):
             return d
     warnings.warn(f"heli_lib: no writable cache directory for the compiled simulator "
-                  f"(tried {', '.join(str(c) for c in candidates)}); it is compiled again in "
+                  f"(tried {', '.join(str(c) for c in tried)}); it is compiled again in "
                   f"every process. Set NUMBA_CACHE_DIR to a writable directory.",
                   RuntimeWarning, stacklevel=3)
     return None
