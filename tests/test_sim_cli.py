@@ -95,3 +95,31 @@ def test_heli_sim_with_a_too_heavy_body_rests_on_the_table(tmp_path, capsys):
     assert q2.max() == pytest.approx(27.5, abs=1e-9) and q2[-1] == pytest.approx(27.5)
     assert np.abs(np.degrees(cols["q3"])).max() <= 32.0 + 1e-9
     assert np.all(np.abs(cols["V_b"]) <= 24.0) and math.isclose(abs(cols["V_b"][-1]), 24.0)
+
+
+def test_heli_sim_starts_without_scipy_linalg(tmp_path):
+    """``heli sim`` (compiled) loads neither all of scipy.linalg (Numba's BLAS check finds
+    the one module it looks for) nor SymPy, and its outputs are those of a process that
+    did load scipy.linalg."""
+    import subprocess
+    import textwrap
+
+    code = textwrap.dedent("""
+        import sys
+        from heli_lib.cli import main
+        if sys.argv[1] == "with":
+            import scipy.linalg
+        assert main(["sim", "--scenario", "elevation", "--duration", "0.3", "--quiet",
+                     "--out", sys.argv[2]]) == 0
+        print(sorted(m for m in sys.modules if m in ("scipy.linalg", "sympy")))
+    """)
+    outs = {}
+    for how in ("without", "with"):
+        out = tmp_path / how / "run.csv"
+        res = subprocess.run([sys.executable, "-c", code, how, str(out)], capture_output=True,
+                             text=True, check=True)
+        outs[how] = (res.stdout.strip().splitlines()[-1], out)
+    assert outs["without"][0] == "[]" and outs["with"][0] == "['scipy.linalg']"
+    for suffix in (".csv", ".png"):
+        a, b = (outs[h][1].with_suffix(suffix).read_bytes() for h in ("without", "with"))
+        assert a == b, suffix

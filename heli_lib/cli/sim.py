@@ -106,6 +106,10 @@ def _simulate(args) -> int:
     except ParameterError as exc:
         print(f"heli sim: {exc}", file=sys.stderr)
         return 2
+    if args.engine != "python":
+        from ..fast._blas import preload_cython_blas
+
+        preload_cython_blas()       # Numba's start-up without all of scipy.linalg
     before = _stamp(failed_path(out))
     try:
         res, files = run_scenario(args.scenario, out=out, plant=args.plant,
