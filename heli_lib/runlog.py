@@ -265,6 +265,30 @@ class RunLog:
         if self._since_flush >= self.flush_every:
             self.flush()
 
+    def write_rows(self, block) -> None:
+        """Append a block of samples, an array of rows x columns in column order.
+
+        The same file as :meth:`write` of each row; a buffered log takes the block's numbers
+        in one copy (no Python object per number), and flushes once after the block when a
+        flush is due (a crash may lose up to the block or ``flush_every`` rows, whichever
+        is more).
+        """
+        if self._file is None:
+            raise RunLogError(f"{self.path}: log is closed")
+        block = np.asarray(block, dtype=float)
+        if block.ndim != 2 or block.shape[1] != self._n:
+            raise RunLogError(f"{self.path}: a block of rows needs shape (rows, {self._n}) "
+                              f"({', '.join(self.columns)}), got {block.shape}")
+        if self._pending is None:
+            for row in block.tolist():
+                self.write(row)
+            return
+        self._pending.frombytes(np.ascontiguousarray(block).tobytes())
+        self.rows += block.shape[0]
+        self._since_flush += block.shape[0]
+        if self._since_flush >= self.flush_every:
+            self.flush()
+
     def write_named(self, **values: float) -> None:
         """Append one sample given by column name; every column must be present.
 

@@ -98,6 +98,29 @@ def test_buffered_log_is_byte_identical_to_the_row_wise_one(sim_rows, tmp_path):
         assert np.array_equal(as_logged(values), cols[name]), name
 
 
+def test_blocks_of_rows_write_the_file_that_rows_one_by_one_write(sim_rows, tmp_path):
+    _, rows = sim_rows
+    plain = _write(tmp_path / "plain.csv", rows)
+    block = np.array(rows)
+    for kw in ({}, {"buffered": True, "flush_every": 1000}, {"buffered": True, "flush_every": 7}):
+        path = tmp_path / "blocks.csv"
+        with RunLog(path, extra_columns=COLUMNS[len(BASE_COLUMNS):],
+                    meta={"kind": "simulation"}, **kw) as log:
+            # blocks of uneven sizes, one given as the transpose of the engine's columns
+            log.write_rows(block[:333])
+            log.write_rows(np.ascontiguousarray(block[333:1000].T).T)
+            log.write(rows[1000])
+            log.write_rows(block[1001:])
+            assert log.rows == len(rows)
+        assert path.read_bytes() == plain, kw
+    log = RunLog(tmp_path / "bad.csv", buffered=True)
+    with pytest.raises(Exception, match="shape"):
+        log.write_rows(block[:, :-1])
+    log.close()
+    with pytest.raises(Exception, match="closed"):
+        log.write_rows(block)
+
+
 def test_buffered_log_flushes_every_so_many_rows_and_refuses_non_numbers(tmp_path):
     path = tmp_path / "run.csv"
     log = RunLog(path, buffered=True, flush_every=10)

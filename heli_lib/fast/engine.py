@@ -179,6 +179,7 @@ def simulate_scenario(plant, controller, reference, duration, Ts, encoders, esti
         from tqdm import tqdm
         bar = tqdm(total=round(duration, 3), unit="s sim", desc=f"sim {plant.name}",
                    bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]")
+    write_rows = getattr(log, "write_rows", None)
     k = 0
     try:
         while k < n:
@@ -187,8 +188,11 @@ def simulate_scenario(plant, controller, reference, duration, Ts, encoders, esti
             done = kn.run_single(S, k, k1, Ts, 1, yd, noise, use_noise, bool(exact_state), en,
                                  ep, cp, kc, fp, K, L, dg, out)
             if log is not None:
-                for row in out[:, k:done].T.tolist():
-                    log.write(row)
+                if write_rows is not None:          # a RunLog: the block in one copy
+                    write_rows(out[:, k:done].T)
+                else:
+                    for row in out[:, k:done].T.tolist():
+                        log.write(row)
             if bar is not None:
                 bar.update((done - k) * Ts)
             if done < k1:
