@@ -10,7 +10,8 @@
    seconds per wall second on 2 cores.
 3. ``heli sim --scenario travel --out run.csv`` end to end in a fresh process: the first
    run with an empty compile cache (what the first run after an installation pays), then
-   with the cache, and ``--engine python``. Goal: <= 2 s wall from the second run on.
+   with the cache (``--quiet``, and once with the progress bar a user sees), and
+   ``--engine python``. Goal: <= 2 s wall from the second run on.
 4. The generated C (heli3dof.c, compiled with the system compiler) against the Python
    controller on random states: largest relative difference (goal <= 1e-12) and the cost
    of one call.
@@ -131,12 +132,14 @@ def cli_runs() -> None:
     cmd = [str(heli)] if heli.exists() else [sys.executable, "-m", "heli_lib.cli"]
     with tempfile.TemporaryDirectory() as d:
         env = dict(os.environ, NUMBA_CACHE_DIR=str(Path(d) / "cache"))
-        for label, extra, e in (("first run, empty compile cache", [], env),
-                                ("second run", [], env), ("third run", [], env),
-                                ("--engine python", ["--engine", "python"], env)):
+        for label, extra, e in (("first run, empty compile cache", ["--quiet"], env),
+                                ("second run", ["--quiet"], env),
+                                ("third run", ["--quiet"], env),
+                                ("fourth, with its progress bar", [], env),
+                                ("--engine python", ["--quiet", "--engine", "python"], env)):
             t0 = time.perf_counter()
             c0 = _children_cpu()
-            out = subprocess.run(cmd + ["sim", "--scenario", "travel", "--quiet", "--out",
+            out = subprocess.run(cmd + ["sim", "--scenario", "travel", "--out",
                                         str(Path(d) / "run.csv")] + extra,
                                  env=e, capture_output=True, text=True)
             wall = time.perf_counter() - t0

@@ -569,7 +569,9 @@ def step_finish(S, q0, v0, t0, s, d, a0, f0, have_f0, q1, v1, t1, h, Fb, Ff, fp,
     """The rest of ``Plant._step_with_events`` once the first pass's Runge-Kutta step (q1,
     v1, t1) is known: locate an event in it, step to the event and go on from there."""
     active = fp[F_ACTIVE] != 0.0
-    stop, free = -1, -1
+    # the event indices typed int64 from the start: a literal -1 here would have the
+    # compiler type (and compile) step_begin and settle_modes once more for it
+    stop, free = np.int64(-1), np.int64(-1)
     left = h
     for it in range(8):
         if it > 0:
@@ -579,7 +581,7 @@ def step_finish(S, q0, v0, t0, s, d, a0, f0, have_f0, q1, v1, t1, h, Fb, Ff, fp,
                                  d[2], fp, K, L, dg, kind)
         s1, s2, s3 = s
         d1, d2, d3 = d
-        theta, stop, free = -1.0, -1, -1
+        theta, stop, free = -1.0, np.int64(-1), np.int64(-1)
         if active:
             theta, stop, free = find_event(t0, t1, a0, f0, have_f0, v0, v1, Fb, Ff, s1, s2,
                                            s3, d1, d2, d3, fp)
@@ -604,7 +606,10 @@ def step_finish(S, q0, v0, t0, s, d, a0, f0, have_f0, q1, v1, t1, h, Fb, Ff, fp,
 def plant_step(S, Fb, Ff, h, fp, K, L, dg):
     """``Plant._step_with_events``: one step of length ``h``, events located within it."""
     kind = int(fp[F_KIND])
-    q0, v0, t0, s, d, a0, f0, have_f0 = step_begin(S, Fb, Ff, -1, -1, fp, K, L, dg, kind)
+    # no event pending: -1 typed as step_finish passes its event indices (int64); a literal
+    # -1 would compile step_begin and settle_modes a second time for it
+    none = np.int64(-1)
+    q0, v0, t0, s, d, a0, f0, have_f0 = step_begin(S, Fb, Ff, none, none, fp, K, L, dg, kind)
     q1, v1, t1 = rk_step(q0, v0, t0, h, a0, Fb, Ff, s[0], s[1], s[2], d[0], d[1], d[2], fp,
                          K, L, dg, kind)
     step_finish(S, q0, v0, t0, s, d, a0, f0, have_f0, q1, v1, t1, h, Fb, Ff, fp, K, L, dg,
