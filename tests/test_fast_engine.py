@@ -197,7 +197,7 @@ def test_kernels_are_cached_on_disk_and_runtime_never_imports_sympy():
     index = {p.name.split("-")[0] for p in Path(out[1]).rglob("*.nbi")}
     # the loops, the batch's block evaluations, the generated functions (by their files)
     for fn in ("_kernels.run_single", "_kernels.run_batch", "_kernels.block_law",
-               "_plant_kernels.block_terms", "plant_math.plant_terms",
+               "_kernels.block_stage3", "_kernels.block_end", "plant_math.plant_terms",
                "controller_math.control_law_fast"):
         assert fn in index, (fn, sorted(index))
 

@@ -7,9 +7,11 @@ operations run in the same order on the same numbers, so both paths agree to rou
 
 A run's state lives in one float array ``S`` (its layout is in :mod:`._plant_kernels`,
 with the plant's step); a batch is ``S`` of shape (N, NS). The batch steps its runs in
-blocks of ``BLOCK`` side by side (:func:`batch_block`): the model terms, the controller
-law and the observer's update, most of the arithmetic, are evaluated for a whole block in
-loops that the compiler turns into vector instructions, bit for bit the scalar arithmetic;
+blocks of ``BLOCK`` side by side (:func:`batch_block`): the model terms with the
+Runge-Kutta stages' accelerations, the controller law and the observer's update, most of
+the arithmetic, are evaluated for a whole block in loops that the compiler turns into
+vector instructions, bit for bit the scalar arithmetic (branches on the friction modes
+become selects: :func:`acc_lockstep`);
 the blocks are spread over the cores (``numba.prange``).
 """
 from __future__ import annotations
@@ -297,11 +299,115 @@ def w_put(W, i, q, v):
         W[(W_V + j) * B + i] = v[j]
 
 
-# a run's Runge-Kutta stages between the block's terms evaluations (scratch R, per run)
-R_Q0, R_V0, R_T0, R_S, R_D, R_A0, R_F0, R_HF0, R_X, R_E, R_Y, R_FB, R_FF = (
-    0, 3, 6, 21, 24, 27, 30, 33, 34, 37, 40, 43, 44)
-R_OBS = 45                    # 1: the observer's update of this sample done for the block
-NR = 46
+@jit(inline="always")
+def w_get3(W, row, i):
+    """Run i's three values in the rows row.. of a block's work array."""
+    B = BLOCK
+    return (W[row * B + i], W[(row + 1) * B + i], W[(row + 2) * B + i])
+
+
+@jit(inline="always")
+def w_put3(W, row, i, x):
+    """Run i's three values ``x`` into the rows row.. of a block's work array."""
+    B = BLOCK
+    W[row * B + i] = x[0]
+    W[(row + 1) * B + i] = x[1]
+    W[(row + 2) * B + i] = x[2]
+
+
+@jit(inline="always")
+def w_trig(W, i):
+    """Run i's sin q2, cos q2, sin q3, cos q3 from the rows W_TRIG.."""
+    B = BLOCK
+    return (W[W_TRIG * B + i], W[(W_TRIG + 1) * B + i], W[(W_TRIG + 2) * B + i],
+            W[(W_TRIG + 3) * B + i])
+
+
+@jit(inline="always")
+def w_acc(W, i, t, v):
+    """:func:`acc_lockstep` of run i with the terms ``t`` at the rates ``v``, its modes,
+    thrusts and plant parameters from the block's rows."""
+    B = BLOCK
+    return acc_lockstep(t, v[0], v[1], v[2], W[W_F * B + i], W[(W_F + 1) * B + i],
+                        W[W_S * B + i] != 0.0, W[(W_S + 1) * B + i] != 0.0,
+                        W[(W_S + 2) * B + i] != 0.0, W[W_D * B + i], W[(W_D + 1) * B + i],
+                        W[(W_D + 2) * B + i], load_fpw(W, i))
+
+
+@jit
+def block_stage3(W, nb, h):
+    """Bogacki-Shampine for the first ``nb`` runs of a block, from the second stage's
+    (q, v) in W's rows W_Q, W_V to the third's: the model terms there, the second stage's
+    accelerations (rows W_E) and the third stage's (q, v) into W_Q, W_V; in vector
+    instructions, bit for bit :func:`bs3` run by run (:func:`acc_lockstep`)."""
+    block_trig(W, nb)
+    for i in range(nb):
+        x = w_get3(W, W_V, i)
+        t = plant_terms_trig(w_trig(W, i), w_get3(W, W_Q, i), x, load_k(W, i))
+        e = w_acc(W, i, t, x)
+        qs, y = bs3_stage3(w_get3(W, W_Q0, i), w_get3(W, W_V0, i), x, h, e)
+        w_put3(W, W_E, i, e)
+        w_put3(W, W_Q, i, qs)
+        w_put3(W, W_V, i, y)
+
+
+@jit
+def block_last(W, nb, h):
+    """Bogacki-Shampine for the first ``nb`` runs of a block, from the third stage's
+    (q, v) in W's rows W_Q, W_V to the step's end (q, v) into the same rows (see
+    :func:`block_stage3`)."""
+    block_trig(W, nb)
+    for i in range(nb):
+        y = w_get3(W, W_V, i)
+        t = plant_terms_trig(w_trig(W, i), w_get3(W, W_Q, i), y, load_k(W, i))
+        f = w_acc(W, i, t, y)
+        qn, vn = bs3_last(w_get3(W, W_Q0, i), w_get3(W, W_V0, i), w_get3(W, W_X, i), y, h,
+                          w_get3(W, W_A0, i), w_get3(W, W_E, i), f)
+        w_put3(W, W_Q, i, qn)
+        w_put3(W, W_V, i, vn)
+
+
+@jit
+def block_end(W, nb):
+    """At the step's end (q, v) of the first ``nb`` runs of a block in W's rows W_Q, W_V:
+    the model terms into the rows W_T..W_T+14 (the next step's first stage) and the
+    :func:`event_torques` of the step's modes into the rows W_G; in vector instructions
+    (:func:`acc_lockstep`; a run with no joint stuck gets holding torques 0 here, as there)."""
+    B = BLOCK
+    block_trig(W, nb)
+    for i in range(nb):
+        v = w_get3(W, W_V, i)
+        t = plant_terms_trig(w_trig(W, i), w_get3(W, W_Q, i), v, load_k(W, i))
+        # one statement per row: a loop over the tuple would index it at run time, which
+        # keeps the compiler from vectorizing
+        W[W_T * B + i] = t[0]
+        W[(W_T + 1) * B + i] = t[1]
+        W[(W_T + 2) * B + i] = t[2]
+        W[(W_T + 3) * B + i] = t[3]
+        W[(W_T + 4) * B + i] = t[4]
+        W[(W_T + 5) * B + i] = t[5]
+        W[(W_T + 6) * B + i] = t[6]
+        W[(W_T + 7) * B + i] = t[7]
+        W[(W_T + 8) * B + i] = t[8]
+        W[(W_T + 9) * B + i] = t[9]
+        W[(W_T + 10) * B + i] = t[10]
+        W[(W_T + 11) * B + i] = t[11]
+        W[(W_T + 12) * B + i] = t[12]
+        W[(W_T + 13) * B + i] = t[13]
+        W[(W_T + 14) * B + i] = t[14]
+        s1, s2, s3 = W[W_S * B + i] != 0.0, W[(W_S + 1) * B + i] != 0.0, \
+            W[(W_S + 2) * B + i] != 0.0
+        Fb, Ff = W[W_F * B + i], W[(W_F + 1) * B + i]
+        fp = load_fpw(W, i)
+        g = holding(t, w_acc(W, i, t, v), Fb, Ff, s1, s2, s3, fp)
+        w_put3(W, W_G, i, g)
+
+
+# a run's step data that only the scalar code reads (scratch R, per run): the terms at the
+# step's start, the first stage's holding torques and whether they are known
+R_T0, R_F0, R_HF0 = 0, 15, 18
+R_OBS = 19                    # 1: the observer's update of this sample done for the block
+NR = 20
 
 
 @jit(inline="always")
@@ -457,8 +563,10 @@ def batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, 
     Each run does what a single run does (:func:`run_single`): the controller split at
     its law, which :func:`block_law` evaluates for the whole block at once, and
     :func:`plant_step` split at its three model-terms evaluations (the Bogacki-Shampine
-    stages 2 and 3 and the step's end), which :func:`block_terms` does for the block; the
-    rest (sensors, estimator, command, modes, events, end stops) run by run. The reference
+    stages 2 and 3 and the step's end): :func:`block_stage3`, :func:`block_last` and
+    :func:`block_end` do those for the block, with the stages' accelerations and the
+    holding torques that the event search tests; the rest (sensors, estimator, command,
+    modes, events, end stops) run by run. The reference
     is read once per sample for all runs. The plants are full models stepped by
     Bogacki-Shampine over the sample. All arrays are used here :func:`borrowed`: nothing
     in the loop updates a reference count.
@@ -473,6 +581,8 @@ def batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, 
     for i in range(nb):
         for j in range(NK):
             W[(W_K + j) * B + i] = K[g0 + i, j]
+        for j in range(NF):
+            W[(W_FP + j) * B + i] = FB[i, j]
     for kk in range(k0, k1):
         r1, r2 = jets(yd, kk)
         for i in range(nb):          # the sample: encoders, the estimator unless it is
@@ -546,43 +656,24 @@ def batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, 
             Fb, Ff = kf * Vb, kf * Vf
             q0, v0, t0, s, d, a0, f0, have_f0 = step_begin(S, Fb, Ff, -1, -1, fp,
                                                            load_k(W, i), L, dg, KIND_FULL)
-            r_put3(R, i, R_Q0, q0)
-            r_put3(R, i, R_V0, v0)
             for j in range(15):
                 R[i, R_T0 + j] = t0[j]
-            for j in range(3):
-                R[i, R_S + j] = 1.0 if s[j] else 0.0
-            r_put3(R, i, R_D, d)
-            r_put3(R, i, R_A0, a0)
             r_put3(R, i, R_F0, f0)
             R[i, R_HF0] = 1.0 if have_f0 else 0.0
-            R[i, R_FB] = Fb
-            R[i, R_FF] = Ff
+            w_put3(W, W_Q0, i, q0)
+            w_put3(W, W_V0, i, v0)
+            w_put3(W, W_S, i, (1.0 if s[0] else 0.0, 1.0 if s[1] else 0.0,
+                               1.0 if s[2] else 0.0))
+            w_put3(W, W_D, i, d)
+            w_put3(W, W_A0, i, a0)
+            W[W_F * B + i] = Fb
+            W[(W_F + 1) * B + i] = Ff
             qs, x = bs3_stage2(q0, v0, Ts, a0)
-            r_put3(R, i, R_X, x)
+            w_put3(W, W_X, i, x)
             w_put(W, i, qs, x)
-        block_terms(W, nb)
-        for i in range(nb):          # the third stage
-            fp = load_fp(FB, i)
-            x = r_get3(R, i, R_X)
-            e = acc(w_terms(W, i), x[0], x[1], x[2], R[i, R_FB], R[i, R_FF],
-                    R[i, R_S] != 0.0, R[i, R_S + 1] != 0.0, R[i, R_S + 2] != 0.0,
-                    R[i, R_D], R[i, R_D + 1], R[i, R_D + 2], fp)
-            qs, y = bs3_stage3(r_get3(R, i, R_Q0), r_get3(R, i, R_V0), x, Ts, e)
-            r_put3(R, i, R_E, e)
-            r_put3(R, i, R_Y, y)
-            w_put(W, i, qs, y)
-        block_terms(W, nb)
-        for i in range(nb):          # the step's end
-            fp = load_fp(FB, i)
-            y = r_get3(R, i, R_Y)
-            f = acc(w_terms(W, i), y[0], y[1], y[2], R[i, R_FB], R[i, R_FF],
-                    R[i, R_S] != 0.0, R[i, R_S + 1] != 0.0, R[i, R_S + 2] != 0.0,
-                    R[i, R_D], R[i, R_D + 1], R[i, R_D + 2], fp)
-            qn, vn = bs3_last(r_get3(R, i, R_Q0), r_get3(R, i, R_V0), r_get3(R, i, R_X), y,
-                              Ts, r_get3(R, i, R_A0), r_get3(R, i, R_E), f)
-            w_put(W, i, qn, vn)
-        block_terms(W, nb)
+        block_stage3(W, nb, Ts)      # the second and third stages, the step's end
+        block_last(W, nb, Ts)
+        block_end(W, nb)             # the terms there (the next step's first stage)
         for i in range(nb):          # events within the step, end stops
             S = SB[i]
             fp = load_fp(FB, i)
@@ -590,13 +681,13 @@ def batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, 
                   R[i, R_T0 + 5], R[i, R_T0 + 6], R[i, R_T0 + 7], R[i, R_T0 + 8],
                   R[i, R_T0 + 9], R[i, R_T0 + 10], R[i, R_T0 + 11], R[i, R_T0 + 12],
                   R[i, R_T0 + 13], R[i, R_T0 + 14])
-            s = (R[i, R_S] != 0.0, R[i, R_S + 1] != 0.0, R[i, R_S + 2] != 0.0)
-            qn = (W[W_Q * B + i], W[(W_Q + 1) * B + i], W[(W_Q + 2) * B + i])
-            vn = (W[W_V * B + i], W[(W_V + 1) * B + i], W[(W_V + 2) * B + i])
-            step_finish(S, r_get3(R, i, R_Q0), r_get3(R, i, R_V0), t0, s,
-                        r_get3(R, i, R_D), r_get3(R, i, R_A0), r_get3(R, i, R_F0),
-                        R[i, R_HF0] != 0.0, qn, vn, w_terms(W, i), Ts, R[i, R_FB],
-                        R[i, R_FF], fp, load_k(W, i), L, dg, KIND_FULL)
+            s = (W[W_S * B + i] != 0.0, W[(W_S + 1) * B + i] != 0.0,
+                 W[(W_S + 2) * B + i] != 0.0)
+            step_finish_g(S, w_get3(W, W_Q0, i), w_get3(W, W_V0, i), t0, s,
+                          w_get3(W, W_D, i), w_get3(W, W_A0, i), r_get3(R, i, R_F0),
+                          R[i, R_HF0] != 0.0, w_get3(W, W_Q, i), w_get3(W, W_V, i),
+                          w_terms(W, i), w_get3(W, W_G, i), Ts, W[W_F * B + i],
+                          W[(W_F + 1) * B + i], fp, load_k(W, i), L, dg, KIND_FULL)
             apply_stops(S, fp)
 
 
@@ -654,9 +745,11 @@ def _inlined(helpers, drivers, parallel):
 # the small helpers are plain functions for the single run (each inlined call site costs
 # compile time at the first `heli sim`); the batch inlines them, and its block loops
 # (drivers here) must: the vectorizer only sees through what is inlined
-block_observe, batch_block, run_batch = _inlined(
+block_observe, block_stage3, block_last, block_end, batch_block, run_batch = _inlined(
     ("terms", "acc", "holding", "bs3", "bs3_stage2", "bs3_stage3", "bs3_last", "rk_step",
-     "find_event", "step_begin", "step_finish", "observe_with", "observer_trig",
+     "find_event", "find_event_g", "event_torques", "step_begin", "step_finish",
+     "step_finish_g", "observe_with", "observer_trig",
      "observer_step", "controller_integrate", "controller_command", "law_trig",
      "batch_estimate", "batch_command"),
-    ("block_observe", "batch_block", "run_batch"), parallel=("run_batch",))
+    ("block_observe", "block_stage3", "block_last", "block_end", "batch_block", "run_batch"),
+    parallel=("run_batch",))

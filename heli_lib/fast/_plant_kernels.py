@@ -153,8 +153,9 @@ NCOL = 24        # columns of a single run's log (heli_lib.sim.closed_loop.COLUM
 TINY = 2.2250738585072014e-308     # the smallest normal float64 (np.finfo(float).tiny)
 
 # -- a block of runs in lockstep (the batch) ----------------------------------------------
-# The batch steps BLOCK runs side by side; the model terms of their Runge-Kutta stages are
-# evaluated for all of them in one loop (block_terms), which the compiler vectorizes. The
+# The batch steps BLOCK runs side by side; the model terms of their Runge-Kutta stages, the
+# stages' accelerations and the holding torques at the step's end are evaluated for all of
+# them in loops that the compiler vectorizes (heli_lib.fast._kernels: block_stage3, ...). The
 # block's work array W holds one row of BLOCK values per quantity (row r, run i at
 # W[r * BLOCK + i]); BLOCK is a compile-time constant, so the compiler knows the rows
 # apart and needs no run-time overlap checks to vectorize.
@@ -165,20 +166,26 @@ W_K, W_Q, W_V, W_TRIG, W_T, W_XI, W_U = 0, NK, NK + 3, NK + 6, NK + 10, NK + 25,
 # and the model observer's update: its state, the measured angles, the applied voltages,
 # the sines and cosines of its angles, its new state
 W_OX, W_QM, W_VV, W_OT, W_ON = NK + 32, NK + 41, NK + 44, NK + 46, NK + 50
-NW = NK + 59
+# and a Bogacki-Shampine step in lockstep: its start (q0, v0), the second stage's rates x,
+# the accelerations a0, e of the first two stages, the holding torques g at its end, the modes (stuck 0/1, directions), the thrusts (Fb, Ff); the runs'
+# plant parameters fp
+W_Q0, W_V0, W_X, W_A0, W_E = NK + 59, NK + 62, NK + 65, NK + 68, NK + 71
+W_S, W_D, W_F, W_G, W_FP = NK + 74, NK + 77, NK + 80, NK + 82, NK + 85
+NW = NK + 85 + NF
 
 
-def _load_k():
-    """``load_k(W, i)``: run i's model constants K from the rows W_K.. of W, as a tuple of
-    NK elements written out (NK is only known once the generated code is loaded)."""
-    items = ", ".join(f"W[{W_K + j} * BLOCK + i]" for j in range(NK))
-    src = f"def load_k(W, i):\n    return ({items},)\n"
+def _row_loader(name, row, n):
+    """``name(W, i)``: run i's n values from the rows row.. of a block's work array, as a
+    tuple written out (n is only known once the generated code is loaded)."""
+    items = ", ".join(f"W[{row + j} * BLOCK + i]" for j in range(n))
+    src = f"def {name}(W, i):\n    return ({items},)\n"
     namespace = {"BLOCK": BLOCK}
     exec(compile(src, __file__, "exec"), namespace)
-    return jit(namespace["load_k"], inline="always")
+    return jit(namespace[name], inline="always")
 
 
-load_k = _load_k()
+load_k = _row_loader("load_k", W_K, NK)          # the model constants K
+load_fpw = _row_loader("load_fpw", W_FP, NF)     # the plant parameters fp
 
 
 @jit(inline="always")
@@ -196,39 +203,6 @@ def block_trig(W, nb):
 
 
 @jit
-def block_terms(W, nb):
-    """``plant_terms`` of the first ``nb`` runs of a block at their (q, v) in ``W``, into
-    the rows W_T..W_T+14: the sines and cosines in one loop, the arithmetic in a second
-    one (vector instructions, bit for bit the scalar arithmetic)."""
-    B = BLOCK
-    block_trig(W, nb)
-    for i in range(nb):
-        t = plant_terms_trig(
-            (W[W_TRIG * B + i], W[(W_TRIG + 1) * B + i], W[(W_TRIG + 2) * B + i],
-             W[(W_TRIG + 3) * B + i]),
-            (W[W_Q * B + i], W[(W_Q + 1) * B + i], W[(W_Q + 2) * B + i]),
-            (W[W_V * B + i], W[(W_V + 1) * B + i], W[(W_V + 2) * B + i]),
-            load_k(W, i))
-        # one statement per row: a loop over the tuple would index it at run time, which
-        # keeps the compiler from vectorizing
-        W[W_T * B + i] = t[0]
-        W[(W_T + 1) * B + i] = t[1]
-        W[(W_T + 2) * B + i] = t[2]
-        W[(W_T + 3) * B + i] = t[3]
-        W[(W_T + 4) * B + i] = t[4]
-        W[(W_T + 5) * B + i] = t[5]
-        W[(W_T + 6) * B + i] = t[6]
-        W[(W_T + 7) * B + i] = t[7]
-        W[(W_T + 8) * B + i] = t[8]
-        W[(W_T + 9) * B + i] = t[9]
-        W[(W_T + 10) * B + i] = t[10]
-        W[(W_T + 11) * B + i] = t[11]
-        W[(W_T + 12) * B + i] = t[12]
-        W[(W_T + 13) * B + i] = t[13]
-        W[(W_T + 14) * B + i] = t[14]
-
-
-@jit
 def terms(q, v, K, L, dg, kind):
     """``Plant.terms``: (D11, D12, D13, D22, D23, D33, h1, h2, h3, B11, ..., B32)."""
     if kind == KIND_FULL:
@@ -240,7 +214,7 @@ def terms(q, v, K, L, dg, kind):
             float(B[2][0]), float(B[2][1]))
 
 
-@jit
+@jit(inline="always")
 def solve3(a11, a12, a13, a21, a22, a23, a31, a32, a33, b1, b2, b3):
     """:func:`heli_lib.sim.friction.solve3`."""
     c11 = a22 * a33 - a23 * a32
@@ -253,27 +227,35 @@ def solve3(a11, a12, a13, a21, a22, a23, a31, a32, a33, b1, b2, b3):
     return x1, x2, x3
 
 
-@jit
-def acc(t, v1, v2, v3, Fb, Ff, s1, s2, s3, d1, d2, d3, fp):
-    """``Plant._accel_from_terms``: accelerations for fixed thrusts and modes."""
+@jit(inline="always")
+def acc_free(t, v1, v2, v3, Fb, Ff, d1, d2, d3, fp):
+    """:func:`acc` with no joint stuck: the symmetric D inverted by its cofactors."""
     b1, b2, b3 = fp[F_VISC], fp[F_VISC + 1], fp[F_VISC + 2]
     cc1, cc2, cc3 = fp[F_COUL], fp[F_COUL + 1], fp[F_COUL + 2]
     t1, t2, t3 = fp[F_TAU], fp[F_TAU + 1], fp[F_TAU + 2]
     D11, D12, D13, D22, D23, D33, h1, h2, h3, B11, B12, B21, B22, B31, B32 = t
-    if not (s1 or s2 or s3):
-        r1 = B11 * Fb + B12 * Ff - h1 + t1 - b1 * v1 - cc1 * d1
-        r2 = B21 * Fb + B22 * Ff - h2 + t2 - b2 * v2 - cc2 * d2
-        r3 = B31 * Fb + B32 * Ff - h3 + t3 - b3 * v3 - cc3 * d3
-        m11 = D22 * D33 - D23 * D23
-        m12 = D23 * D13 - D12 * D33
-        m13 = D12 * D23 - D22 * D13
-        m22 = D11 * D33 - D13 * D13
-        m23 = D13 * D12 - D11 * D23
-        m33 = D11 * D22 - D12 * D12
-        inv = 1.0 / (D11 * m11 + D12 * m12 + D13 * m13)
-        return ((m11 * r1 + m12 * r2 + m13 * r3) * inv,
-                (m12 * r1 + m22 * r2 + m23 * r3) * inv,
-                (m13 * r1 + m23 * r2 + m33 * r3) * inv)
+    r1 = B11 * Fb + B12 * Ff - h1 + t1 - b1 * v1 - cc1 * d1
+    r2 = B21 * Fb + B22 * Ff - h2 + t2 - b2 * v2 - cc2 * d2
+    r3 = B31 * Fb + B32 * Ff - h3 + t3 - b3 * v3 - cc3 * d3
+    m11 = D22 * D33 - D23 * D23
+    m12 = D23 * D13 - D12 * D33
+    m13 = D12 * D23 - D22 * D13
+    m22 = D11 * D33 - D13 * D13
+    m23 = D13 * D12 - D11 * D23
+    m33 = D11 * D22 - D12 * D12
+    inv = 1.0 / (D11 * m11 + D12 * m12 + D13 * m13)
+    return ((m11 * r1 + m12 * r2 + m13 * r3) * inv,
+            (m12 * r1 + m22 * r2 + m23 * r3) * inv,
+            (m13 * r1 + m23 * r2 + m33 * r3) * inv)
+
+
+@jit(inline="always")
+def acc_stuck(t, v1, v2, v3, Fb, Ff, s1, s2, s3, d1, d2, d3, fp):
+    """:func:`acc` with some joint stuck: its row of D a = rhs replaced by a = 0."""
+    b1, b2, b3 = fp[F_VISC], fp[F_VISC + 1], fp[F_VISC + 2]
+    cc1, cc2, cc3 = fp[F_COUL], fp[F_COUL + 1], fp[F_COUL + 2]
+    t1, t2, t3 = fp[F_TAU], fp[F_TAU + 1], fp[F_TAU + 2]
+    D11, D12, D13, D22, D23, D33, h1, h2, h3, B11, B12, B21, B22, B31, B32 = t
     if s1:
         a11, a12, a13 = 1.0, 0.0, 0.0
         e1 = 0.0
@@ -293,6 +275,25 @@ def acc(t, v1, v2, v3, Fb, Ff, s1, s2, s3, d1, d2, d3, fp):
         a31, a32, a33 = D13, D23, D33
         e3 = B31 * Fb + B32 * Ff - h3 + t3 - b3 * v3 - cc3 * d3
     return solve3(a11, a12, a13, a21, a22, a23, a31, a32, a33, e1, e2, e3)
+
+
+@jit
+def acc(t, v1, v2, v3, Fb, Ff, s1, s2, s3, d1, d2, d3, fp):
+    """``Plant._accel_from_terms``: accelerations for fixed thrusts and modes."""
+    if not (s1 or s2 or s3):
+        return acc_free(t, v1, v2, v3, Fb, Ff, d1, d2, d3, fp)
+    return acc_stuck(t, v1, v2, v3, Fb, Ff, s1, s2, s3, d1, d2, d3, fp)
+
+
+@jit(inline="always")
+def acc_lockstep(t, v1, v2, v3, Fb, Ff, s1, s2, s3, d1, d2, d3, fp):
+    """:func:`acc` without a branch: both halves evaluated, the one of the modes kept, so
+    that a loop over a block of runs in different modes runs in vector instructions; bit
+    for bit :func:`acc` (the same operations on the same numbers, then a select)."""
+    a = acc_free(t, v1, v2, v3, Fb, Ff, d1, d2, d3, fp)
+    b = acc_stuck(t, v1, v2, v3, Fb, Ff, s1, s2, s3, d1, d2, d3, fp)
+    free = not (s1 or s2 or s3)
+    return (a[0] if free else b[0], a[1] if free else b[1], a[2] if free else b[2])
 
 
 @jit
@@ -475,15 +476,30 @@ def store_terms(S, t):
     S[TVALID] = 1.0
 
 
+@jit(inline="always")
+def event_torques(t1, v1, Fb, Ff, s1, s2, s3, d1, d2, d3, fp):
+    """The holding torques that :func:`find_event` tests at a step's end (terms ``t1``,
+    rates ``v1``): those of the stuck joints, 0 for free ones (all 0 if none is stuck)."""
+    if s1 or s2 or s3:
+        return holding(t1, acc(t1, v1[0], v1[1], v1[2], Fb, Ff, s1, s2, s3, d1, d2, d3, fp),
+                       Fb, Ff, s1, s2, s3, fp)
+    return 0.0, 0.0, 0.0
+
+
 @jit
 def find_event(t0, t1, a0, f0, have_f0, v0, v1, Fb, Ff, s1, s2, s3, d1, d2, d3, fp):
     """``Plant._event``: (fraction, stop, free) of the earliest event, fraction < 0: none."""
+    return find_event_g(t0, event_torques(t1, v1, Fb, Ff, s1, s2, s3, d1, d2, d3, fp), a0,
+                        f0, have_f0, v0, v1, Fb, Ff, s1, s2, s3, d1, d2, d3, fp)
+
+
+@jit(inline="always")
+def find_event_g(t0, g, a0, f0, have_f0, v0, v1, Fb, Ff, s1, s2, s3, d1, d2, d3, fp):
+    """:func:`find_event` with the holding torques at the step's end :func:`event_torques`
+    given (the batch evaluates them for a block of runs at once)."""
     st0, st1, st2 = fp[F_STATIC], fp[F_STATIC + 1], fp[F_STATIC + 2]
     anystuck = s1 or s2 or s3
-    g1, g2, g3 = 0.0, 0.0, 0.0
-    if anystuck:
-        g1, g2, g3 = holding(t1, acc(t1, v1[0], v1[1], v1[2], Fb, Ff, s1, s2, s3, d1, d2, d3,
-                                     fp), Fb, Ff, s1, s2, s3, fp)
+    g1, g2, g3 = g
     if not ((not s1 and v0[0] * d1 > 0.0 and v1[0] * d1 < 0.0)
             or (not s2 and v0[1] * d2 > 0.0 and v1[1] * d2 < 0.0)
             or (not s3 and v0[2] * d3 > 0.0 and v1[2] * d3 < 0.0)
@@ -568,6 +584,17 @@ def step_finish(S, q0, v0, t0, s, d, a0, f0, have_f0, q1, v1, t1, h, Fb, Ff, fp,
                 kind):
     """The rest of ``Plant._step_with_events`` once the first pass's Runge-Kutta step (q1,
     v1, t1) is known: locate an event in it, step to the event and go on from there."""
+    g = (0.0, 0.0, 0.0)
+    if fp[F_ACTIVE] != 0.0:
+        g = event_torques(t1, v1, Fb, Ff, s[0], s[1], s[2], d[0], d[1], d[2], fp)
+    step_finish_g(S, q0, v0, t0, s, d, a0, f0, have_f0, q1, v1, t1, g, h, Fb, Ff, fp, K, L,
+                  dg, kind)
+
+
+@jit(inline="always")
+def step_finish_g(S, q0, v0, t0, s, d, a0, f0, have_f0, q1, v1, t1, g, h, Fb, Ff, fp, K, L,
+                  dg, kind):
+    """:func:`step_finish` with the first pass's :func:`event_torques` ``g`` given."""
     active = fp[F_ACTIVE] != 0.0
     stop, free = -1, -1
     left = h
@@ -577,12 +604,14 @@ def step_finish(S, q0, v0, t0, s, d, a0, f0, have_f0, q1, v1, t1, h, Fb, Ff, fp,
                                                            dg, kind)
             q1, v1, t1 = rk_step(q0, v0, t0, left, a0, Fb, Ff, s[0], s[1], s[2], d[0], d[1],
                                  d[2], fp, K, L, dg, kind)
+            if active:
+                g = event_torques(t1, v1, Fb, Ff, s[0], s[1], s[2], d[0], d[1], d[2], fp)
         s1, s2, s3 = s
         d1, d2, d3 = d
         theta, stop, free = -1.0, -1, -1
         if active:
-            theta, stop, free = find_event(t0, t1, a0, f0, have_f0, v0, v1, Fb, Ff, s1, s2,
-                                           s3, d1, d2, d3, fp)
+            theta, stop, free = find_event_g(t0, g, a0, f0, have_f0, v0, v1, Fb, Ff, s1, s2,
+                                             s3, d1, d2, d3, fp)
         if stop >= 0 or free >= 0:
             S[EVENTS] += 1.0
         if theta * left > 1e-12:      # theta = -1: no event
