@@ -298,20 +298,30 @@ def simulate_batch_compiled(batch, reference, duration, Ts, friction, noise_coun
         from tqdm import tqdm
         bar = tqdm(total=n_steps, unit="sample", desc=f"batch of {N}")
     t0 = time.perf_counter()
-    # chunks of samples: bounded memory for the noise, a progress bar that moves
-    chunk = max(1, min(n_steps, 2_000_000 // max(N, 1)))
+    # chunks of samples: bounded memory for the noise, a progress bar that moves; with
+    # neither, one call (each call ends where the cores wait for the last block)
+    chunk = (max(1, min(n_steps, 2_000_000 // max(N, 1))) if enc.noise_counts or progress
+             else n_steps)
+    # the blocks handed to the cores one at a time as they come free, not in two fixed
+    # halves: a core that another process slows down then does fewer blocks
+    numba = kn.numba
+    chunksize = numba.set_parallel_chunksize(1)
     k = 0
-    while k < n_steps:
-        k1 = min(n_steps, k + chunk)
-        noise, use_noise = _noise(enc, k1 - k, N)
-        # run g's noise in columns 3 g .. 3 g + 2 (the values as drawn, in a layout where a
-        # run's three joints lie side by side)
-        noise = np.ascontiguousarray(noise.transpose(0, 2, 1)).reshape(noise.shape[0], 3 * N)
-        kn.run_batch(S, k, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, FP, K, np.zeros(kn.NL),
-                     np.zeros(3), record_every, q_rec, max_err, max_v)
-        if bar is not None:
-            bar.update(k1 - k)
-        k = k1
+    try:
+        while k < n_steps:
+            k1 = min(n_steps, k + chunk)
+            noise, use_noise = _noise(enc, k1 - k, N)
+            # run g's noise in columns 3 g .. 3 g + 2 (the values as drawn, in a layout
+            # where a run's three joints lie side by side)
+            noise = np.ascontiguousarray(noise.transpose(0, 2, 1)).reshape(noise.shape[0],
+                                                                            3 * N)
+            kn.run_batch(S, k, k1, Ts, yd, noise, use_noise, en, ep, cp, kc, FP, K,
+                         np.zeros(kn.NL), np.zeros(3), record_every, q_rec, max_err, max_v)
+            if bar is not None:
+                bar.update(k1 - k)
+            k = k1
+    finally:
+        numba.set_parallel_chunksize(chunksize)
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.close()
