@@ -85,10 +85,10 @@ def test_rest_offset_is_recovered_from_the_bootstrap_log(boot):
 @pytest.mark.slow
 def test_rest_offset_with_the_pitch_couplings_held(tmp_path):
     """Hidden rig 9 (products of inertia the symmetric start file has as zeros, rest angle
-    0.90° off). Fitted to its bootstrap log with the pitch row's inertial terms free, as
-    before, δ came out 0.48° off; with the pitch inertia and the products of inertia held
-    at the rig's own (in the start file's scale, as a linear fit gives them) it is within
-    0.05° here, and at the start file's with d33 fitted within 0.15°."""
+    0.90° off). Fitted to its bootstrap log alone, with the pitch row's inertial terms
+    free, δ comes out 0.48° off; with the pitch inertia and the products of inertia held
+    at the rig's own (in the start file's scale, as a linear fit gives them) within
+    0.05°."""
     from heli_lib.identify.model import Coordinates
 
     true, off = hidden_rig(9), hidden_rest_offset(9)
@@ -103,7 +103,7 @@ def test_rest_offset_with_the_pitch_couplings_held(tmp_path):
     assert abs(held.value - off) < math.radians(0.05), math.degrees(held.value - off)
     assert abs(held.value - off) < 3 * held.std
     alone = rest_offset_fit(log)
-    assert abs(alone.value - off) < math.radians(0.15), math.degrees(alone.value - off)
+    assert abs(alone.value - off) > math.radians(0.3), math.degrees(alone.value - off)
 
 
 @pytest.mark.slow

@@ -532,8 +532,8 @@ def rest_offset_fit(log, start=None, max_offset_deg: float = 10.0, couplings=Non
     are the body's own), and a shift of the zero of q2 cannot be absorbed by anything in
     it: dithering the pitch at two elevations or more shows the stiffness
     a3 cos(q2_measured + δ) change with the elevation as the cosine of the true angle.
-    For each δ the rest of the equation is linear: a3, a4, b3, c3 by least squares (d33
-    too without ``couplings``), the lever the start file's; δ minimizes the residual
+    For each δ the rest of the equation is linear (by least squares; the lever the start
+    file's); δ minimizes the residual
     (:func:`scipy.optimize.minimize_scalar`). Its standard error is that of the
     linearized problem at the minimum.
 
@@ -542,16 +542,18 @@ def rest_offset_fit(log, start=None, max_offset_deg: float = 10.0, couplings=Non
     cannot tell it apart from δ: the products of inertia couple the elevation's dither
     (D32 q2'') and the travel's stick-slip (D31 q1'', which grows with sin q2) into the
     pitch row, and the pitch inertia d33 is all but the stiffness's partner at one
-    frequency. Fitted to the bootstrap log alone, these (or held at a symmetric start
-    file's zeros) left δ 0.18° off in the median and 0.66° at worst on 20 hidden rigs.
-    ``couplings`` (an :class:`~heli_lib.identify.fit.Estimate`, or the coordinates φ as an
-    array) gives them, :data:`PITCH_COUPLINGS`, from a linear fit of all the logs, whose
+    frequency. Without ``couplings`` every term of the pitch row the log excites is
+    fitted to the bootstrap log alone (samples with the pitch faster than 0.05 rad/s, the
+    sign of the filtered rate for the Coulomb term): on 20 hidden rigs δ came out 0.18° off
+    in the median, 0.66° at worst. ``couplings`` (an
+    :class:`~heli_lib.identify.fit.Estimate`, or the coordinates φ as an array, in the start
+    file's scale) gives :data:`PITCH_COUPLINGS` from a linear fit of all the logs, whose
     excitation determines them well; they hardly depend on δ, so a fit with a first δ
-    serves (:func:`heli_lib.identify.pipeline.rest_offset_of`): then δ came within 0.04°
-    in the median, 0.48° at worst. The other inertial terms of the pitch row stay the
-    start file's. The Coulomb column is the filtered direction of motion, as in the
-    linear step, and only samples with the pitch faster than the linear step's
-    :data:`~heli_lib.identify.fit.V_STICK` enter.
+    serves (:func:`heli_lib.identify.pipeline.rest_offset_of`). Then a3, a4, b3, c3 are
+    fitted with them held, the other inertial terms of the pitch row at the start file's,
+    the Coulomb column the filtered direction of motion as in the linear step, on samples
+    with the pitch faster than the linear step's :data:`~heli_lib.identify.fit.V_STICK`:
+    δ came within 0.04° in the median, 0.48° at worst.
 
     ``log``: a path or a :class:`heli_lib.identify.data.Log` of a bootstrap run.
     """
@@ -571,7 +573,8 @@ def rest_offset_fit(log, start=None, max_offset_deg: float = 10.0, couplings=Non
     m = np.zeros(d.t.size, bool)
     for _, t0, t1 in windows:
         m |= (d.t >= t0) & (d.t < t1)
-    m &= np.abs(d.dq[2]) > V_STICK[2]       # the pitch moving: its friction is Coulomb's
+    # the pitch moving: its friction is Coulomb's
+    m &= np.abs(d.dq[2]) > (V_STICK[2] if couplings is not None else 0.05)
     if m.sum() < 100:
         raise ValueError(f"{lg.path}: too few samples of a moving pitch in the set points")
     coords = Coordinates()
@@ -581,11 +584,16 @@ def rest_offset_fit(log, start=None, max_offset_deg: float = 10.0, couplings=Non
         for name in PITCH_COUPLINGS:
             i = coords.names.index(name)
             phi0[i] = src[i]
-    free = [coords.names.index(k) for k in (("a3", "a4", "b3", "c3") if couplings is not None
-                                             else ("d33", "a3", "a4", "b3", "c3"))]
-    held = [j for j in range(phi0.size) if j not in free]
     q, dq, ddq, V = d.q[:, m], d.dq[:, m], d.ddq[:, m], d.V[:, m]
-    sgn = d.directions()[:, m]
+    if couplings is not None:
+        free = [coords.names.index(k) for k in ("a3", "a4", "b3", "c3")]
+        sgn = d.directions()[:, m]
+    else:   # all the row's terms but the thrust levers that the log excites
+        known = [coords.names.index(k) for k in ("Kf_ay", "Kf_dy")]
+        sgn = np.sign(dq)
+        Y0 = coords.regressor(q, dq, ddq, V, sgn)[2]
+        free = [j for j in range(phi0.size) if j not in known and np.any(Y0[j])]
+    held = [j for j in range(phi0.size) if j not in free]
 
     def design(delta):
         # the full model's pitch row: the couplings D13 q1'', D23 q2'' and the Coriolis
