@@ -19,7 +19,8 @@ Wall and CPU (``process_time``) seconds are printed with the load average: on a 
 loaded machine the wall time includes waiting for a core, the CPU time is what the process
 spent (summed over its threads).
 
-Run: ``python bench/bench_compiled.py`` (``--quick`` for shorter batches).
+Run: ``python bench/bench_compiled.py`` (``--quick`` for shorter batches, ``--batch`` for
+part 2 only).
 """
 from __future__ import annotations
 
@@ -92,11 +93,13 @@ def batches(quick: bool) -> None:
         rows.append((engine, d, wall, cpu, r))
     print(f"   {'engine':9s} {'rigs x s':>10s} {'wall s':>8s} {'cpu s':>8s} "
           f"{'sim s / wall s':>15s} {'sim s / cpu s':>14s} {'cpu us / rig-sample':>20s} "
-          f"{'failed':>7s}")
+          f"{'cores busy':>11s} {'failed':>7s} {'events':>8s}")
     for engine, d, wall, cpu, r in rows:
         samples = n * round(d / 1e-3)          # rig-samples at the 1 ms hold
+        # cores busy: cpu / wall, the cores the run kept busy on average (2: both, all along)
         print(f"   {engine:9s} {n:5d} x {d:<3.0f} {wall:8.2f} {cpu:8.2f} {n * d / wall:15.0f} "
-              f"{n * d / cpu:14.0f} {cpu / samples * 1e6:20.3f} {int(r.failed.sum()):7d}")
+              f"{n * d / cpu:14.0f} {cpu / samples * 1e6:20.3f} {cpu / wall:11.2f} "
+              f"{int(r.failed.sum()):7d} {r.events:8d}")
     (_, dp, wp, cp, _), (_, dc, wc, cc, rc) = rows
     thr = n * dc / wc
     print(f"   compiled / python throughput: wall {thr / (n * dp / wp):.1f}x, "
@@ -175,6 +178,9 @@ def c_code() -> None:
 
 def main() -> int:
     quick = "--quick" in sys.argv
+    if "--batch" in sys.argv:          # the batched Monte Carlo only
+        batches(quick)
+        return 0
     single_runs()
     batches(quick)
     cli_runs()
