@@ -621,6 +621,8 @@ def batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, 
                     W[W_XI * B + i] = S[XI]
                     W[(W_XI + 1) * B + i] = S[XI + 1]
         block_law(W, nb, r1, r2, kc)
+        record = kk % rec_every == 0          # once per sample, not per run: a division
+        jr = kk // rec_every
         for i in range(nb):          # the command, up to the plant's second stage
             S = SB[i]
             for j in range(4):        # for the observer's next update
@@ -645,8 +647,7 @@ def batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, 
             m = max(abs(Vb), abs(Vf))
             if m > MX[2, i]:
                 MX[2, i] = m
-            if kk % rec_every == 0:
-                jr = kk // rec_every
+            if record:
                 for j in range(3):
                     q_rec[j, g, jr] = q[j]
             vm, kf = fp[F_VMAX], fp[F_KF]

@@ -167,8 +167,8 @@ W_K, W_Q, W_V, W_TRIG, W_T, W_XI, W_U = 0, NK, NK + 3, NK + 6, NK + 10, NK + 25,
 # the sines and cosines of its angles, its new state
 W_OX, W_QM, W_VV, W_OT, W_ON = NK + 32, NK + 41, NK + 44, NK + 46, NK + 50
 # and a Bogacki-Shampine step in lockstep: its start (q0, v0), the second stage's rates x,
-# the accelerations a0, e of the first two stages, the holding torques g at its end, the modes (stuck 0/1, directions), the thrusts (Fb, Ff); the runs'
-# plant parameters fp
+# the accelerations a0, e of the first two stages, the modes (stuck 0/1, directions), the
+# thrusts (Fb, Ff), the holding torques g at its end; the runs' plant parameters fp
 W_Q0, W_V0, W_X, W_A0, W_E = NK + 59, NK + 62, NK + 65, NK + 68, NK + 71
 W_S, W_D, W_F, W_G, W_FP = NK + 74, NK + 77, NK + 80, NK + 82, NK + 85
 NW = NK + 85 + NF
