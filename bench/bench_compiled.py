@@ -7,7 +7,17 @@
    tracking errors between the engines. Goal: >= 100x real time, errors equal to 1e-9 rad.
 2. The batched Monte Carlo: 1000 perturbed rigs x 70 s on the compiled engine (runs spread
    over the cores) against the numpy batch on 1000 rigs x 5 s. Goal: >= 10,000 simulated
-   seconds per wall second on 2 cores.
+   seconds per wall second on 2 cores. "cores busy" is CPU / wall (2.0: both cores all
+   along). What was tried for the compiled batch and left out, measured on this bench's
+   1000 x 70 s against the kept kernel: Numba's vectorized sin and cos (SVML) need an
+   llvmlite built with Intel's patch, which the pinned llvmlite wheel is not
+   (``llvmlite.binding.targets.has_svml()`` is False; with Intel's runtime library
+   installed Numba loads it and still does not use it), and their last bits differ from
+   libm's; ``fastmath={"contract"}`` (fused multiply-adds) moves the final states by up to
+   5e-11 and the largest errors by 2e-10 deg at no measurable gain; blocks of 8 or 32 rigs
+   instead of 16, and the first stage's accelerations for the block at once, no gain
+   beyond the noise of a shared machine. The sines and cosines (libm's ``sincos``, eight
+   per rig and sample) are about a quarter of the CPU time.
 3. ``heli sim --scenario travel --out run.csv`` end to end in a fresh process: the first
    run with an empty compile cache (what the first run after an installation pays), then
    with the cache (``--quiet``, and once with the progress bar a user sees), and

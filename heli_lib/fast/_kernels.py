@@ -575,6 +575,7 @@ def batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, 
     en, ep, cp, kc = (to_fixed_tuple(en, 6), to_fixed_tuple(ep, NE), to_fixed_tuple(cp, 5),
                       to_fixed_tuple(kc, NKC))
     observer = ep[E_KIND] == EST_OBSERVER
+    none = np.int64(-1)       # no event pending, typed as the plant step passes it
     SB, FB, MX, R, W = borrowed(SB), borrowed(FB), borrowed(MX), borrowed(R), borrowed(W)
     yd, noise, K, q_rec = borrowed(yd), borrowed(noise), borrowed(K), borrowed(q_rec)
     B = BLOCK
@@ -655,7 +656,7 @@ def batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, 
             S[PVB] = Vb           # what the estimator hears at the next sample
             S[PVF] = Vf
             Fb, Ff = kf * Vb, kf * Vf
-            q0, v0, t0, s, d, a0, f0, have_f0 = step_begin(S, Fb, Ff, -1, -1, fp,
+            q0, v0, t0, s, d, a0, f0, have_f0 = step_begin(S, Fb, Ff, none, none, fp,
                                                            load_k(W, i), L, dg, KIND_FULL)
             for j in range(15):
                 R[i, R_T0 + j] = t0[j]
