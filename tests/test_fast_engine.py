@@ -261,3 +261,19 @@ def test_the_extended_law_runs_on_the_readable_loop():
     assert res.meta["engine"] == "python" and "extended law" in res.meta["engine_fallback"]
     with pytest.raises(ValueError, match="extended law"):
         scn.run(duration=0.05, engine="compiled")
+
+
+def test_helpers_have_no_python_wrapper_yet_python_may_call_them():
+    """Only the entry points carry Numba's Python wrapper (a quarter of the compile time);
+    a helper called from Python runs a wrapped twin, with the helper's own numbers."""
+    from heli_lib.fast import _jit
+    from heli_lib.fast import _kernels as kn
+
+    assert "run_single" in _jit.ENTRY_POINTS and "run_batch" in _jit.ENTRY_POINTS
+    assert not kn.run_single.targetoptions.get("no_cpython_wrapper")
+    assert kn.acc.targetoptions.get("no_cpython_wrapper") is True
+    assert isinstance(kn.acc, _jit._Helper)
+    t = tuple(1.0 + 0.1 * i for i in range(15))
+    fp = np.zeros(kn.NF)
+    args = (t, 0.1, -0.2, 0.3, 1.5, 1.2, False, True, False, 1.0, -1.0, 1.0, fp)
+    assert kn.acc(*args) == tuple(float(a) for a in kn.acc.py_func(*args))

@@ -69,21 +69,52 @@ def cache_dir() -> Path | None:
     return _CACHE_DIR
 
 
+#: The compiled functions that Python calls: the sampled loops and the log writer's loops.
+#: Every other function here is only called by compiled code, and is compiled without the
+#: wrapper that converts Python objects to machine types and back (Numba builds one for
+#: every function it compiles: about a quarter of the first run's compile time).
+ENTRY_POINTS = frozenset({"run_single", "run_batch", "classify", "write", "read_back"})
+
+
+class _Helper(numba.core.registry.CPUDispatcher):
+    """A compiled helper without its Python wrapper (see :data:`ENTRY_POINTS`).
+
+    Compiled code calls it as any compiled function. Called from Python (a test, a look at
+    one helper), it runs a twin compiled with the wrapper, in this process only: the
+    machine code without the wrapper must never be entered from Python.
+    """
+
+    def __call__(self, *args, **kwargs):
+        twin = self.__dict__.get("_twin")
+        if twin is None:
+            opts = {k: v for k, v in self.targetoptions.items()
+                    if k not in ("no_cpython_wrapper", "no_cfunc_wrapper", "nopython")}
+            twin = self.__dict__["_twin"] = numba.njit(**opts)(self.py_func)
+        return twin(*args, **kwargs)
+
+
 def jit(fn=None, *, parallel: bool = False, inline: str = "never"):
     """``numba.njit`` with the cache directory above; float division by zero gives inf or
     NaN as in NumPy (the callers test for it) instead of raising. ``inline="always"``
     inlines a small helper into its callers at Numba's level (no call, no reference
-    counting of its array arguments)."""
+    counting of its array arguments). A function not named in :data:`ENTRY_POINTS` is
+    compiled without its Python wrapper (:class:`_Helper`)."""
     def deco(f):
         opts = dict(error_model="numpy", parallel=parallel, nogil=True, inline=inline)
-        if _CACHE_DIR is None:
-            return numba.njit(**opts)(f)
+        helper = f.__name__ not in ENTRY_POINTS
+        if helper:
+            opts.update(no_cpython_wrapper=True, no_cfunc_wrapper=True)
+        cache = _CACHE_DIR is not None
         # numba reads its cache location when a function is decorated: point it here for
         # this function only, and leave the setting as it was for anyone else's code
         old = numba.config.CACHE_DIR
-        numba.config.CACHE_DIR = str(_CACHE_DIR)
+        if cache:
+            numba.config.CACHE_DIR = str(_CACHE_DIR)
         try:
-            return numba.njit(cache=True, **opts)(f)
+            disp = numba.njit(cache=cache, **opts)(f)
         finally:
             numba.config.CACHE_DIR = old
+        if helper:
+            disp.__class__ = _Helper        # the same dispatcher, safe to call from Python
+        return disp
     return deco if fn is None else deco(fn)
