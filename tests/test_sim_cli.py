@@ -123,3 +123,28 @@ def test_heli_sim_starts_without_scipy_linalg(tmp_path):
     for suffix in (".csv", ".png"):
         a, b = (outs[h][1].with_suffix(suffix).read_bytes() for h in ("without", "with"))
         assert a == b, suffix
+
+
+def test_heli_sim_leaves_an_in_process_callers_collector_alone(tmp_path):
+    """Called with arguments (a test, a notebook), the collector is as it was afterwards;
+    as the program (no arguments: the process ends next) it freezes what is left, so that
+    the exit does not walk every object once more."""
+    import gc
+    import subprocess
+    import textwrap
+
+    frozen, enabled = gc.get_freeze_count(), gc.isenabled()
+    assert main(["sim", "--scenario", "elevation", "--duration", "0.05", "--no-plot",
+                 "--quiet", "--out", str(tmp_path / "a.csv")]) == 0
+    assert (gc.get_freeze_count(), gc.isenabled()) == (frozen, enabled)
+    code = textwrap.dedent("""
+        import gc, sys
+        from heli_lib.cli import main
+        sys.argv = ["heli", "sim", "--scenario", "elevation", "--duration", "0.05",
+                    "--no-plot", "--quiet", "--out", sys.argv[1]]
+        status = main()
+        print(status, gc.get_freeze_count() > 0, gc.isenabled())
+    """)
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "b.csv")],
+                         capture_output=True, text=True, check=True).stdout.split()
+    assert out[-3:] == ["0", "True", "True"]

@@ -7,6 +7,7 @@ loaded (the rig loop never imports SymPy).
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import sys
 
@@ -35,7 +36,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run ``heli``; returns the exit status (0 ok, 1 run failed, 2 usage error)."""
+    """Run ``heli``; returns the exit status (0 ok, 1 run failed, 2 usage error).
+
+    Without ``argv`` (the ``heli`` program itself: the process ends when this returns) the
+    objects left are frozen for the cycle collector before returning: its last pass at
+    interpreter exit would walk every object of NumPy, Numba and Matplotlib to free
+    nothing the exit does not free anyway (a fifth of a second after ``heli sim``). A
+    caller that passes ``argv`` and goes on keeps its collector as it was.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
@@ -46,3 +54,6 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("heli: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if argv is None:
+            gc.freeze()
