@@ -76,9 +76,14 @@ def cache_folder(kind: str) -> Path | None:
 
 
 def _key(kind: str, inputs, sources: Iterable[str | Path]) -> str:
+    import sysconfig
+
     import numpy as np
 
-    h = hashlib.sha256(f"{kind}\n{np.__version__}\n{inputs!r}".encode())
+    # the platform too: a cache folder shared by machines of another kind (a home folder
+    # on a network) never hands one the other's numbers
+    h = hashlib.sha256(f"{kind}\n{sysconfig.get_platform()}\n{np.__version__}\n"
+                       f"{inputs!r}".encode())
     for p in sources:
         h.update(Path(p).read_bytes())
     return h.hexdigest()[:24]
@@ -88,9 +93,9 @@ def cached_array(kind: str, inputs, compute: Callable[[], "np.ndarray"],
                  sources: Iterable[str | Path] = ()):
     """``compute()``, a float array, read from the cache when it was computed before.
 
-    The name is a hash of ``kind``, NumPy's version, ``repr(inputs)`` (give exact values:
-    ``repr`` of a float is exact) and the bytes of the ``sources`` files, so put in
-    ``inputs`` the versions of whatever else the result depends on. The array is stored in
+    The name is a hash of ``kind``, the platform, NumPy's version, ``repr(inputs)`` (give
+    exact values: ``repr`` of a float is exact) and the bytes of the ``sources`` files, so
+    put in ``inputs`` the versions of whatever else the result depends on. The array is stored in
     NumPy's ``.npy`` format, so it is read back bit for bit. A cache that cannot be read or
     written is passed over: the array is computed.
     """
