@@ -72,7 +72,9 @@ def cache_dir() -> Path | None:
 #: The compiled functions that Python calls: the sampled loops and the log writer's loops.
 #: Every other function here is only called by compiled code, and is compiled without the
 #: wrapper that converts Python objects to machine types and back (Numba builds one for
-#: every function it compiles: about a quarter of the first run's compile time).
+#: every function it compiles: about a quarter of the first run's compile time). A new
+#: loop that Python calls belongs here; left out, it still runs, through the uncached twin
+#: of :class:`_Helper`, compiled again in every process.
 ENTRY_POINTS = frozenset({"run_single", "run_batch", "classify", "write", "read_back"})
 
 
