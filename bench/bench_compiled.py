@@ -7,7 +7,17 @@
    tracking errors between the engines. Goal: >= 100x real time, errors equal to 1e-9 rad.
 2. The batched Monte Carlo: 1000 perturbed rigs x 70 s on the compiled engine (runs spread
    over the cores) against the numpy batch on 1000 rigs x 5 s. Goal: >= 10,000 simulated
-   seconds per wall second on 2 cores.
+   seconds per wall second on 2 cores. "cores busy" is CPU / wall (2.0: both cores all
+   along). What was tried for the compiled batch and left out, measured on this bench's
+   1000 x 70 s against the kept kernel: Numba's vectorized sin and cos (SVML) need an
+   llvmlite built with Intel's patch, which the pinned llvmlite wheel is not
+   (``llvmlite.binding.targets.has_svml()`` is False; with Intel's runtime library
+   installed Numba loads it and still does not use it), and their last bits differ from
+   libm's; ``fastmath={"contract"}`` (fused multiply-adds) moves the final states by up to
+   5e-11 and the largest errors by 2e-10 deg at no measurable gain; blocks of 8 or 32 rigs
+   instead of 16, and the first stage's accelerations for the block at once, no gain
+   beyond the noise of a shared machine. The sines and cosines (libm's ``sincos``, eight
+   per rig and sample) are about a quarter of the CPU time.
 3. ``heli sim --scenario travel --out run.csv`` end to end in a fresh process: the first
    run with an empty compile cache (what the first run after an installation pays), then
    with the cache (``--quiet``, and once with the progress bar a user sees), and
@@ -20,7 +30,8 @@ Wall and CPU (``process_time``) seconds are printed with the load average: on a 
 loaded machine the wall time includes waiting for a core, the CPU time is what the process
 spent (summed over its threads).
 
-Run: ``python bench/bench_compiled.py`` (``--quick`` for shorter batches).
+Run: ``python bench/bench_compiled.py`` (``--quick`` for shorter batches, ``--batch`` for
+part 2 only).
 """
 from __future__ import annotations
 
@@ -104,11 +115,13 @@ def batches(quick: bool) -> None:
         rows.append((engine, d, wall, cpu, r))
     print(f"   {'engine':9s} {'rigs x s':>10s} {'wall s':>8s} {'cpu s':>8s} "
           f"{'sim s / wall s':>15s} {'sim s / cpu s':>14s} {'cpu us / rig-sample':>20s} "
-          f"{'failed':>7s}")
+          f"{'cores busy':>11s} {'failed':>7s} {'events':>8s}")
     for engine, d, wall, cpu, r in rows:
         samples = n * round(d / 1e-3)          # rig-samples at the 1 ms hold
+        # cores busy: cpu / wall, the cores the run kept busy on average (2: both, all along)
         print(f"   {engine:9s} {n:5d} x {d:<3.0f} {wall:8.2f} {cpu:8.2f} {n * d / wall:15.0f} "
-              f"{n * d / cpu:14.0f} {cpu / samples * 1e6:20.3f} {int(r.failed.sum()):7d}")
+              f"{n * d / cpu:14.0f} {cpu / samples * 1e6:20.3f} {cpu / wall:11.2f} "
+              f"{int(r.failed.sum()):7d} {r.events:8d}")
     (_, dp, wp, cp, _), (_, dc, wc, cc, rc) = rows
     thr = n * dc / wc
     print(f"   compiled / python throughput: wall {thr / (n * dp / wp):.1f}x, "
@@ -189,6 +202,9 @@ def c_code() -> None:
 
 def main() -> int:
     quick = "--quick" in sys.argv
+    if "--batch" in sys.argv:          # the batched Monte Carlo only
+        batches(quick)
+        return 0
     single_runs()
     batches(quick)
     cli_runs()

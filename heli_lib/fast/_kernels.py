@@ -575,6 +575,7 @@ def batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, 
     en, ep, cp, kc = (to_fixed_tuple(en, 6), to_fixed_tuple(ep, NE), to_fixed_tuple(cp, 5),
                       to_fixed_tuple(kc, NKC))
     observer = ep[E_KIND] == EST_OBSERVER
+    none = np.int64(-1)       # no event pending, typed as the plant step passes it
     SB, FB, MX, R, W = borrowed(SB), borrowed(FB), borrowed(MX), borrowed(R), borrowed(W)
     yd, noise, K, q_rec = borrowed(yd), borrowed(noise), borrowed(K), borrowed(q_rec)
     B = BLOCK
@@ -621,6 +622,8 @@ def batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, 
                     W[W_XI * B + i] = S[XI]
                     W[(W_XI + 1) * B + i] = S[XI + 1]
         block_law(W, nb, r1, r2, kc)
+        record = kk % rec_every == 0          # once per sample, not per run: a division
+        jr = kk // rec_every
         for i in range(nb):          # the command, up to the plant's second stage
             S = SB[i]
             for j in range(4):        # for the observer's next update
@@ -645,8 +648,7 @@ def batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, 
             m = max(abs(Vb), abs(Vf))
             if m > MX[2, i]:
                 MX[2, i] = m
-            if kk % rec_every == 0:
-                jr = kk // rec_every
+            if record:
                 for j in range(3):
                     q_rec[j, g, jr] = q[j]
             vm, kf = fp[F_VMAX], fp[F_KF]
@@ -654,7 +656,7 @@ def batch_block(SB, FB, MX, R, W, g0, nb, k0, k1, Ts, yd, noise, use_noise, en, 
             S[PVB] = Vb           # what the estimator hears at the next sample
             S[PVF] = Vf
             Fb, Ff = kf * Vb, kf * Vf
-            q0, v0, t0, s, d, a0, f0, have_f0 = step_begin(S, Fb, Ff, -1, -1, fp,
+            q0, v0, t0, s, d, a0, f0, have_f0 = step_begin(S, Fb, Ff, none, none, fp,
                                                            load_k(W, i), L, dg, KIND_FULL)
             for j in range(15):
                 R[i, R_T0 + j] = t0[j]
