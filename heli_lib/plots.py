@@ -45,7 +45,9 @@ RUN_LAYOUT = {"left": 0.135, "right": 0.88, "bottom": 0.056, "top": 0.915, "hspa
 #: "flight" is the preset itself and stays unshaded.
 PHASE_STYLE = {"takeoff": ("#2ca02c", "take-off"), "flight": (None, "flight"),
                "landing": ("#ff7f0e", "landing"), "rampdown": ("#7f7f7f", "ramp-down"),
-               "startup": ("#7f7f7f", "start-up")}
+               "startup": ("#7f7f7f", "start-up"),
+               "pid_takeoff": ("#17becf", "take-off (PID)"),
+               "pid_landing": ("#bcbd22", "landing (PID)")}
 
 
 def run_phases(cols: Mapping[str, np.ndarray], meta: Mapping[str, Any] | None = None):
@@ -108,7 +110,7 @@ def tracking_summary(cols: Mapping[str, np.ndarray],
         if phases is not None:
             out[f"{name}_flight_max_deg"] = biggest(e[phases == "flight"])
             out[f"{name}_transition_max_deg"] = biggest(
-                e[(phases == "takeoff") | (phases == "landing")])
+                e[np.isin(phases, ("takeoff", "landing", "pid_takeoff", "pid_landing"))])
     return out
 
 

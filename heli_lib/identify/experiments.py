@@ -201,19 +201,31 @@ def experiment_set(names=None, scale: float = 1.0, travel_scale: float = 1.0) ->
             for n in names}
 
 
-def total_rig_time(refs: dict[str, Reference]) -> float:
-    """Rig time of flying ``refs``: each with take-off, landing and ramp-down."""
-    return sum(r.duration + TAKEOFF_TIME + LANDING_TIME + RAMPDOWN_TIME for r in refs.values())
+def total_rig_time(refs: dict[str, Reference], handover: bool = False) -> float:
+    """Rig time of flying ``refs``: each with take-off, landing and ramp-down (with
+    ``handover`` the PID's, :func:`heli_lib.identify.handover.handover_plan`).
+
+    >>> refs = experiment_set()
+    >>> round(total_rig_time(refs, handover=True) - total_rig_time(refs), 1)
+    2.0
+    """
+    if handover:
+        from .handover import CLIMB_TIME, LIFT_TIME, PID_LANDING_TIME, SETTLE_TIME
+
+        per = LIFT_TIME + CLIMB_TIME + SETTLE_TIME + PID_LANDING_TIME + RAMPDOWN_TIME
+    else:
+        per = TAKEOFF_TIME + LANDING_TIME + RAMPDOWN_TIME
+    return sum(r.duration + per for r in refs.values())
 
 
 def check_envelope(refs: dict[str, Reference], params, config, margin_deg: float = 3.0,
-                   pitch_max_deg: float | None = None) -> None:
+                   pitch_max_deg: float | None = None, rig_time: bool = True) -> None:
     """Refuse a set that would leave the rig's envelope or take too long.
 
     Elevation (the reference itself) and pitch (from the flat parametrization of ``params``)
     must stay ``margin_deg`` inside ``config.safety`` (the pitch also within
-    ``pitch_max_deg`` if given); voltages inside ``v_max``; the whole set within
-    :data:`MAX_RIG_TIME`.
+    ``pitch_max_deg`` if given); voltages inside ``v_max``; with ``rig_time`` the whole
+    set within :data:`MAX_RIG_TIME`.
     """
     from ..control.errors import InfeasibleReferenceError, SingularityError
     from ..control.feasibility import check_reference
@@ -241,6 +253,6 @@ def check_envelope(refs: dict[str, Reference], params, config, margin_deg: float
                                   + (f", at most {pitch_max_deg:g}°" if pitch_max_deg else "")
                                   + ")") from None
     total = total_rig_time(refs)
-    if total > MAX_RIG_TIME:
+    if rig_time and total > MAX_RIG_TIME:
         raise ExperimentError(f"the experiments take {total:.1f} s of rig time, more than "
                               f"{MAX_RIG_TIME:g} s")

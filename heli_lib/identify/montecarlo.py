@@ -153,7 +153,7 @@ def _schroeder(n):
 
 
 def short_experiments(excite_time: float = 20.0, travel_time: float = 8.0,
-                      scale: float = 1.0) -> dict[str, Reference]:
+                      scale: float = 1.0, travel_scale: float = 1.0) -> dict[str, Reference]:
     """A shortened version of the experiments flown after the bootstrap
     (:data:`heli_lib.identify.run.DEFAULT_SET`).
 
@@ -161,8 +161,8 @@ def short_experiments(excite_time: float = 20.0, travel_time: float = 8.0,
     ``excite`` lasts ``excite_time`` s (45 s in the full set) with the same lines;
     ``travel`` turns out by 160° and back in ``travel_time`` s each way (16 s).
     ``validate`` is left out: the Monte Carlo judges the identified file by flying it.
-    ``scale`` multiplies every amplitude, as in
-    :func:`~heli_lib.identify.experiments.experiment_set`.
+    ``scale`` multiplies every amplitude, ``travel_scale`` the travel multisine of
+    ``excite`` once more, as in :func:`~heli_lib.identify.experiments.experiment_set`.
 
     The defaults are the shortest set tried that identifies as well as the full one: on
     eight rigs of the study (indices 0-4 and 8-10, seed 2004) the full set (150 s of rig
@@ -188,8 +188,8 @@ def short_experiments(excite_time: float = 20.0, travel_time: float = 8.0,
     f1, a1 = (0.07, 0.13, 0.21, 0.3, 0.55), (2.4, 1.8, 1.0, 0.5, 0.25)
     y2 = ExcitedSignal(Signal(0.0), Multisine(tuple(map(deg, a2)), f2, _schroeder(5), 1.0,
                                               T - 1.0, 4.0))
-    y1 = ExcitedSignal(Signal(0.0), Multisine(tuple(map(deg, a1)), f1, _schroeder(5), 1.0,
-                                              T - 1.0, 4.0))
+    y1 = ExcitedSignal(Signal(0.0), Multisine(tuple(deg(travel_scale * x) for x in a1), f1,
+                                              _schroeder(5), 1.0, T - 1.0, 4.0))
     excite = Reference(y1, y2, T, "excite")
     a = deg(160.0)
     travel = Reference(Signal(0.0, (Transition(1.0, travel_time, 0.0, a),
@@ -198,7 +198,7 @@ def short_experiments(excite_time: float = 20.0, travel_time: float = 8.0,
     return {"excite": excite, "travel": travel}
 
 
-def full_experiments(scale: float = 1.0) -> dict[str, Reference]:
+def full_experiments(scale: float = 1.0, travel_scale: float = 1.0) -> dict[str, Reference]:
     """The full experiments flown after the bootstrap, without ``validate``.
 
     >>> list(full_experiments())
@@ -207,7 +207,8 @@ def full_experiments(scale: float = 1.0) -> dict[str, Reference]:
     from .experiments import experiment_set
     from .run import DEFAULT_SET
 
-    return experiment_set([n for n in DEFAULT_SET if n != "validate"], scale=scale)
+    return experiment_set([n for n in DEFAULT_SET if n != "validate"], scale=scale,
+                          travel_scale=travel_scale)
 
 
 # -- one rig ----------------------------------------------------------------------------
@@ -274,12 +275,13 @@ def _fly(ctl_params, true, name: str, seed: int) -> float:
         return math.inf
 
 
-def rig_time(experiments=None) -> float:
+def rig_time(experiments=None, handover: bool = True) -> float:
     """Rig time, s, of the bootstrap and ``experiments(scale=1)`` (default
-    :func:`short_experiments`), take-offs and landings included.
+    :func:`short_experiments`), take-offs and landings included (with ``handover`` the
+    PID's, :mod:`heli_lib.identify.handover`).
 
-    >>> round(rig_time()), round(rig_time(full_experiments))
-    (110, 150)
+    >>> rig_time(), rig_time(full_experiments), rig_time(handover=False)
+    (110.5, 151.5, 109.5)
     """
     from ..rig.config import RigConfig
     from .bootstrap import bootstrap_plan
@@ -288,27 +290,7 @@ def rig_time(experiments=None) -> float:
     cfg = RigConfig.example()
     plan, _ = bootstrap_plan(float(cfg.rest_angles[1]), sample_time=1.0 / cfg.board.sample_rate)
     make = short_experiments if experiments is None else experiments
-    return plan.duration + total_rig_time(make(scale=1.0))
-
-
-#: Amplitude factors tried, in order, when the rig as fitted so far needs more pitch than
-#: allowed; as :func:`heli_lib.identify.run.run_experiments` does, and further down: a light
-#: rig's small thrust needs much pitch for the travel's acceleration.
-SCALES = (1.0, 0.85, 0.7, 0.55, 0.4, 0.3)
-
-
-def _safe(make, name, params, cfg):
-    from .experiments import ExperimentError, check_envelope
-
-    last = None
-    for s in SCALES:
-        ref = make(scale=s)[name]
-        try:
-            check_envelope({name: ref}, params, cfg)
-            return ref
-        except ExperimentError as exc:
-            last = exc
-    raise last
+    return plan.duration + total_rig_time(make(scale=1.0), handover=handover)
 
 
 def _true_flights(out: RigOutcome, true, noise: int) -> RigOutcome:
@@ -327,49 +309,23 @@ class _Stopped(RuntimeError):
         self.stage, self.reason = stage, reason
 
 
-def _fly_experiments(out_dir: Path, true, make, seed: int):
-    """The bootstrap (:func:`heli_lib.identify.bootstrap.run_bootstrap`), then the
-    experiments of ``make``, each fitted before the next flies, on the sim rig whose plant
-    is ``true``: what :func:`heli_lib.identify.run.run_experiments` does, with the
-    experiments' amplitudes scaled further down where needed. Returns the log paths."""
-    from ..params import Parameters
-    from ..rig import connect
-    from ..rig.config import RigConfig
-    from ..rig.experiment import run_experiment
-    from .bootstrap import run_bootstrap
-    from .experiments import LANDING_TIME, TAKEOFF_TIME
-    from .run import _flyable, _stage_update
+def _fly_experiments(out_dir: Path, true, make, seed: int, handover: bool = True):
+    """The bootstrap, then the experiments of ``make``, each fitted before the next flies,
+    on the sim rig whose plant is ``true``:
+    :func:`heli_lib.identify.run.run_experiments` with the experiment set ``make``.
+    Returns the log paths; a refusal or a fault raises :class:`_Stopped`."""
+    from .experiments import ExperimentError
+    from .run import run_experiments
 
-    start = Parameters.default()
-    cfg = RigConfig.example()
     names = list(make(scale=1.0))
-
-    def rig(k):
-        return connect("sim", cfg, speedup=math.inf, params=true, seed=seed + k,
-                       noise_counts=0.2)
-
     try:
-        boot = run_bootstrap(rig(0), out_dir / "bootstrap.csv", params=start)
-    except Exception as exc:   # noqa: BLE001 -- refused before the rig started
-        raise _Stopped("bootstrap", f"{type(exc).__name__}: {exc}") from None
-    if boot.result.status != "complete":
-        raise _Stopped("bootstrap", f"ended by {boot.result.status}: {boot.result.reason}")
-    paths = [Path(boot.path)]
-    fly = _flyable(boot.params)
-    for k, name in enumerate(names, start=1):
-        try:
-            ref = _safe(make, name, fly, cfg)
-            result, path = run_experiment(rig(k), ref, out=out_dir / f"{name}.csv",
-                                          params=fly, takeoff_time=TAKEOFF_TIME,
-                                          landing_time=LANDING_TIME)
-        except Exception as exc:   # noqa: BLE001 -- the envelope or the plan check refused it
-            raise _Stopped("experiments", f"{name}: {type(exc).__name__}: {exc}") from None
-        if result.status != "complete":
-            raise _Stopped("experiments", f"{name} ended by {result.status}: {result.reason}")
-        paths.append(Path(path))
-        if k < len(names):
-            fly = _stage_update(paths, start, None, fly)
-    return paths
+        runs = run_experiments(out_dir, plant_params=true, seed=seed, experiments=make,
+                               names=names, progress=False, handover=handover)
+    except ExperimentError as exc:
+        msg = str(exc)
+        stage = "bootstrap" if msg.startswith(("bootstrap", "the bootstrap")) else "experiments"
+        raise _Stopped(stage, msg) from None
+    return [r.path for r in runs]
 
 
 def study_rig(index: int, true, experiments=None, seed: int = SEED,

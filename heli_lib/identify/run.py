@@ -42,7 +42,9 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
                     noise_counts: float = 0.2, overwrite: bool = False, status=None,
                     progress: bool = True, confirm=None,
                     staged: bool = True, controller: str = "flatness",
-                    bootstrap: bool = True, plant_rest_offset: float = 0.0) -> list[ExperimentRun]:
+                    bootstrap: bool = True, plant_rest_offset: float = 0.0,
+                    handover: bool | None = None, experiments=None,
+                    scales=None) -> list[ExperimentRun]:
     """Fly the bootstrap, then the experiments ``names``; write ``<out_dir>/<name>.csv``.
 
     Parameters
@@ -57,7 +59,8 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
     plant_params : Parameters, optional
         Sim rig only: the simulated plant's own (hidden) parameters.
     speedup, seed, noise_counts : float, int, float
-        Sim rig only: pacing, encoder noise seed (experiment k uses ``seed + k``), noise.
+        Sim rig only: pacing, encoder noise seed (experiment k uses ``seed + k``, the
+        bootstrap ``seed + len(names)``), noise.
     confirm : callable, optional
         ``confirm(rig) -> bool`` asked once before the first real motor spins.
     staged : bool
@@ -74,6 +77,18 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
     plant_rest_offset : float
         Sim rig only: the true rest elevation minus the rig file's, rad (the encoders read
         the elevation off by this; :class:`heli_lib.rig.sim_rig.SimRig`).
+    handover : bool, optional
+        Take off and land with the bootstrap's model-free PID and hand over to the
+        flatness controller in the air (:mod:`heli_lib.identify.handover`); the default
+        with the flatness controller. Without, the flatness controller flies the take-off
+        from the table too (:class:`~heli_lib.rig.plan.FlightPlan`).
+    experiments : callable, optional
+        ``experiments(scale=s, travel_scale=r) -> {name: Reference}``: the set to fly
+        (``names`` picks from it). Default
+        :func:`~heli_lib.identify.experiments.experiment_set`.
+    scales : floats, optional
+        Amplitude factors tried in turn when the rig as fitted so far needs more pitch than
+        allowed (default :data:`SCALES`).
 
     Raises
     ------
@@ -85,19 +100,35 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
     from ..rig import connect
     from ..rig.config import RigConfig
     from ..rig.experiment import run_experiment
+    from ..rig.supervisor import PlanError
 
     params = Parameters.default() if params is None else params
     start = fly = params
     if (plant_params is not None or plant_rest_offset) and rig != "sim":
         raise ExperimentError("plant_params and plant_rest_offset are for the simulated rig "
                               "only: a real rig is its own plant")
+    if handover is None:
+        handover = controller == "flatness"
+    elif handover and controller != "flatness":
+        raise ExperimentError(f"the hand-over in the air is to the flatness controller; "
+                              f"controller {controller!r} takes off itself (handover=False)")
     if config is not None and not isinstance(config, RigConfig):
         config = RigConfig.from_toml(config)
     cfg = RigConfig.example() if config is None else config
-    if names is None and bootstrap:
-        names = list(DEFAULT_SET)
-    refs = experiment_set(names)
-    check_envelope(refs, params, cfg)
+    make = _experiment_maker(experiments)
+    if names is None:
+        names = (list(make(scale=1.0)) if experiments is not None
+                 else list(DEFAULT_SET) if bootstrap else None)
+    refs = _pick(make(scale=1.0), names)
+    if bootstrap:
+        # each experiment is flown at the largest amplitude the bootstrap's fit allows:
+        # refuse now a set of which not even the gentlest version fits the start file
+        for name in refs:
+            _safe_version(name, refs[name], params, cfg, make=make, scales=scales,
+                          handover=handover)
+    else:
+        check_envelope(refs, params, cfg, rig_time=False)
+    total = total_rig_time(refs, handover=handover)
     out_dir = Path(out_dir)
     runs: list[ExperimentRun] = []
 
@@ -107,7 +138,6 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
                 if rig == "sim" else {})
 
     if bootstrap:
-        from ..rig.supervisor import PlanError
         from .bootstrap import bootstrap_plan, check_bootstrap_envelope
 
         try:
@@ -115,12 +145,11 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
         except PlanError as exc:
             raise ExperimentError(str(exc)) from None
         plan, _ = bootstrap_plan(float(cfg.rest_angles[1]), sample_time=1.0 / cfg.board.sample_rate)
-        total = total_rig_time(refs) + plan.duration
-        if total > MAX_RIG_TIME:
-            raise ExperimentError(f"the bootstrap and the experiments take {total:.1f} s of rig "
-                                  f"time, more than {MAX_RIG_TIME:g} s")
+        total += plan.duration
+    if total > MAX_RIG_TIME:
+        raise ExperimentError(f"the {'bootstrap and the ' if bootstrap else ''}experiments "
+                              f"take {total:.1f} s of rig time, more than {MAX_RIG_TIME:g} s")
     out_dir.mkdir(parents=True, exist_ok=True)
-    from ..rig.supervisor import PlanError
 
     confirmed = [confirm is None]
 
@@ -150,22 +179,32 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
             raise ExperimentError(f"the bootstrap ended by {boot.result.status}: "
                                   f"{boot.result.reason}; its log is {boot.path}")
         fly = _flyable(boot.params)
+    fitted_all = False
     for k, (name, ref) in enumerate(refs.items()):
         kw = sim_kw(k)
+        takeoff = TAKEOFF_TIME
         if fly is not start:  # a new estimate: the next experiment must still be safe with it
-            ref, takeoff = _safe_version(name, ref, fly, cfg, _travel_scale(fly, start))
-        else:
-            takeoff = TAKEOFF_TIME
+            # once a stage fitted everything (the pitch dynamics too), the envelope's own
+            # pitch limit holds, not the cautious PITCH_MAX_DEG
+            ref, takeoff = _safe_version(name, ref, fly, cfg, _travel_scale(fly, start),
+                                         make=make, scales=scales, handover=handover,
+                                         pitch_max_deg=math.inf if fitted_all else PITCH_MAX_DEG)
         rig_obj = connected(kw)
         if progress:
             print(f"experiment {k + 1}/{len(refs)}: {name} ({ref.duration:.0f} s + take-off "
-                  f"and landing)", file=sys.stderr)
+                  f"and landing{', hand-over in the air' if handover else ''})",
+                  file=sys.stderr)
         try:
-            result, path = run_experiment(rig_obj, ref, out=out_dir / f"{name}.csv", params=fly,
-                                          status=status, takeoff_time=takeoff,
-                                          landing_time=takeoff * LANDING_TIME / TAKEOFF_TIME,
-                                          overwrite=overwrite,
-                                          controller=controller)
+            if handover:
+                from .handover import run_handover
+
+                result, path = run_handover(rig_obj, ref, out=out_dir / f"{name}.csv",
+                                            params=fly, status=status, overwrite=overwrite)
+            else:
+                result, path = run_experiment(rig_obj, ref, out=out_dir / f"{name}.csv",
+                                              params=fly, status=status, takeoff_time=takeoff,
+                                              landing_time=takeoff * LANDING_TIME / TAKEOFF_TIME,
+                                              overwrite=overwrite, controller=controller)
         except PlanError as exc:   # refused before the rig started
             raise ExperimentError(f"experiment {name!r}: {exc}") from None
         runs.append(ExperimentRun(name, result, Path(path)))
@@ -173,12 +212,32 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
             raise ExperimentError(f"experiment {name!r} ended by {result.status}: "
                                   f"{result.reason}; its log is {path}")
         if staged and k < len(refs) - 1 and name in STAGES:
-            fly = _stage_update([r.path for r in runs], start, STAGES[name], fly)
+            new = _stage_update([r.path for r in runs], start, STAGES[name], fly)
+            fitted_all = fitted_all or (new is not fly and STAGES[name] is None)
+            fly = new
     return runs
 
 
-#: Amplitude factors tried, in order, when a refitted rig needs more pitch than allowed.
-SCALES = (1.0, 0.85, 0.7, 0.55, 0.4)
+def _experiment_maker(experiments):
+    """``make(scale, travel_scale) -> {name: Reference}`` of ``experiments`` (default:
+    :func:`~heli_lib.identify.experiments.experiment_set`, all of them)."""
+    if experiments is None:
+        return lambda scale=1.0, travel_scale=1.0: experiment_set(None, scale, travel_scale)
+    return experiments
+
+
+def _pick(refs, names):
+    if names is None:
+        return refs
+    for n in names:
+        if n not in refs:
+            raise ExperimentError(f"unknown experiment {n!r}: expected one of {', '.join(refs)}")
+    return {n: refs[n] for n in names}
+
+
+#: Amplitude factors tried, in order, when a refitted rig needs more pitch than allowed (a
+#: light rig's small thrust needs much pitch for the travel's acceleration).
+SCALES = (1.0, 0.85, 0.7, 0.55, 0.4, 0.3)
 
 
 #: Nominal pitch an experiment may need once the rig's gravity is known, deg: the flatness
@@ -189,13 +248,16 @@ MAX_TRAVEL_SCALE = 2.5
 
 
 def _travel_scale(params, start) -> float:
-    """Hover thrust of ``params`` relative to ``start`` (within 1/MAX_TRAVEL_SCALE and
-    MAX_TRAVEL_SCALE): the travel multisine scaled by it asks the same pitch of both."""
+    """Hover thrust of ``params`` relative to ``start`` (within 1 and MAX_TRAVEL_SCALE):
+    the travel multisine scaled by it asks the same pitch of a heavier rig as of the start
+    file. A lighter rig keeps the travel multisine (its travel excites d11 and the travel
+    friction; shrunk with its pitch, too little is left of it): the amplitude factors of
+    :data:`SCALES` keep its pitch inside the envelope."""
     from ..control.coefficients import Coefficients
 
     r = Coefficients.from_parameters(params).hover_thrust() / Coefficients.from_parameters(
         start).hover_thrust()
-    return float(min(max(r, 1.0 / MAX_TRAVEL_SCALE), MAX_TRAVEL_SCALE))
+    return float(min(max(r, 1.0), MAX_TRAVEL_SCALE))
 
 
 #: Take-off times tried, in order (the landing scales with it): a light rig hovers on
@@ -205,23 +267,43 @@ def _travel_scale(params, start) -> float:
 TAKEOFF_TIMES = (TAKEOFF_TIME, 1.3 * TAKEOFF_TIME, 1.6 * TAKEOFF_TIME)
 
 
-def _safe_version(name, ref, params, cfg, travel_scale: float = 1.0):
-    """``(reference, take-off time)``: the largest of :data:`SCALES` of experiment ``name``
-    (its travel multisine grown by ``travel_scale``) and the shortest of
-    :data:`TAKEOFF_TIMES` that stay inside the envelope and pass the plan check with
-    ``params``: a rig found lighter or heavier than believed needs other excitation."""
+def _safe_version(name, ref, params, cfg, travel_scale: float = 1.0, make=None, scales=None,
+                  handover: bool = False, pitch_max_deg: float | None = None):
+    """``(reference, take-off time)``: the largest of ``scales`` (default :data:`SCALES`) of
+    experiment ``name`` of ``make`` (default
+    :func:`~heli_lib.identify.experiments.experiment_set`; its travel multisine grown by
+    ``travel_scale``) that stays inside the envelope with ``params`` (the pitch within
+    ``pitch_max_deg`` too; default :data:`PITCH_MAX_DEG`, ``inf``: the envelope's limit
+    alone), and with it the
+    shortest of :data:`TAKEOFF_TIMES` whose plan passes the plan check. With ``handover``
+    the take-off is the PID's: the plan check covers the reference alone
+    (:func:`heli_lib.identify.handover.check_handover`). A rig found lighter or heavier
+    than believed needs other excitation."""
     from ..rig.plan import FlightPlan
     from ..rig.supervisor import PlanError, check_plan
 
+    make = _experiment_maker(make)
+    pitch_max_deg = PITCH_MAX_DEG if pitch_max_deg is None else pitch_max_deg
+    pitch_max_deg = None if pitch_max_deg == math.inf else pitch_max_deg   # the envelope's
     act = params.actuator.on_rig(cfg.motors)
     last = None
-    for s in SCALES:
-        cand = experiment_set([name], scale=s, travel_scale=travel_scale)[name]
+    for s in (SCALES if scales is None else scales):
+        cand = make(scale=s, travel_scale=travel_scale)[name]
         try:
-            check_envelope({name: cand}, params, cfg, pitch_max_deg=PITCH_MAX_DEG)
+            check_envelope({name: cand}, params, cfg, pitch_max_deg=pitch_max_deg, rig_time=False)
         except ExperimentError as exc:
             last = exc
             continue
+        if handover:
+            from .handover import check_handover, handover_plan
+
+            try:
+                check_handover(params, handover_plan(cand, float(cfg.rest_angles[1]), 0.01),
+                               act, cfg)
+                return cand, TAKEOFF_TIME
+            except PlanError as exc:
+                last = ExperimentError(f"experiment {name!r}: {exc}")
+                continue
         for T in TAKEOFF_TIMES:
             try:
                 plan = FlightPlan(cand, float(cfg.rest_angles[1]), takeoff_time=T,

@@ -32,7 +32,7 @@ import numpy as np
 
 from .config import RigConfig
 
-__all__ = ["run_experiment", "replay", "Replay", "preset"]
+__all__ = ["run_experiment", "replay", "Replay", "preset", "fly_plan", "check_output"]
 
 
 def preset(scenario: str):
@@ -84,11 +84,8 @@ def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
         encoders' resolution and, on the simulated rig, the noise it simulates) or the
         filtered differentiator :class:`~heli_lib.control.estimator.VelocityEstimator`.
     """
-    from .. import __version__
     from ..control.select import make_controller, make_estimator
     from ..params import Parameters
-    from ..runlog import RunLog, RunLogError, params_meta
-    from .loop import LOG_COLUMNS, Loop
     from .plan import FlightPlan
     from .supervisor import check_plan
 
@@ -98,14 +95,7 @@ def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
         # before the rig: a bad scenario must not touch the board
         ref = preset(scenario) if isinstance(scenario, str) else scenario
         scenario = scenario if isinstance(scenario, str) else ref.name
-        if not overwrite:
-            from ..outfiles import OutputExistsError
-            from ..runlog import sidecar_path
-
-            there = [str(p) for p in (out, sidecar_path(out)) if p.exists()]
-            if there:
-                raise OutputExistsError(f"{' and '.join(there)}: a run log exists; pass "
-                                        "overwrite=True to replace it")
+        check_output(out, overwrite)
         cfg = rig.config
         plan = FlightPlan(ref, float(cfg.rest_angles[1]), duration_preset=duration,
                           takeoff_time=takeoff_time, landing_time=landing_time,
@@ -120,17 +110,51 @@ def run_experiment(rig, scenario: str = "travel", duration: float | None = None,
                          noise_counts=float(getattr(rig, "noise_counts", 0.0) or 0.0),
                          counts_per_rev=[e.counts_per_rev for e in cfg.encoders],
                          actuator=actuator)
+    return fly_plan(rig, plan, ctl, est, actuator, params, report, out, scenario,
+                    overrun=overrun, status=status, overwrite=overwrite)
+
+
+def check_output(out: Path, overwrite: bool) -> None:
+    """Refuse to replace an existing run log (or its sidecar) unless ``overwrite``
+    (:class:`heli_lib.outfiles.OutputExistsError`); called before the rig is touched."""
+    if not overwrite:
+        from ..outfiles import OutputExistsError
+        from ..runlog import sidecar_path
+
+        out = Path(out)
+        there = [str(p) for p in (out, sidecar_path(out)) if p.exists()]
+        if there:
+            raise OutputExistsError(f"{' and '.join(there)}: a run log exists; pass "
+                                    "overwrite=True to replace it")
+
+
+def fly_plan(rig, plan, controller, estimator, actuator, params, report, out: Path,
+             scenario: str, overrun: str = "log", status: Callable[[dict], None] | None = None,
+             overwrite: bool = False):
+    """Open the run log of ``plan`` (its sidecar: the rig, the parameters, the plan check's
+    ``report``, the controller's and the estimator's settings) and fly it under
+    :class:`~heli_lib.rig.loop.Loop`; returns ``(RunResult, out)``.
+
+    What :func:`run_experiment` and the identification's hand-over runs
+    (:func:`heli_lib.identify.handover.run_handover`) share, once their plan was checked.
+    """
+    from .. import __version__
+    from ..runlog import RunLog, RunLogError, params_meta
+    from .loop import LOG_COLUMNS, Loop
+
+    cfg = rig.config
+    est = estimator
     meta = {"kind": f"rig-{rig.kind}", "scenario": scenario,
             "software": {"heli_lib": __version__}, "parameters": params_meta(params),
             "actuator": actuator.to_dict(), "plan_check": report.to_dict(),
-            "gains": ctl.gains.to_dict(), "controller": ctl.to_dict(),
+            "gains": controller.gains.to_dict(), "controller": controller.to_dict(),
             "estimator": est.to_dict() if hasattr(est, "to_dict") else type(est).__name__,
             "trajectory": plan.to_dict(),
             "rig": rig.info(), "rig_config": _config_meta(cfg),
             "overrun_policy": overrun, "sample_time": rig.sample_time}
     log = RunLog(out, extra_columns=LOG_COLUMNS, meta=meta, overwrite=overwrite)
     try:
-        result = Loop(rig, ctl, plan, actuator, log=log, estimator=est, overrun=overrun,
+        result = Loop(rig, controller, plan, actuator, log=log, estimator=est, overrun=overrun,
                       status=status).run()
     except (OSError, RunLogError) as exc:  # the log itself failed (the loop stopped at 0 V)
         if not log.closed:

@@ -47,8 +47,12 @@ LAND_MARGIN = math.radians(2.0)
 LAND_RAMPDOWN = 1.5
 
 #: Phases of a run, in order; the log stores the index. ``soft_landing`` is not a phase of
-#: the plan: the loop's ramp to 0 V after a fault of the supervisor.
-PHASES = ("startup", "takeoff", "flight", "landing", "rampdown", "done", "soft_landing")
+#: the plan: the loop's ramp to 0 V after a fault of the supervisor. ``pid_takeoff`` and
+#: ``pid_landing`` are the take-off and landing of a hand-over run, flown by the model-free
+#: PID instead of the flatness controller (:mod:`heli_lib.identify.handover`); appended,
+#: so the indices of older logs keep their meaning.
+PHASES = ("startup", "takeoff", "flight", "landing", "rampdown", "done", "soft_landing",
+          "pid_takeoff", "pid_landing")
 
 
 @dataclass(frozen=True)

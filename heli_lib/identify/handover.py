@@ -1,0 +1,423 @@
+"""Hand over in the air: a model-free take-off and landing around a flatness flight.
+
+The identification experiments start before the rig is known well. The flatness
+controller's take-off from the table is the hard part for a light rig: its thrust sum
+along a climb from the table falls towards 0 where the climb slows down (the controller's
+singularity w = a_x u1 + ... = 0), and the plan check refuses it
+(:func:`heli_lib.rig.supervisor.check_plan`) although the rig hovers well from hover on.
+So the experiments are flown in three parts, one run and one log:
+
+- **take-off** (phase ``pid_takeoff``): the bootstrap's model-free
+  :class:`~heli_lib.identify.bootstrap.HoverLoop` lifts the body from the table (its
+  voltage-sum integrator, preloaded with what the parameters so far say the table needs,
+  rises until the body lifts), climbs to the reference's initial elevation and hovers
+  there for :data:`SETTLE_TIME`;
+- **flight** (phase ``flight``): at the hand-over the flatness controller takes over,
+  bumpless: its integrators are set so that its first command is the voltage pair the
+  PID's integrators hold (:func:`bumpless_integrators`), and the model-based observer
+  starts from the measured angles and the filtered rates, with the disturbances that hold
+  the model at rest under those voltages
+  (:meth:`~heli_lib.control.observer.ModelObserver.reset`);
+- **landing** (phase ``pid_landing``, then ``rampdown``): the PID takes the body back,
+  its integrators shifted so that its first command is the flatness controller's last
+  one, and lands it onto the table.
+
+The phase column of the log says which controller flies (:data:`PID_PHASES`); the fit
+uses the ``flight`` phase only (:func:`heli_lib.identify.data.prepare`), where the
+flatness controller flew. It all goes through one :class:`heli_lib.rig.loop.Loop`: the
+safety layer, the supervisor (its take-off and tracking rules, a soft landing after a
+fault, flown by whichever controller flies then), the log; on the simulated rig and the
+Quanser backend alike.
+
+The checks before the rig starts follow the parts: the flight part with the flatness
+controller's plan check (:func:`heli_lib.rig.supervisor.check_plan` on the reference
+alone, from hover to hover), the take-off and landing with the bootstrap's rules (the
+hover levels inside the envelope less a margin,
+:func:`~heli_lib.identify.bootstrap.check_bootstrap_envelope`; the hover voltage from the
+table up within the pre-flight rule), :func:`check_handover`.
+
+Examples
+--------
+>>> import math, tempfile, pathlib
+>>> from heli_lib.rig import connect
+>>> from heli_lib.identify.experiments import experiment_set
+>>> out = pathlib.Path(tempfile.mkdtemp()) / "validate.csv"
+>>> ref = experiment_set(["validate"])["validate"]
+>>> result, path = run_handover(connect("sim", speedup=math.inf), ref, out)
+>>> result.status, path.name
+('complete', 'validate.csv')
+>>> from heli_lib.runlog import read_run
+>>> cols, meta = read_run(path)
+>>> sorted({PHASES[int(i)] for i in cols["phase"]})
+['flight', 'pid_landing', 'pid_takeoff', 'rampdown']
+>>> meta["controller"]["type"]
+'Handover'
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..control.gevrey import Transition
+from ..control.reference import Signal
+from ..rig.plan import PHASES, FlightPlan
+
+__all__ = ["HandoverPlan", "HandoverController", "HandoverEstimator", "handover_plan",
+           "check_handover", "run_handover", "bumpless_integrators", "PID_PHASES",
+           "LIFT_TIME", "CLIMB_TIME", "SETTLE_TIME", "PID_LANDING_TIME", "PHASES"]
+
+#: The phases flown by the model-free PID (:class:`~heli_lib.identify.bootstrap.HoverLoop`).
+PID_PHASES = ("pid_takeoff", "pid_landing")
+#: The take-off's parts, s: on the table (the integrator rises from its preload until the
+#: body lifts), the climb to the reference's start, the settled hover before the hand-over.
+LIFT_TIME = 2.0
+CLIMB_TIME = 3.0
+SETTLE_TIME = 2.0
+#: The PID's landing from the reference's end onto the table, s.
+PID_LANDING_TIME = 3.5
+#: The voltage-sum integrator starts at this fraction of what the parameters say the body
+#: needs on the table, and rises by :data:`LIFT_RATE_SHARE` of it per second.
+PRELOAD = 0.7
+LIFT_RATE_SHARE = 0.4
+#: Least lift rate, V/s (a near-balanced rig needs almost nothing on the table).
+MIN_LIFT_RATE = 0.5
+#: At the hand-over the hover must have settled: elevation error and rates below these.
+SETTLED_ERROR = math.radians(2.0)
+SETTLED_RATE = math.radians(5.0)
+
+
+@dataclass(frozen=True)
+class HandoverPlan(FlightPlan):
+    """A :class:`~heli_lib.rig.plan.FlightPlan` whose take-off and landing the PID flies.
+
+    The take-off (``takeoff_time = lift_time + climb_time + settle_time``) steps
+    ``lift_gap`` off the table within 0.5 s (inside the supervisor's lift-off angle: its
+    take-off clock starts with the climb), climbs to the reference's initial elevation in
+    ``climb_time`` and holds it; the landing ends ``-land_margin`` inside the table (pressed
+    onto it). Its phases are :data:`PID_PHASES` instead of ``takeoff`` and ``landing``.
+    """
+
+    lift_time: float = LIFT_TIME
+    climb_time: float = CLIMB_TIME
+    settle_time: float = SETTLE_TIME
+    lift_gap: float = math.radians(1.5)
+
+    def __post_init__(self):
+        want = self.lift_time + self.climb_time + self.settle_time
+        if not math.isclose(self.takeoff_time, want, rel_tol=1e-12):
+            raise ValueError(f"HandoverPlan: takeoff_time must be lift + climb + settle = "
+                             f"{want:g} s, got {self.takeoff_time:g} s")
+        super().__post_init__()
+
+    @cached_property
+    def _takeoff(self) -> Signal:
+        r, g = self.rest_elevation, self.lift_gap
+        return Signal(r, (Transition(0.0, 0.5, r, r - g),
+                          Transition(self.lift_time, self.climb_time, r - g,
+                                     self.preset.y2.initial)))
+
+    @property
+    def handover_time(self) -> float:
+        """When the flatness controller takes over (the flight's start), s."""
+        return self.takeoff_time
+
+    def phase(self, t: float) -> str:
+        p = super().phase(t)
+        return {"takeoff": "pid_takeoff", "landing": "pid_landing"}.get(p, p)
+
+    def to_dict(self) -> dict:
+        return super().to_dict() | {"handover": True, "lift_time": self.lift_time,
+                                    "climb_time": self.climb_time,
+                                    "settle_time": self.settle_time, "lift_gap": self.lift_gap}
+
+
+def handover_plan(ref, rest_elevation: float, sample_time: float = 1e-3) -> HandoverPlan:
+    """The :class:`HandoverPlan` of reference ``ref`` (from hover to hover) with the
+    default times.
+
+    >>> from heli_lib.identify.experiments import experiment_set
+    >>> plan = handover_plan(experiment_set(["validate"])["validate"], math.radians(27.5))
+    >>> plan.takeoff_time, plan.phase(1.0), plan.phase(10.0), plan.phase(23.0)
+    (7.0, 'pid_takeoff', 'flight', 'pid_landing')
+    """
+    from .bootstrap import LAND_PRESS
+
+    return HandoverPlan(ref, float(rest_elevation),
+                        takeoff_time=LIFT_TIME + CLIMB_TIME + SETTLE_TIME,
+                        landing_time=PID_LANDING_TIME, sample_time=sample_time,
+                        land_margin=-LAND_PRESS)
+
+
+def bumpless_integrators(ctl, t: float, q, target, yd=None) -> tuple[float, float]:
+    """Integrator states ``xi`` of the flatness controller ``ctl`` whose law gives the
+    thrusts ``target = (u1, u2)`` (N) at ``t`` in ``q`` at rest.
+
+    The law is affine in ``xi``; two Newton steps on a finite-difference Jacobian solve it
+    to rounding. A singular Jacobian (no integrator reaches a thrust) gives ``(0, 0)``.
+
+    >>> from heli_lib import Parameters
+    >>> from heli_lib.control.controller import FlatnessController
+    >>> from heli_lib.control.reference import preset
+    >>> ctl = FlatnessController(Parameters.default(), preset("travel"))
+    >>> u = ctl.law(0.0, [0, 0, 0], [0, 0, 0], (0.0, 0.0))
+    >>> xi = bumpless_integrators(ctl, 0.0, [0, 0, 0], (1.1 * u.u1, 0.01))
+    >>> v = ctl.law(0.0, [0, 0, 0], [0, 0, 0], xi)
+    >>> round(v.u1 / u.u1, 9), round(v.u2, 9)
+    (1.1, 0.01)
+    """
+    dq = [0.0, 0.0, 0.0]
+    q = [float(v) for v in q]
+
+    def f(xi):
+        o = ctl.law(t, q, dq, xi, yd)
+        return np.array([o.u1 - target[0], o.u2 - target[1]])
+
+    xi = np.zeros(2)
+    for _ in range(2):
+        r = f(xi)
+        h = 1e-3
+        J = np.column_stack([(f(xi + h * e) - r) / h for e in np.eye(2)])
+        try:
+            step = np.linalg.solve(J, -r)
+        except np.linalg.LinAlgError:
+            return 0.0, 0.0
+        if not np.all(np.isfinite(step)):
+            return 0.0, 0.0
+        xi = xi + step
+    return float(xi[0]), float(xi[1])
+
+
+class HandoverEstimator:
+    """The loop's estimator of a hand-over run: the PID's rate filter (always running, so
+    it is warm when the PID takes the body back) and, from the hand-over to the landing,
+    the flatness controller's estimator (started there by :meth:`start`)."""
+
+    def __init__(self, rates, flight):
+        from ..sampling import as_estimator
+
+        self.rates = as_estimator(rates)
+        self.flight = flight
+        self._flight_step = as_estimator(flight)
+        self.mode = "pid"
+
+    def reset(self, q0) -> None:
+        self.rates.reset(q0)
+        self.mode = "pid"
+
+    def start(self, q, dq, voltages) -> None:
+        """The flatness part starts: its estimator from ``q``, ``dq`` under ``voltages``."""
+        if getattr(self.flight, "uses_inputs", False):   # the model observer
+            self.flight.reset(q, dq, voltages=voltages)
+        else:
+            self._flight_step.reset(q)
+        self.mode = "flight"
+
+    def stop(self) -> None:
+        """Back to the PID's rates."""
+        self.mode = "pid"
+
+    def update(self, q_meas, V_applied=(0.0, 0.0)):
+        out = self.rates.update(q_meas, V_applied)
+        if self.mode == "flight":
+            return self._flight_step.update(q_meas, V_applied)
+        return out
+
+    def to_dict(self) -> dict:
+        f = self.flight.to_dict() if hasattr(self.flight, "to_dict") else type(self.flight).__name__
+        r = self.rates.to_dict() if hasattr(self.rates, "to_dict") else type(self.rates).__name__
+        return {"type": "HandoverEstimator", "pid": r, "flight": f}
+
+
+class HandoverController:
+    """The PID in :data:`PID_PHASES`, the flatness controller in between (module docstring).
+
+    Parameters
+    ----------
+    plan : HandoverPlan
+    hover : HoverLoop
+        The model-free loops (:class:`~heli_lib.identify.bootstrap.HoverLoop`).
+    flatness : FlatnessController
+        Designed on the parameters so far, for ``plan`` (its time axis).
+    estimator : HandoverEstimator
+        Switched at the hand-over and the hand-back.
+    actuator : Actuator
+    preload : float
+        The voltage-sum integrator at the start, V.
+    """
+
+    def __init__(self, plan, hover, flatness, estimator, actuator, preload: float = 0.0):
+        self.plan, self.hover, self.flatness = plan, hover, flatness
+        self.estimator, self.actuator = estimator, actuator
+        self.preload = float(preload)
+        self.reset()
+
+    def reset(self) -> None:
+        self.hover.reset()
+        self.hover.I_s = self.preload
+        self.flatness.reset()
+        self.active = "pid"
+        #: what the hand-over found: time, elevation error, rates, the integrators set
+        self.handover: dict = {}
+        self.handback: dict = {}
+        self._last_V = (0.0, 0.0)
+
+    def sample(self, t: float, q, dq, yd=None):
+        from ..rig.safety import SafetyFault
+
+        phase = self.plan.phase(t)
+        if self.active == "pid" and phase == "flight" and not self.handover:
+            y2 = self.plan.jets(t, 0)[1][0] if yd is None else yd[1][0]
+            e2 = abs(q[1] - y2)
+            rate = max(abs(float(dq[1])), abs(float(dq[2])))
+            if not (e2 < SETTLED_ERROR and rate < SETTLED_RATE and self.hover.lifted):
+                # no hand-over to a body that does not hover where the flight starts: the
+                # flight's first sample would be a jump
+                raise SafetyFault("handover", (
+                    f"hand-over at t = {t:.2f} s refused: the PID's hover has not settled "
+                    f"(elevation error {math.degrees(e2):.2f} deg, rates "
+                    f"{math.degrees(rate):.1f} deg/s; at most "
+                    f"{math.degrees(SETTLED_ERROR):g} deg and "
+                    f"{math.degrees(SETTLED_RATE):g} deg/s)"), land=False)
+            self._hand_over(t, q, dq, yd)
+        elif self.active == "flight" and phase in PID_PHASES + ("rampdown",):
+            return self._hand_back(t, q, dq, yd)
+        if self.active == "flight":
+            return self.flatness.sample(t, q, dq, yd)
+        return self.hover.sample(t, q, dq, yd)
+
+    def _hand_over(self, t, q, dq, yd):
+        K_f = self.actuator.K_f
+        V_s, V_d = self.hover.I_s, self.hover.I_d      # the hover's steady voltages
+        V = (0.5 * (V_s + V_d), 0.5 * (V_s - V_d))
+        xi = bumpless_integrators(self.flatness, t, q, (K_f * V_s, K_f * V_d), yd)
+        self.flatness.reset(xi)
+        self.estimator.start(list(q), list(dq), V)
+        self.active = "flight"
+        self.handover = {"t": t, "q2": float(q[1]), "q3": float(q[2]), "V_s": V_s,
+                         "V_d": V_d, "xi": list(xi)}
+
+    def _hand_back(self, t, q, dq, yd):
+        # the PID's integrators shifted so that its first command is the last applied one
+        self.estimator.stop()
+        self.active = "pid"
+        self.hover.sample(t, q, dq, yd)
+        V_s, V_d = self.hover._cmd
+        Vb, Vf = self._last_V
+        self.hover.I_s += (Vb + Vf) - V_s
+        self.hover.I_d += (Vb - Vf) - V_d
+        self.hover._cmd = (Vb + Vf, Vb - Vf)
+        self.handback = {"t": t, "q2": float(q[1]), "V_s": Vb + Vf, "V_d": Vb - Vf}
+        K_f = self.actuator.K_f
+        return self.actuator.command(K_f * Vb, K_f * Vf)
+
+    def applied(self, V_b: float, V_f: float) -> None:
+        self._last_V = (V_b, V_f)
+        if self.active == "flight":
+            self.flatness.applied(V_b, V_f)
+        elif self.hover.lifted:
+            # on the table the integrator's rise is scheduled, not fed back: the safety
+            # layer's slew limit must not take the preload away again
+            self.hover.applied(V_b, V_f)
+
+    @property
+    def gains(self):
+        return self.flatness.gains
+
+    def to_dict(self) -> dict:
+        return {"type": "Handover", "pid": self.hover.to_dict(),
+                "flatness": self.flatness.to_dict(), "preload": self.preload,
+                "pid_phases": list(PID_PHASES)}
+
+
+def _takeoff_hover_max(params, actuator, rest: float, y0: float) -> tuple[float, float]:
+    """Largest hover voltage per motor from the table to ``y0`` (V) and where (rad)."""
+    from ..sim.plant import FullPlant
+
+    plant = FullPlant(params, friction=False)
+    grid = np.linspace(y0, rest, 12)
+    V = [max(abs(v) for v in plant.hover_voltages((0.0, float(q2), 0.0))) for q2 in grid]
+    j = int(np.argmax(V))
+    return float(V[j]) * params.actuator.K_f / actuator.K_f, float(grid[j])
+
+
+def check_handover(params, plan: HandoverPlan, actuator, config):
+    """The checks of a hand-over run before the rig starts (see the module docstring);
+    returns the flight part's :class:`~heli_lib.rig.supervisor.PlanReport`, raises
+    :class:`~heli_lib.rig.supervisor.PlanError`."""
+    from ..rig.supervisor import PlanError, check_plan
+    from .bootstrap import check_bootstrap_envelope
+
+    ref = plan.preset
+    y0 = float(ref.y2.initial)
+    y_end = float(ref.evaluate(plan.cut, 0)[1, 0])
+    try:
+        check_bootstrap_envelope(config, (math.degrees(y0), math.degrees(y_end)))
+    except PlanError as exc:
+        raise PlanError(str(exc).replace("bootstrap:", "hand-over: take-off or landing:")) from None
+    V, q2 = _takeoff_hover_max(params, actuator, plan.rest_elevation, y0)
+    allowed = config.supervisor.hover_margin * actuator.voltage_limit
+    if not V <= allowed:
+        raise PlanError(f"hand-over: the PID's climb needs {V:.1f} V per motor to hover at "
+                        f"{math.degrees(q2):.1f} deg with the parameters "
+                        f"{getattr(params, 'source', '?')}, more than {allowed:.1f} V; the rig "
+                        "was not started")
+    # the flight part: what the flatness controller flies, from hover to hover
+    return check_plan(params, ref if plan.duration_preset is None else _cut(ref, plan.cut),
+                      actuator, config.supervisor)
+
+
+def _cut(ref, T):
+    import dataclasses
+
+    return dataclasses.replace(ref, duration=float(T))
+
+
+def run_handover(rig, ref, out="run.csv", params=None, overrun: str = "log",
+                 status: Callable[[dict], None] | None = None, overwrite: bool = False,
+                 estimator: str = "observer", gains=None):
+    """Fly reference ``ref`` on ``rig`` with the PID's take-off and landing around it;
+    returns ``(RunResult, csv path)`` as :func:`heli_lib.rig.experiment.run_experiment`.
+
+    ``params``: what the controllers believe (the PID takes only its gains' scale and the
+    preload from it, the flatness controller everything). The checks of
+    :func:`check_handover` run before the rig is touched (a refusal closes it untouched).
+    """
+    from ..control.estimator import VelocityEstimator
+    from ..control.select import make_controller, make_estimator
+    from ..params import Parameters
+    from ..rig.experiment import check_output, fly_plan
+    from ..sim.plant import FullPlant
+    from .bootstrap import RATE_CUTOFF_HZ, HoverLoop
+
+    params = Parameters.default() if params is None else params
+    try:
+        check_output(Path(out), overwrite)
+        cfg = rig.config
+        rest = float(cfg.rest_angles[1])
+        plan = handover_plan(ref, rest, rig.sample_time)
+        actuator = params.actuator.on_rig(cfg.motors)
+        report = check_handover(params, plan, actuator, cfg)
+    except BaseException:
+        rig.close()
+        raise
+    need = float(sum(FullPlant(params, friction=False).hover_voltages((0.0, rest, 0.0))))
+    need = max(need, 0.0) * params.actuator.K_f / actuator.K_f
+    lift_rate = max(LIFT_RATE_SHARE * need, MIN_LIFT_RATE)
+    hover = HoverLoop(plan, params, actuator, rest, gains, lift_rate, plan.lift_gap,
+                      rig.sample_time)
+    flat = make_controller("flatness", params, plan, actuator=actuator)
+    flight_est = make_estimator(estimator, params, rig.sample_time,
+                                noise_counts=float(getattr(rig, "noise_counts", 0.0) or 0.0),
+                                counts_per_rev=[e.counts_per_rev for e in cfg.encoders],
+                                actuator=actuator)
+    est = HandoverEstimator(VelocityEstimator(rig.sample_time, cutoff_hz=RATE_CUTOFF_HZ),
+                            flight_est)
+    ctl = HandoverController(plan, hover, flat, est, actuator, preload=PRELOAD * need)
+    name = getattr(ref, "name", "handover")
+    return fly_plan(rig, plan, ctl, est, actuator, params, report, Path(out), name,
+                    overrun=overrun, status=status, overwrite=overwrite)
