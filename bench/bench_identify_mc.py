@@ -1,23 +1,30 @@
-"""Monte Carlo of identification: 100 rigs at a 5 % mass spread, identified, then flown.
+"""Monte Carlo of identification: 100 flyable rigs at a 5 % mass spread, identified, then flown.
 
 Side by side on the same rigs (:mod:`heli_lib.identify.montecarlo`; chapter 10's spreads
 with the masses' raised to 5 %, seed 2004):
 
+0. **which rigs count**: every drawn rig is classified first
+   (:func:`~heli_lib.identify.montecarlo.classify_rig`): one whose counterweight lifts the
+   body off its table, or that fails chapter 10's manoeuvre or a preset even with its true
+   parameters (flown from hover as the identified file will be), cannot be flown by any
+   identified file with this controller; it is skipped and replaced by the next draw, until
+   100 count. Reported: how many were skipped, why, and their hover ratios;
 1. **default file**: chapter 10's study (the default controller, batched, on chapter 10's
-   manoeuvre); how many rigs fail (a singular configuration);
-2. **identified file**: every rig flies the bootstrap and the shortened experiment set on
-   the simulated rig (take-off, safety layer, landing; encoder noise; true parameters
-   hidden), the linear
-   step fits it, and the identified file flies chapter 10's manoeuvre and the travel and
-   elevation presets on the full plant with friction. Reported: failures (where in the
-   chain, and whether the true parameters fly the rig at all), the worst tracking errors,
-   the worst lumped and friction errors (goals 3 % and 25 %), the wall time.
+   manoeuvre); how many rigs fail (a singular configuration), among the 100 counted rigs
+   and among the first 100 drawn (chapter 10's batch, "about half");
+2. **identified file**: every counted rig flies the bootstrap and the shortened experiment
+   set on the simulated rig (the PID's take-off, the hand-over in the air, the flatness
+   controller's excitation, the PID's landing; safety layer; encoder noise; true
+   parameters hidden), the linear step fits it, and the identified file flies chapter
+   10's manoeuvre and the travel and elevation presets on the full plant with friction.
+   Reported: failures (where in the chain), the worst and median tracking errors, the
+   worst and median lumped and friction errors (goals 3 % and 25 %), the wall time.
 
 ``--time-one`` first times one rig with the full experiment set and with the shortened one
 (the ratio is the saving per rig).
 
 Run: ``python bench/bench_identify_mc.py [--rigs 100] [--seed 2004] [--workers 2]
-[--full-set] [--time-one] [--list]``.
+[--full-set] [--time-one] [--list] [--only I,J,...]``.
 """
 from __future__ import annotations
 
@@ -54,6 +61,8 @@ def main() -> int:
                     help="fly the full experiment set (without validate) instead of the short one")
     ap.add_argument("--time-one", action="store_true")
     ap.add_argument("--list", action="store_true", help="print every rig's outcome")
+    ap.add_argument("--only", default="", help="comma-separated indices of the first 100 "
+                    "drawn: study only these (no replacements)")
     args = ap.parse_args()
     if args.rigs < 1:
         ap.error(f"--rigs must be at least 1, got {args.rigs}")
@@ -63,30 +72,34 @@ def main() -> int:
     refs = make(scale=1.0)
     print(f"experiments: the bootstrap, then {', '.join(f'{k} {r.duration:.0f} s' for k, r in refs.items())}; "
           f"{rig_time(make):.0f} s of rig time with take-offs and landings", flush=True)
-    st = run_study(args.rigs, args.seed, args.workers, make)
+    only = [int(x) for x in args.only.split(",")] if args.only else None
+    st = run_study(args.rigs, args.seed, args.workers, make, rigs=only)
     for line in st.summary():
         print(line)
-    flyable = [r for r in st.rigs if r.stage == "identified"]
-    lum = [r.lumped_error for r in flyable]
-    fri = [r.friction_error for r in flyable]
-    if flyable:
-        print(f"  lumped error: median {100 * np.median(lum):.2f} %, {sum(x > 0.03 for x in lum)} "
-              f"rigs over 3 %; friction: median {100 * np.median(fri):.1f} %, "
-              f"{sum(x > 0.25 for x in fri)} rigs over 25 %")
-    unflyable = [r.index for r in st.rigs
-                 if any(not math.isfinite(v) for v in r.true_tracking.values())]
-    if unflyable:
-        print(f"  rigs that fail even with their true parameters: {unflyable}")
+    ok = [r for r in st.rigs if r.stage == "identified"]
+    for name in ("monte carlo", "travel", "elevation"):
+        pairs = [(r.tracking[name], r.true_tracking.get(name, math.nan)) for r in ok
+                 if math.isfinite(r.tracking.get(name, math.inf))]
+        ratio = [a / b for a, b in pairs if math.isfinite(b) and b > 0]
+        if ratio:
+            print(f"  {name}: identified / true parameters' tracking error: median "
+                  f"{np.median(ratio):.2f}, worst {max(ratio):.2f}")
     walls = [sum(r.wall.values()) for r in st.rigs]
-    print(f"  per rig: median {np.median(walls):.1f} s, max {max(walls):.1f} s of worker time "
-          f"on {args.workers} workers")
+    if walls:
+        print(f"  per rig: median {np.median(walls):.1f} s, max {max(walls):.1f} s of worker "
+              f"time on {args.workers} workers; classifying {sum(d.wall for d in st.draws):.0f} s "
+              "of worker time in all")
     if args.list:
+        for d in st.skipped:
+            print(f"rig {d.index:3d} hover x{d.hover_ratio:+.2f} skipped     {d.reason}")
         for r in st.rigs:
             print(f"rig {r.index:3d} hover x{r.hover_ratio:+.2f} {r.stage:11s} "
-                  + (" ".join(f"{k} {v:.3f}°" for k, v in r.tracking.items()) or r.reason[:160])
+                  + (" ".join(f"{k} {v:.3f}°" for k, v in r.tracking.items()) or r.reason[:200])
                   + (f" lumped {100 * r.lumped_error:.2f} % friction {100 * r.friction_error:.1f} %"
                      if r.errors else "")
-                  + (f" | true params: {r.true_tracking}" if r.true_tracking else ""))
+                  + (f" | true params: " + " ".join(f"{k} {v:.3f}°" for k, v in
+                                                    r.true_tracking.items())
+                     if r.true_tracking else ""))
     return 0
 
 

@@ -335,14 +335,15 @@ class HandoverController:
 
 
 def _takeoff_hover_max(params, actuator, rest: float, y0: float) -> tuple[float, float]:
-    """Largest hover voltage per motor from the table to ``y0`` (V) and where (rad)."""
-    from ..sim.plant import FullPlant
+    """Largest hover voltage per motor from the table to ``y0`` (V) and where (rad), from
+    the coefficients of (27) (a fitted file's ``[lumped]``)."""
+    from ..control.coefficients import Coefficients
 
-    plant = FullPlant(params, friction=False)
+    c = Coefficients.from_parameters(params)
     grid = np.linspace(y0, rest, 12)
-    V = [max(abs(v) for v in plant.hover_voltages((0.0, float(q2), 0.0))) for q2 in grid]
+    V = [abs(c.hover_thrust(float(q2))) / (2 * actuator.K_f) for q2 in grid]
     j = int(np.argmax(V))
-    return float(V[j]) * params.actuator.K_f / actuator.K_f, float(grid[j])
+    return float(V[j]), float(grid[j])
 
 
 def check_handover(params, plan: HandoverPlan, actuator, config):
@@ -391,7 +392,7 @@ def run_handover(rig, ref, out="run.csv", params=None, overrun: str = "log",
     from ..control.select import make_controller, make_estimator
     from ..params import Parameters
     from ..rig.experiment import check_output, fly_plan
-    from ..sim.plant import FullPlant
+    from ..control.coefficients import Coefficients
     from .bootstrap import RATE_CUTOFF_HZ, HoverLoop
 
     params = Parameters.default() if params is None else params
@@ -405,8 +406,9 @@ def run_handover(rig, ref, out="run.csv", params=None, overrun: str = "log",
     except BaseException:
         rig.close()
         raise
-    need = float(sum(FullPlant(params, friction=False).hover_voltages((0.0, rest, 0.0))))
-    need = max(need, 0.0) * params.actuator.K_f / actuator.K_f
+    # the voltage sum that holds the body at the table, from the coefficients of (27) (a
+    # fitted file's [lumped]: the bootstrap's gravity), on this rig's K_f
+    need = max(Coefficients.from_parameters(params).hover_thrust(rest), 0.0) / actuator.K_f
     lift_rate = max(LIFT_RATE_SHARE * need, MIN_LIFT_RATE)
     hover = HoverLoop(plan, params, actuator, rest, gains, lift_rate, plan.lift_gap,
                       rig.sample_time)

@@ -49,7 +49,8 @@ from .experiments import ExcitedSignal, Multisine
 
 __all__ = ["SPREAD", "SEED", "chapter10_reference", "draw_rigs", "rig_parameters",
            "default_failures", "short_experiments", "study_rig", "RigOutcome", "run_study",
-           "Study", "hover_ratio", "full_experiments", "rig_time"]
+           "Study", "hover_ratio", "full_experiments", "rig_time", "rig_stream",
+           "classify_rig", "Draw", "CHUNK"]
 
 #: Relative spreads of :meth:`ParameterBatch.perturbed`: chapter 10's, masses at 5 %.
 SPREAD = dict(mass=0.05, inertia=0.10, com=0.001, friction=0.3, K_f=0.05)
@@ -161,8 +162,12 @@ def short_experiments(excite_time: float = 20.0, travel_time: float = 8.0,
     ``excite`` lasts ``excite_time`` s (45 s in the full set) with the same lines;
     ``travel`` turns out by 160° and back in ``travel_time`` s each way (16 s).
     ``validate`` is left out: the Monte Carlo judges the identified file by flying it.
-    ``scale`` multiplies every amplitude, ``travel_scale`` the travel multisine of
-    ``excite`` once more, as in :func:`~heli_lib.identify.experiments.experiment_set`.
+    ``scale`` multiplies the amplitudes of ``excite``, ``travel_scale`` its travel
+    multisine once more, as in :func:`~heli_lib.identify.experiments.experiment_set`;
+    ``travel`` keeps its range and takes ``travel_time / sqrt(scale)`` each way instead
+    (the pitch its acceleration needs falls as ``scale``, its rates, which the friction
+    needs, only as ``sqrt(scale)``), down to half the rates (``scale`` 0.25: 16 s); below,
+    its range shrinks as ``4 scale``. A light rig gets at most 16 s more rig time.
 
     The defaults are the shortest set tried that identifies as well as the full one: on
     eight rigs of the study (indices 0-4 and 8-10, seed 2004) the full set (150 s of rig
@@ -191,10 +196,15 @@ def short_experiments(excite_time: float = 20.0, travel_time: float = 8.0,
     y1 = ExcitedSignal(Signal(0.0), Multisine(tuple(deg(travel_scale * x) for x in a1), f1,
                                               _schroeder(5), 1.0, T - 1.0, 4.0))
     excite = Reference(y1, y2, T, "excite")
-    a = deg(160.0)
-    travel = Reference(Signal(0.0, (Transition(1.0, travel_time, 0.0, a),
-                                    Transition(2.0 + travel_time, travel_time, a, 0.0))),
-                       Signal(0.0), 3.0 + 2 * travel_time, "travel")
+    # the travel slows down before it shrinks: its pitch falls with its acceleration
+    # (scale), its rates (which the friction needs) only as sqrt(scale) down to half, then
+    # the range shrinks
+    s = min(scale, 1.0)
+    Tt = travel_time * min(1.0 / math.sqrt(s), 2.0)
+    a = math.radians(160.0 * min(1.0, 4.0 * s))
+    travel = Reference(Signal(0.0, (Transition(1.0, Tt, 0.0, a),
+                                    Transition(2.0 + Tt, Tt, a, 0.0))),
+                       Signal(0.0), 3.0 + 2 * Tt, "travel")
     return {"excite": excite, "travel": travel}
 
 
@@ -309,6 +319,11 @@ class _Stopped(RuntimeError):
         self.stage, self.reason = stage, reason
 
 
+#: Amplitude factors the study tries, in turn (:func:`heli_lib.identify.run.run_experiments`):
+#: further down than the run's, for the light rigs' travel (its pitch grows as 1 / u1).
+SCALES = (1.0, 0.85, 0.7, 0.55, 0.4, 0.3, 0.2, 0.15, 0.1)
+
+
 def _fly_experiments(out_dir: Path, true, make, seed: int, handover: bool = True):
     """The bootstrap, then the experiments of ``make``, each fitted before the next flies,
     on the sim rig whose plant is ``true``:
@@ -320,7 +335,7 @@ def _fly_experiments(out_dir: Path, true, make, seed: int, handover: bool = True
     names = list(make(scale=1.0))
     try:
         runs = run_experiments(out_dir, plant_params=true, seed=seed, experiments=make,
-                               names=names, progress=False, handover=handover)
+                               names=names, progress=False, handover=handover, scales=SCALES)
     except ExperimentError as exc:
         msg = str(exc)
         stage = "bootstrap" if msg.startswith(("bootstrap", "the bootstrap")) else "experiments"
@@ -344,7 +359,7 @@ def study_rig(index: int, true, experiments=None, seed: int = SEED,
     from .hidden import recovery_errors
 
     make = short_experiments if experiments is None else experiments
-    noise = 1000 * seed + 10 * index
+    noise = _noise(seed, index)
     out = RigOutcome(index, hover_ratio(true), "experiments",
                      rig_time=rig_time(make))
     start = Parameters.default()
@@ -378,28 +393,133 @@ def study_rig(index: int, true, experiments=None, seed: int = SEED,
     return out
 
 
+# -- which rigs count -------------------------------------------------------------------
+
+#: Rigs per draw of :func:`rig_stream`: the first is chapter 10's batch, the next ones replace
+#: the rigs that cannot be flown.
+CHUNK = 100
+
+
+def rig_stream(seed: int = SEED, spread=None):
+    """Rigs ``(index, Parameters)`` in draw order, without end: chapter 10's batch of
+    :data:`CHUNK` rigs at ``seed`` first (so rigs 0..99 are :func:`draw_rigs` ``(100,
+    seed)``), then further batches drawn alike at the seeds ``[seed, k]``, k = 1, 2, ...
+
+    >>> s = rig_stream()
+    >>> [next(s)[0] for _ in range(3)]
+    [0, 1, 2]
+    >>> bool((next(s)[1].vector() == draw_rigs(100)[3].vector()).all())
+    True
+    """
+    k = 0
+    while True:
+        b = _batch(CHUNK, seed if k == 0 else [seed, k], spread)
+        for j in range(CHUNK):
+            yield k * CHUNK + j, rig_parameters(b, j, f"monte carlo rig {k * CHUNK + j} "
+                                                f"(seed {seed})")
+        k += 1
+
+
+def _chunk_batch(k: int, seed: int, spread=None):
+    return _batch(CHUNK, seed if k == 0 else [seed, k], spread)
+
+
+@dataclass
+class Draw:
+    """A drawn rig classified before the study (:func:`classify_rig`): ``reason`` is empty
+    for a rig the controller flies with its true parameters, else why it does not count."""
+
+    index: int
+    hover_ratio: float
+    reason: str = ""
+    true_tracking: dict = field(default_factory=dict)
+    wall: float = 0.0
+
+    @property
+    def flyable(self) -> bool:
+        return not self.reason
+
+
+def _noise(seed: int, index: int) -> int:
+    return 1000 * seed + 10 * index
+
+
+def classify_rig(index: int, true, seed: int = SEED, config=None) -> Draw:
+    """Does rig ``true`` count? The physical rule of the hidden rigs first
+    (:func:`heli_lib.identify.hidden.rests_on_table`: with the motors off gravity presses
+    the body onto its table, :func:`~heli_lib.identify.hidden.hover_voltage_max`: it
+    hovers within the pre-flight rule), then the flights of :data:`FLIGHTS` with the true
+    parameters, from hover, with the same encoder noise as the identified file's flights
+    will have: a rig on which one of them fails cannot be flown by any identified file
+    with this controller.
+    """
+    from ..rig.config import RigConfig
+    from .hidden import hover_voltage_max, rests_on_table
+
+    t0 = time.perf_counter()
+    cfg = RigConfig.example() if config is None else config
+    d = Draw(index, hover_ratio(true))
+    rest = float(cfg.rest_angles[1])
+    allowed = cfg.supervisor.hover_margin * cfg.motors.voltage_limit
+    if not rests_on_table(true, rest):
+        d.reason = (f"does not rest on its table (hover x{d.hover_ratio:+.2f}): the "
+                    "counterweight lifts the body off it with the motors off")
+    elif hover_voltage_max(true) > allowed:
+        d.reason = (f"hovers on more than the pre-flight rule's {allowed:g} V per motor "
+                    f"(hover x{d.hover_ratio:+.2f})")
+    else:
+        noise = _noise(seed, index)
+        for k, name in enumerate(FLIGHTS):
+            d.true_tracking[name] = _fly(true, true, name, noise + k)
+        bad = [k for k, v in d.true_tracking.items() if not math.isfinite(v)]
+        if bad:
+            d.reason = (f"fails with its true parameters (hover x{d.hover_ratio:+.2f}): "
+                        f"{', '.join(bad)} reached a singular configuration")
+    d.wall = time.perf_counter() - t0
+    return d
+
+
 # -- the study --------------------------------------------------------------------------
 
 @dataclass
 class Study:
-    """The outcome of :func:`run_study`: the default controller's failures and each rig's."""
+    """The outcome of :func:`run_study`: which rigs were drawn and which counted, the
+    default controller's failures, and each counted rig's outcome (:class:`RigOutcome`)."""
 
     n: int
     seed: int
-    default_failed: np.ndarray
-    rigs: list
+    default_failed: dict          # index -> bool, every drawn rig
+    rigs: list                    # RigOutcome of the counted rigs, in draw order
     wall: float
+    draws: list = field(default_factory=list)    # Draw of every rig drawn, in order
 
     @property
     def failed(self) -> list[int]:
-        """Indices of the rigs that failed with identification."""
+        """Indices of the counted rigs that failed with identification."""
         return [r.index for r in self.rigs if r.failed]
+
+    @property
+    def skipped(self) -> list:
+        """The drawn rigs that did not count (:class:`Draw`, with the reason)."""
+        return [d for d in self.draws if not d.flyable]
 
     def summary(self) -> list[str]:
         ok = [r for r in self.rigs if r.stage == "identified"]
-        lines = [f"{self.n} rigs (seed {self.seed}, mass spread {SPREAD['mass']:.0%}): "
-                 f"default file fails on {int(self.default_failed.sum())} (chapter 10's "
-                 f"manoeuvre); identified file fails on {len(self.failed)}"]
+        used = [r.index for r in self.rigs]
+        first = [d.index for d in self.draws if d.index < self.n]
+        df_used = sum(bool(self.default_failed.get(i)) for i in used)
+        df_first = sum(bool(self.default_failed.get(i)) for i in first)
+        lines = [f"{len(used)} flyable rigs (seed {self.seed}, mass spread {SPREAD['mass']:.0%})"
+                 f" of {len(self.draws)} drawn; identified file fails on {len(self.failed)}",
+                 f"  default file fails on {df_used} of the {len(used)} flyable rigs and on "
+                 f"{df_first} of the first {len(first)} drawn (chapter 10's manoeuvre)"]
+        kinds = {}
+        for d in self.skipped:
+            kinds.setdefault(d.reason.split(" (")[0], []).append(d)
+        for why, ds in kinds.items():
+            hr = [d.hover_ratio for d in ds]
+            lines.append(f"  skipped {len(ds)}: {why} (hover ratio {min(hr):+.2f} to "
+                         f"{max(hr):+.2f}): rigs {[d.index for d in ds]}")
         stages = {}
         for r in self.rigs:
             if r.stage != "identified":
@@ -415,52 +535,98 @@ class Study:
                              f"{np.median(fin):.3f}°) over {len(fin)} flights; failed: "
                              f"{bad or 'none'}")
         if ok:
-            lines.append(f"  worst lumped error {100 * max(r.lumped_error for r in ok):.2f} % "
-                         f"(goal 3 %), worst friction error "
-                         f"{100 * max(r.friction_error for r in ok):.1f} % (goal 25 %)")
+            lum = [r.lumped_error for r in ok]
+            fri = [r.friction_error for r in ok]
+            lines.append(f"  lumped error worst {100 * max(lum):.2f} % median "
+                         f"{100 * np.median(lum):.2f} % (goal 3 %), friction error worst "
+                         f"{100 * max(fri):.1f} % median {100 * np.median(fri):.1f} % (goal 25 %)")
         lines.append(f"  wall time {self.wall:.0f} s")
         return lines
 
 
-def _study_one(args):
-    index, true, experiments, seed, compare_true = args
-    return study_rig(index, true, experiments, seed, compare_true)
+def _work(args):
+    kind, index, true, experiments, seed = args
+    if kind == "classify":
+        return classify_rig(index, true, seed)
+    return study_rig(index, true, experiments, seed, compare_true=False)
 
 
 def run_study(n: int = 100, seed: int = SEED, workers: int = 2, experiments=None,
-              compare_true: bool = True, progress: bool = True, rigs=None) -> Study:
-    """The whole study: defaults (batched) first, then every rig identified and flown.
+              progress: bool = True, rigs=None) -> Study:
+    """The whole study (see the module docstring).
+
+    1. Draw rigs (:func:`rig_stream`) and classify each (:func:`classify_rig`) until ``n``
+       count; the skipped ones are replaced by the next draws.
+    2. The default file on every drawn rig, batched as chapter 10 runs it
+       (:func:`~heli_lib.sim.batched.simulate_batch`).
+    3. Every counted rig identified and flown (:func:`study_rig`).
 
     ``workers`` processes share the rigs (``1``: in this process); ``rigs`` restricts the
-    study to some indices of the ``n`` drawn; ``experiments`` as in :func:`study_rig`.
+    study to some indices of the first :data:`CHUNK` drawn (no replacements);
+    ``experiments`` as in :func:`study_rig`.
     """
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import ProcessPoolExecutor
+
+    from ..sim.batched import simulate_batch
 
     t0 = time.perf_counter()
-    default = default_failures(n, seed)
-    params = draw_rigs(n, seed)
-    todo = list(range(n)) if rigs is None else list(rigs)
-    jobs = [(i, params[i], experiments, seed, compare_true) for i in todo]
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
 
-        bar = tqdm(total=len(jobs), unit="rig", desc="identify and fly")
-    done = {}
-    if workers <= 1:
-        for j in jobs:
-            done[j[0]] = _study_one(j)
+    def run(jobs, desc):
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(jobs), unit="rig", desc=desc)
+        out = []
+        it = (pool.map(_work, jobs) if pool is not None else map(_work, jobs))
+        for r in it:
+            out.append(r)
             if bar is not None:
                 bar.update(1)
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futs = [pool.submit(_study_one, j) for j in jobs]
-            for f in as_completed(futs):
-                r = f.result()
-                done[r.index] = r
-                if bar is not None:
-                    bar.update(1)
-    if bar is not None:
-        bar.close()
-    return Study(n, seed, default.failed.copy(), [done[i] for i in todo],
-                 time.perf_counter() - t0)
+        if bar is not None:
+            bar.close()
+        return out
+
+    try:
+        stream = rig_stream(seed)
+        params, draws = {}, []
+        if rigs is not None:
+            chosen = {int(i) for i in rigs}
+            if not chosen or min(chosen) < 0 or max(chosen) >= CHUNK:
+                raise ValueError(f"rigs: indices of the first {CHUNK} drawn, got {sorted(chosen)}")
+            for i, p in stream:
+                if i >= CHUNK:
+                    break
+                if i in chosen:
+                    params[i] = p
+            draws = run([("classify", i, params[i], experiments, seed) for i in sorted(chosen)],
+                        "classify (true parameters)")
+        else:
+            need = n
+            while need > 0:
+                batch = [next(stream) for _ in range(max(need if draws else n, 4))]
+                params.update(batch)
+                got = run([("classify", i, p, experiments, seed) for i, p in batch],
+                          "classify (true parameters)")
+                draws.extend(got)
+                need = n - sum(d.flyable for d in draws)
+        used = [d.index for d in draws if d.flyable][: (None if rigs is not None else n)]
+        # draws beyond the n-th flyable one were not needed: they do not count as drawn
+        if rigs is None and used:
+            draws = [d for d in draws if d.index <= used[-1]]
+        default = {}
+        for k in sorted({i // CHUNK for i in [d.index for d in draws]}):
+            res = simulate_batch(_chunk_batch(k, seed), chapter10_reference(),
+                                 estimator="differentiator")
+            for j, f in enumerate(res.failed):
+                default[k * CHUNK + j] = bool(f)
+        outcomes = run([("study", i, params[i], experiments, seed) for i in used],
+                       "identify and fly")
+    finally:
+        if pool is not None:
+            pool.shutdown()
+    flown = {d.index: d for d in draws}
+    for r in outcomes:
+        r.true_tracking = dict(flown[r.index].true_tracking)
+    return Study(n, seed, default, outcomes, time.perf_counter() - t0, draws)

@@ -212,9 +212,8 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
             raise ExperimentError(f"experiment {name!r} ended by {result.status}: "
                                   f"{result.reason}; its log is {path}")
         if staged and k < len(refs) - 1 and name in STAGES:
-            new = _stage_update([r.path for r in runs], start, STAGES[name], fly)
-            fitted_all = fitted_all or (new is not fly and STAGES[name] is None)
-            fly = new
+            fly, complete = _stage_update([r.path for r in runs], start, STAGES[name], fly)
+            fitted_all = fitted_all or complete
     return runs
 
 
@@ -320,14 +319,32 @@ def _safe_version(name, ref, params, cfg, travel_scale: float = 1.0, make=None, 
 STAGES = {"balance": ("d22", "a1", "a2", "a4", "b2", "c2"), "excite": None, "travel": None}
 
 
+#: The coordinates only the travel equation carries.
+TRAVEL_ONLY = ("d11", "b1", "c1")
+
+
 def _stage_update(paths, start, names, current):
     from .data import IdentificationError, load_logs, prepare
     from .fit import identified_parameters, linear_fit
+    from .model import ESTIMATED
 
+    """``(parameters, complete)``: the linear step on ``paths`` for the coordinates
+    ``names`` (None: all), the others kept from ``current``; ``complete`` when all were
+    fitted. Without the excitation it needs, ``current`` (and False)."""
+    data = prepare(load_logs(paths))
+    complete = names is None
     try:
-        est = linear_fit(prepare(load_logs(paths)), start, names=names)
+        est = linear_fit(data, start, names=names)
     except IdentificationError:
-        return current   # not enough excitation yet: keep flying with what we have
+        if names is not None:
+            return current, False   # not enough excitation yet: keep flying with what we have
+        # a light rig's excitation, scaled down for its pitch, may leave the travel too slow
+        # for its equation (below the stick rate): fit the rest, the travel's later
+        names, complete = [n for n in ESTIMATED if n not in TRAVEL_ONLY], False
+        try:
+            est = linear_fit(data, start, names=names)
+        except IdentificationError:
+            return current, False
     new = identified_parameters(est, start, source=f"{start.source} + fit of "
                                 f"{', '.join(p.stem for p in paths)}")
     if names is not None and current.lumped is not None:
@@ -338,7 +355,7 @@ def _stage_update(paths, start, names, current):
         keep = {k: getattr(current.lumped, k) for k in ("a1", "a2", "a3", "a4", "d11", "d22",
                                                         "d33") if k not in fitted}
         new = dataclasses.replace(new, lumped=dataclasses.replace(new.lumped, **keep))
-    return _flyable(new)
+    return _flyable(new), complete
 
 
 def _flyable(new):
