@@ -14,9 +14,10 @@ So the experiments are flown in three parts, one run and one log:
   there for :data:`SETTLE_TIME`;
 - **flight** (phase ``flight``): at the hand-over the flatness controller takes over,
   bumpless: its integrators are set so that its first command is the voltage pair the
-  PID's integrators hold (:func:`bumpless_integrators`), and the model-based observer
-  starts from the measured angles and the filtered rates, with the disturbances that hold
-  the model at rest under those voltages
+  PID applies (averaged over :data:`AVERAGE_TIME`; :func:`bumpless_integrators`), and
+  its estimator (the model-based observer) has run in the background since the hover
+  settled, started there from the measured angles and the filtered rates, with the
+  disturbances that hold the model at rest under the PID's voltages
   (:meth:`~heli_lib.control.observer.ModelObserver.reset`);
 - **landing** (phase ``pid_landing``, then ``rampdown``): the PID takes the body back,
   its integrators shifted so that its first command is the flatness controller's last
@@ -86,6 +87,8 @@ PRELOAD = 0.7
 LIFT_RATE_SHARE = 0.4
 #: Least lift rate, V/s (a near-balanced rig needs almost nothing on the table).
 MIN_LIFT_RATE = 0.5
+#: Time constant of the average of the PID's voltages the flatness controller starts from, s.
+AVERAGE_TIME = 0.05
 #: At the hand-over the hover must have settled: elevation error and rates below these.
 SETTLED_ERROR = math.radians(2.0)
 SETTLED_RATE = math.radians(5.0)
@@ -153,9 +156,10 @@ def handover_plan(ref, rest_elevation: float, sample_time: float = 1e-3) -> Hand
                         land_margin=-LAND_PRESS)
 
 
-def bumpless_integrators(ctl, t: float, q, target, yd=None) -> tuple[float, float]:
+def bumpless_integrators(ctl, t: float, q, target, yd=None, dq=None) -> tuple[float, float]:
     """Integrator states ``xi`` of the flatness controller ``ctl`` whose law gives the
-    thrusts ``target = (u1, u2)`` (N) at ``t`` in ``q`` at rest.
+    thrusts ``target = (u1, u2)`` (N) at ``t`` in ``q`` with the rates ``dq`` (default: at
+    rest).
 
     The law is affine in ``xi``; two Newton steps on a finite-difference Jacobian solve it
     to rounding. A singular Jacobian (no integrator reaches a thrust) gives ``(0, 0)``.
@@ -170,7 +174,7 @@ def bumpless_integrators(ctl, t: float, q, target, yd=None) -> tuple[float, floa
     >>> round(v.u1 / u.u1, 9), round(v.u2, 9)
     (1.1, 0.01)
     """
-    dq = [0.0, 0.0, 0.0]
+    dq = [0.0, 0.0, 0.0] if dq is None else [float(v) for v in dq]
     q = [float(v) for v in q]
 
     def f(xi):
@@ -194,8 +198,9 @@ def bumpless_integrators(ctl, t: float, q, target, yd=None) -> tuple[float, floa
 
 class HandoverEstimator:
     """The loop's estimator of a hand-over run: the PID's rate filter (always running, so
-    it is warm when the PID takes the body back) and, from the hand-over to the landing,
-    the flatness controller's estimator (started there by :meth:`start`)."""
+    it is warm when the PID takes the body back) and the flatness controller's estimator,
+    started in the settled hover before the hand-over (:meth:`warm`: it converges in the
+    background while the PID flies) and in charge from the hand-over to the hand-back."""
 
     def __init__(self, rates, flight):
         from ..sampling import as_estimator
@@ -204,17 +209,25 @@ class HandoverEstimator:
         self.flight = flight
         self._flight_step = as_estimator(flight)
         self.mode = "pid"
+        self.warmed = False
+        self.last_flight = None
 
     def reset(self, q0) -> None:
         self.rates.reset(q0)
         self.mode = "pid"
+        self.warmed = False
+        self.last_flight = None
 
-    def start(self, q, dq, voltages) -> None:
-        """The flatness part starts: its estimator from ``q``, ``dq`` under ``voltages``."""
+    def warm(self, q, dq, voltages) -> None:
+        """Start the flatness part's estimator from ``q``, ``dq`` under ``voltages``."""
         if getattr(self.flight, "uses_inputs", False):   # the model observer
             self.flight.reset(q, dq, voltages=voltages)
         else:
             self._flight_step.reset(q)
+        self.warmed = True
+
+    def start(self) -> None:
+        """The flatness controller flies: its estimator's output from the next sample on."""
         self.mode = "flight"
 
     def stop(self) -> None:
@@ -223,8 +236,10 @@ class HandoverEstimator:
 
     def update(self, q_meas, V_applied=(0.0, 0.0)):
         out = self.rates.update(q_meas, V_applied)
-        if self.mode == "flight":
-            return self._flight_step.update(q_meas, V_applied)
+        if self.warmed and self.mode != "done":
+            self.last_flight = self._flight_step.update(q_meas, V_applied)
+            if self.mode == "flight":
+                return self.last_flight
         return out
 
     def to_dict(self) -> dict:
@@ -265,11 +280,17 @@ class HandoverController:
         self.handover: dict = {}
         self.handback: dict = {}
         self._last_V = (0.0, 0.0)
+        self._avg = (0.0, 0.0)
+        self._alpha = min(1.0, getattr(self.hover, "Ts", 1e-3) / AVERAGE_TIME)
 
     def sample(self, t: float, q, dq, yd=None):
         from ..rig.safety import SafetyFault
 
         phase = self.plan.phase(t)
+        if (not self.estimator.warmed and phase == "pid_takeoff" and self.hover.lifted
+                and t >= self.plan.takeoff_time - self.plan.settle_time):
+            # the settled hover: the flatness part's estimator starts in the background
+            self.estimator.warm(list(q), list(dq), self._avg)
         if self.active == "pid" and phase == "flight" and not self.handover:
             y2 = self.plan.jets(t, 0)[1][0] if yd is None else yd[1][0]
             e2 = abs(q[1] - y2)
@@ -283,7 +304,7 @@ class HandoverController:
                     f"{math.degrees(rate):.1f} deg/s; at most "
                     f"{math.degrees(SETTLED_ERROR):g} deg and "
                     f"{math.degrees(SETTLED_RATE):g} deg/s)"), land=False)
-            self._hand_over(t, q, dq, yd)
+            q, dq = self._hand_over(t, q, dq, yd)
         elif self.active == "flight" and phase in PID_PHASES + ("rampdown",):
             return self._hand_back(t, q, dq, yd)
         if self.active == "flight":
@@ -292,14 +313,23 @@ class HandoverController:
 
     def _hand_over(self, t, q, dq, yd):
         K_f = self.actuator.K_f
-        V_s, V_d = self.hover.I_s, self.hover.I_d      # the hover's steady voltages
-        V = (0.5 * (V_s + V_d), 0.5 * (V_s - V_d))
-        xi = bumpless_integrators(self.flatness, t, q, (K_f * V_s, K_f * V_d), yd)
+        # what the PID applies (its integrators and its proportional part on what is left
+        # of the error), averaged over AVERAGE_TIME: the encoder steps make each sample's
+        # derivative part noise
+        V = self._avg
+        V_s, V_d = V[0] + V[1], V[0] - V[1]
+        est = self.estimator
+        if est.last_flight is None:      # not warmed (a settle phase shorter than a sample)
+            est.warm(list(q), list(dq), V)
+        else:                            # the flatness controller's own estimate from now on
+            q, dq = est.last_flight
+        xi = bumpless_integrators(self.flatness, t, q, (K_f * V_s, K_f * V_d), yd, dq)
         self.flatness.reset(xi)
-        self.estimator.start(list(q), list(dq), V)
+        est.start()
         self.active = "flight"
         self.handover = {"t": t, "q2": float(q[1]), "q3": float(q[2]), "V_s": V_s,
                          "V_d": V_d, "xi": list(xi)}
+        return q, dq
 
     def _hand_back(self, t, q, dq, yd):
         # the PID's integrators shifted so that its first command is the last applied one
@@ -317,6 +347,8 @@ class HandoverController:
 
     def applied(self, V_b: float, V_f: float) -> None:
         self._last_V = (V_b, V_f)
+        a = self._alpha
+        self._avg = (self._avg[0] + a * (V_b - self._avg[0]), self._avg[1] + a * (V_f - self._avg[1]))
         if self.active == "flight":
             self.flatness.applied(V_b, V_f)
         elif self.hover.lifted:
