@@ -54,25 +54,29 @@ def test_a_rig_the_start_file_cannot_take_off_is_identified_and_flies(rigs, tmp_
     assert set(r.tracking) == {"monte carlo", "travel", "elevation"}
 
 
-def test_a_rig_whose_counterweight_lifts_the_body_is_counted_failed(rigs):
+def test_a_rig_whose_counterweight_lifts_the_body_does_not_count(rigs):
+    from heli_lib.identify.montecarlo import classify_rig
     lifted = [i for i in range(100) if hover_ratio(rigs[i]) < -1.0]
     assert lifted
+    d = classify_rig(lifted[0], rigs[lifted[0]])
+    assert not d.flyable and d.reason.startswith("does not rest on its table")
+    assert d.true_tracking == {}            # not flown: the physical rule decides
+    # flown anyway, it does not get past the bootstrap's start-up check
     r = study_rig(lifted[0], rigs[lifted[0]], compare_true=False)
     assert r.stage == "bootstrap" and r.failed
-    assert r.reason.startswith("ended by fault: start-up: elevation reads")
+    assert "start-up: elevation reads" in r.reason
     assert math.isnan(r.lumped_error) and r.tracking == {}
 
 
-def test_a_light_rig_hovers_but_its_flatness_take_off_is_refused(rigs):
+def test_a_light_rig_whose_flatness_take_off_is_refused_is_identified_with_the_hand_over(rigs):
     # rig 6: 0.43x the default hover voltage; from the table to hover u1 passes near 0
     assert 0.3 < hover_ratio(rigs[6]) < 0.5
-    r = study_rig(6, rigs[6])
+    r = study_rig(6, rigs[6], compare_true=False, handover=False)
     assert r.stage == "experiments" and r.failed
-    assert r.reason.startswith("excite: PlanError: plan check: the plan is infeasible")
-    assert "w = a_x u1" in r.reason
-    # from hover, the true parameters fly it: the take-off from the table is the limit
-    assert r.tracking == {} and set(r.true_tracking) == {"monte carlo", "travel", "elevation"}
-    assert all(math.isfinite(e) for e in r.true_tracking.values())
+    assert "plan check: the plan is infeasible" in r.reason and "w = a_x u1" in r.reason
+    r = study_rig(6, rigs[6], compare_true=False)
+    assert r.stage == "identified", r.reason
+    assert not r.failed and r.lumped_error < 0.03 and r.friction_error < 0.25
 
 
 def test_a_flight_that_reaches_the_singularity_counts_as_failed(rigs):
@@ -85,12 +89,28 @@ def test_a_flight_that_reaches_the_singularity_counts_as_failed(rigs):
 
 def test_the_study_counts_per_rig_and_does_not_depend_on_the_workers(rigs):
     lifted = [i for i in range(100) if hover_ratio(rigs[i]) < -1.0][:2]
-    one = run_study(100, SEED, workers=1, rigs=lifted, progress=False)
-    two = run_study(100, SEED, workers=2, rigs=lifted, progress=False)
-    assert one.failed == two.failed == lifted
-    assert [r.reason for r in one.rigs] == [r.reason for r in two.rigs]
-    assert int(one.default_failed.sum()) == int(two.default_failed.sum())
-    assert "identified file fails on 2" in one.summary()[0]
+    one = run_study(100, SEED, workers=1, rigs=lifted + [6], progress=False)
+    two = run_study(100, SEED, workers=2, rigs=lifted + [6], progress=False)
+    assert [d.index for d in one.skipped] == [d.index for d in two.skipped] == lifted
+    assert [r.index for r in one.rigs] == [r.index for r in two.rigs] == [6]
+    assert one.rigs[0].errors == two.rigs[0].errors
+    assert one.failed == two.failed == []
+    assert one.default_failed == two.default_failed and len(one.default_failed) == 100
+    assert "1 flyable rigs" in one.summary()[0] and "of 3 drawn" in one.summary()[0]
+    assert "skipped 2: does not rest on its table" in "\n".join(one.summary())
+
+
+def test_the_rigs_that_do_not_count_are_replaced_by_the_next_draws():
+    from heli_lib.identify.montecarlo import CHUNK, rig_stream
+    s = rig_stream(SEED)
+    first = [next(s) for _ in range(CHUNK + 2)]
+    assert [i for i, _ in first[:3]] == [0, 1, 2]
+    assert np.array_equal(first[41][1].vector(), draw_rigs(100, SEED)[41].vector())
+    # the next batch is drawn alike (chapter 10's spreads), at its own seed
+    b = ParameterBatch.perturbed(Parameters.default(), CHUNK, seed=[SEED, 1],
+                                 include_nominal=False, **__import__(
+                                     "heli_lib.identify.montecarlo", fromlist=["SPREAD"]).SPREAD)
+    assert first[CHUNK][0] == CHUNK and np.array_equal(first[CHUNK][1].vector(), b.p[:, 0])
 
 
 def test_the_short_set_flies_in_less_rig_time_than_the_full_one():

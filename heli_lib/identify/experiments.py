@@ -44,7 +44,7 @@ from ..control.gevrey import Transition
 from ..control.reference import Reference, Signal
 
 __all__ = ["Multisine", "ExcitedSignal", "experiment_set", "check_envelope", "ExperimentError",
-           "total_rig_time", "TAKEOFF_TIME", "LANDING_TIME", "RAMPDOWN_TIME", "MAX_RIG_TIME"]
+           "short_experiments", "full_experiments", "total_rig_time", "TAKEOFF_TIME", "LANDING_TIME", "RAMPDOWN_TIME", "MAX_RIG_TIME"]
 
 TAKEOFF_TIME = 5.0
 LANDING_TIME = 5.0
@@ -256,3 +256,76 @@ def check_envelope(refs: dict[str, Reference], params, config, margin_deg: float
     if rig_time and total > MAX_RIG_TIME:
         raise ExperimentError(f"the experiments take {total:.1f} s of rig time, more than "
                               f"{MAX_RIG_TIME:g} s")
+
+
+# -- the shortened set of the Monte Carlo (heli_lib.identify.montecarlo) -----------------
+
+def _schroeder(n):
+    return tuple(-math.pi * k * (k + 1) / n for k in range(1, n + 1))
+
+
+def short_experiments(excite_time: float = 20.0, travel_time: float = 8.0,
+                      scale: float = 1.0, travel_scale: float = 1.0) -> dict[str, Reference]:
+    """A shortened version of the experiments flown after the bootstrap
+    (:data:`heli_lib.identify.run.DEFAULT_SET`).
+
+    The same excitation (multisine lines and amplitudes, travel range) in less time:
+    ``excite`` lasts ``excite_time`` s (45 s in the full set) with the same lines;
+    ``travel`` turns out by 160° and back in ``travel_time`` s each way (16 s).
+    ``validate`` is left out: the Monte Carlo judges the identified file by flying it.
+    ``scale`` multiplies the amplitudes of ``excite``, ``travel_scale`` its travel
+    multisine once more, as in :func:`~heli_lib.identify.experiments.experiment_set`;
+    ``travel`` keeps its range and takes ``travel_time / sqrt(scale)`` each way instead
+    (the pitch its acceleration needs falls as ``scale``, its rates, which the friction
+    needs, only as ``sqrt(scale)``), down to half the rates (``scale`` 0.25: 16 s); below,
+    its range shrinks as ``4 scale``. A light rig gets at most 16 s more rig time.
+
+    The defaults are the shortest set tried that identifies as well as the full one: on
+    eight rigs of the study (indices 0-4 and 8-10, seed 2004) the full set (150 s of rig
+    time with the bootstrap) recovered the lumped ratios within 1.5 % and the friction
+    within 100 % (the pitch's viscous coefficient b3, 0.002 N m s/rad on the defaults,
+    estimated at 0 on one rig); these defaults (110 s) within 1.9 % and 25.6 %. Fifteen seconds of
+    ``excite`` (104 s) gave 2.0 % and 26.9 %, and three rigs over 25 %; the faster
+    travel moves pitch faster, which the pitch friction needs.
+
+    >>> refs = short_experiments()
+    >>> {k: r.duration for k, r in refs.items()}
+    {'excite': 20.0, 'travel': 19.0}
+    """
+    if not min(excite_time, travel_time, scale) > 0:
+        raise ValueError("short_experiments: the times and the scale must be positive, got "
+                         f"{excite_time}, {travel_time}, {scale}")
+
+    def deg(x):
+        return math.radians(scale * x)
+
+    T = excite_time
+    f2, a2 = (0.12, 0.23, 0.41, 0.63, 0.9), (2.1, 1.4, 0.7, 0.3, 0.1)
+    f1, a1 = (0.07, 0.13, 0.21, 0.3, 0.55), (2.4, 1.8, 1.0, 0.5, 0.25)
+    y2 = ExcitedSignal(Signal(0.0), Multisine(tuple(map(deg, a2)), f2, _schroeder(5), 1.0,
+                                              T - 1.0, 4.0))
+    y1 = ExcitedSignal(Signal(0.0), Multisine(tuple(deg(travel_scale * x) for x in a1), f1,
+                                              _schroeder(5), 1.0, T - 1.0, 4.0))
+    excite = Reference(y1, y2, T, "excite")
+    # the travel slows down before it shrinks: its pitch falls with its acceleration
+    # (scale), its rates (which the friction needs) only as sqrt(scale) down to half, then
+    # the range shrinks
+    s = min(scale, 1.0)
+    Tt = travel_time * min(1.0 / math.sqrt(s), 2.0)
+    a = math.radians(160.0 * min(1.0, 4.0 * s))
+    travel = Reference(Signal(0.0, (Transition(1.0, Tt, 0.0, a),
+                                    Transition(2.0 + Tt, Tt, a, 0.0))),
+                       Signal(0.0), 3.0 + 2 * Tt, "travel")
+    return {"excite": excite, "travel": travel}
+
+
+def full_experiments(scale: float = 1.0, travel_scale: float = 1.0) -> dict[str, Reference]:
+    """The full experiments flown after the bootstrap, without ``validate``.
+
+    >>> list(full_experiments())
+    ['excite', 'travel']
+    """
+    from .run import DEFAULT_SET
+
+    return experiment_set([n for n in DEFAULT_SET if n != "validate"], scale=scale,
+                          travel_scale=travel_scale)

@@ -4,18 +4,26 @@ Chapter 10's robustness study (:ref:`sec-ctl-robustness`) flies the default cont
 rigs drawn by :meth:`~heli_lib.sim.batched.ParameterBatch.perturbed`; at a 5 % mass spread
 about half of them fail. This module repeats that study with identification in between:
 
-1. draw the rigs (:func:`draw_rigs`: chapter 10's spreads, the masses' raised to
-   :data:`SPREAD` ``mass = 0.05``) and count the failures of the default controller on
-   chapter 10's manoeuvre (:func:`default_failures`, :func:`~heli_lib.sim.batched.simulate_batch`
-   exactly as chapter 10 runs it);
-2. for each rig (:func:`study_rig`): fly the bootstrap (:mod:`heli_lib.identify.bootstrap`:
-   model-free take-off and hover, which fits the gravity) and then a shortened experiment
-   set (:func:`short_experiments`) on the simulated rig through the rig runtime (take-off,
-   safety layer, landing; encoder quantization and noise), the rig's true parameters
-   hidden from the estimator; fit the
-   linear step (:func:`heli_lib.identify.fit.linear_fit`); compare what the controller
-   uses with the truth (:func:`heli_lib.identify.hidden.recovery_errors`);
-3. fly chapter 10's manoeuvre and the travel and elevation presets on the full plant with
+1. draw the rigs (:func:`rig_stream`: chapter 10's batch first, :func:`draw_rigs`, with
+   chapter 10's spreads, the masses' raised to :data:`SPREAD` ``mass = 0.05``) and
+   classify each (:func:`classify_rig`): a rig whose body does not rest on its table (the
+   counterweight lifts it), or that fails chapter 10's manoeuvre or a preset even with
+   its true parameters, flown from hover as the identified file will be, cannot be flown
+   by any identified file with this controller; it does not count and the next draw
+   replaces it;
+2. count the failures of the default controller on chapter 10's manoeuvre
+   (:func:`~heli_lib.sim.batched.simulate_batch` exactly as chapter 10 runs it), on the
+   counted rigs and on the first ones drawn;
+3. for each counted rig (:func:`study_rig`): fly the bootstrap
+   (:mod:`heli_lib.identify.bootstrap`: model-free take-off and hover, which fits the
+   gravity) and then a shortened experiment set (:func:`short_experiments`) on the
+   simulated rig through :func:`heli_lib.identify.run.run_experiments` (the PID's
+   take-off, the hand-over in the air, :mod:`heli_lib.identify.handover`; the safety
+   layer; encoder quantization and noise), the rig's true parameters hidden from the
+   estimator; fit the linear step (:func:`heli_lib.identify.fit.linear_fit`); compare
+   what the controller uses with the truth
+   (:func:`heli_lib.identify.hidden.recovery_errors`);
+4. fly chapter 10's manoeuvre and the travel and elevation presets on the full plant with
    friction, the controller given the identified file, and count failures as chapter 10
    does: a run *fails* when the flatness controller reaches a singular configuration
    (``|cos q3|``, ``|cos q2|`` or the decoupling term w too small,
@@ -45,7 +53,7 @@ import numpy as np
 
 from ..control.gevrey import Transition
 from ..control.reference import Reference, Signal
-from .experiments import ExcitedSignal, Multisine
+from .experiments import full_experiments, short_experiments
 
 __all__ = ["SPREAD", "SEED", "chapter10_reference", "draw_rigs", "rig_parameters",
            "default_failures", "short_experiments", "study_rig", "RigOutcome", "run_study",
@@ -145,80 +153,6 @@ def default_failures(n: int = 100, seed: int = SEED, spread=None):
 
     return simulate_batch(_batch(n, seed, spread), chapter10_reference(),
                           estimator="differentiator")
-
-
-# -- the shortened experiment set -------------------------------------------------------
-
-def _schroeder(n):
-    return tuple(-math.pi * k * (k + 1) / n for k in range(1, n + 1))
-
-
-def short_experiments(excite_time: float = 20.0, travel_time: float = 8.0,
-                      scale: float = 1.0, travel_scale: float = 1.0) -> dict[str, Reference]:
-    """A shortened version of the experiments flown after the bootstrap
-    (:data:`heli_lib.identify.run.DEFAULT_SET`).
-
-    The same excitation (multisine lines and amplitudes, travel range) in less time:
-    ``excite`` lasts ``excite_time`` s (45 s in the full set) with the same lines;
-    ``travel`` turns out by 160° and back in ``travel_time`` s each way (16 s).
-    ``validate`` is left out: the Monte Carlo judges the identified file by flying it.
-    ``scale`` multiplies the amplitudes of ``excite``, ``travel_scale`` its travel
-    multisine once more, as in :func:`~heli_lib.identify.experiments.experiment_set`;
-    ``travel`` keeps its range and takes ``travel_time / sqrt(scale)`` each way instead
-    (the pitch its acceleration needs falls as ``scale``, its rates, which the friction
-    needs, only as ``sqrt(scale)``), down to half the rates (``scale`` 0.25: 16 s); below,
-    its range shrinks as ``4 scale``. A light rig gets at most 16 s more rig time.
-
-    The defaults are the shortest set tried that identifies as well as the full one: on
-    eight rigs of the study (indices 0-4 and 8-10, seed 2004) the full set (150 s of rig
-    time with the bootstrap) recovered the lumped ratios within 1.5 % and the friction
-    within 100 % (the pitch's viscous coefficient b3, 0.002 N m s/rad on the defaults,
-    estimated at 0 on one rig); these defaults (110 s) within 1.9 % and 25.6 %. Fifteen seconds of
-    ``excite`` (104 s) gave 2.0 % and 26.9 %, and three rigs over 25 %; the faster
-    travel moves pitch faster, which the pitch friction needs.
-
-    >>> refs = short_experiments()
-    >>> {k: r.duration for k, r in refs.items()}
-    {'excite': 20.0, 'travel': 19.0}
-    """
-    if not min(excite_time, travel_time, scale) > 0:
-        raise ValueError("short_experiments: the times and the scale must be positive, got "
-                         f"{excite_time}, {travel_time}, {scale}")
-
-    def deg(x):
-        return math.radians(scale * x)
-
-    T = excite_time
-    f2, a2 = (0.12, 0.23, 0.41, 0.63, 0.9), (2.1, 1.4, 0.7, 0.3, 0.1)
-    f1, a1 = (0.07, 0.13, 0.21, 0.3, 0.55), (2.4, 1.8, 1.0, 0.5, 0.25)
-    y2 = ExcitedSignal(Signal(0.0), Multisine(tuple(map(deg, a2)), f2, _schroeder(5), 1.0,
-                                              T - 1.0, 4.0))
-    y1 = ExcitedSignal(Signal(0.0), Multisine(tuple(deg(travel_scale * x) for x in a1), f1,
-                                              _schroeder(5), 1.0, T - 1.0, 4.0))
-    excite = Reference(y1, y2, T, "excite")
-    # the travel slows down before it shrinks: its pitch falls with its acceleration
-    # (scale), its rates (which the friction needs) only as sqrt(scale) down to half, then
-    # the range shrinks
-    s = min(scale, 1.0)
-    Tt = travel_time * min(1.0 / math.sqrt(s), 2.0)
-    a = math.radians(160.0 * min(1.0, 4.0 * s))
-    travel = Reference(Signal(0.0, (Transition(1.0, Tt, 0.0, a),
-                                    Transition(2.0 + Tt, Tt, a, 0.0))),
-                       Signal(0.0), 3.0 + 2 * Tt, "travel")
-    return {"excite": excite, "travel": travel}
-
-
-def full_experiments(scale: float = 1.0, travel_scale: float = 1.0) -> dict[str, Reference]:
-    """The full experiments flown after the bootstrap, without ``validate``.
-
-    >>> list(full_experiments())
-    ['excite', 'travel']
-    """
-    from .experiments import experiment_set
-    from .run import DEFAULT_SET
-
-    return experiment_set([n for n in DEFAULT_SET if n != "validate"], scale=scale,
-                          travel_scale=travel_scale)
 
 
 # -- one rig ----------------------------------------------------------------------------
@@ -344,14 +278,16 @@ def _fly_experiments(out_dir: Path, true, make, seed: int, handover: bool = True
 
 
 def study_rig(index: int, true, experiments=None, seed: int = SEED,
-              compare_true: bool = True, workdir=None) -> RigOutcome:
+              compare_true: bool = True, workdir=None, handover: bool = True) -> RigOutcome:
     """Identify rig ``true`` from ``experiments`` (``experiments(scale=s)`` gives the
     references; default :func:`short_experiments`) and fly the identified file (see the
     module docstring).
 
     ``seed`` and ``index`` fix the encoder noise. With ``compare_true`` the flights that
     failed, or all of them when the rig was not identified, are flown with the true
-    parameters: is the rig flyable at all?
+    parameters: is the rig flyable at all? ``handover=False`` flies the experiments'
+    take-off from the table with the flatness controller instead of the PID's
+    (:mod:`heli_lib.identify.handover`).
     """
     from ..params import Parameters
     from .data import IdentificationError, load_logs, prepare
@@ -366,7 +302,7 @@ def study_rig(index: int, true, experiments=None, seed: int = SEED,
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
         t0 = time.perf_counter()
         try:
-            paths = _fly_experiments(Path(tmp), true, make, noise)
+            paths = _fly_experiments(Path(tmp), true, make, noise, handover)
         except _Stopped as exc:   # a refusal or a fault is this rig's outcome
             out.stage, out.reason = exc.stage, exc.reason
             out.wall["experiments"] = time.perf_counter() - t0
