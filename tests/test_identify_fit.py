@@ -58,8 +58,16 @@ def test_an_experiment_that_would_leave_the_envelope_is_refused_before_anything_
     assert not (tmp_path / "logs").exists()
     tight = dataclasses.replace(cfg, safety=dataclasses.replace(cfg.safety,
                                                                 pitch_limit=math.radians(12)))
+    # flown on the start file as they are, the experiments are checked at full amplitude
     with pytest.raises(ExperimentError, match=r"'excite' leaves the envelope: .*pitch q3 .*\(pitch limit 12° less"):
+        run_experiments(tmp_path / "logs", config=tight, progress=False, bootstrap=False)
+    # after the bootstrap each flies at the largest amplitude the fit allows: refused when
+    # not even the gentlest version fits
+    tight = dataclasses.replace(cfg, safety=dataclasses.replace(cfg.safety,
+                                                                pitch_limit=math.radians(4)))
+    with pytest.raises(ExperimentError, match=r"'excite' leaves the envelope: .*pitch q3 .*\(pitch limit 4° less"):
         run_experiments(tmp_path / "logs", config=tight, progress=False)
+    assert not (tmp_path / "logs").exists()
 
 
 @pytest.mark.slow

@@ -3,14 +3,15 @@
     heli identify run --rig sim|quanser [--config rig.toml] [--params P.toml]
                       [--plant-params TRUE.toml] [--plant-rest-offset DEG] [--speedup X]
                       [--seed N] --out-dir DIR [--only NAME,...] [--no-bootstrap]
-                      [--overwrite] [--yes] [--controller flatness|lqr]
+                      [--no-handover] [--overwrite] [--yes] [--controller flatness|lqr]
     heli identify fit DIR_OR_LOGS... --out identified.toml [--params P.toml]
                       [--report DIR] [--holdout NAME] [--no-refine] [--overwrite]
 
 ``run`` flies the bootstrap (model-free take-off and hover at three elevations, which fits
 the gravity and, later, the rest-angle offset) and then the identification experiments
 (excite, travel, validate; balance on request; under three minutes of rig time in all),
-and writes one log per experiment. ``fit`` estimates the coefficients
+each taken off and landed by the bootstrap's PID and handed over to the flatness controller
+in the air (``--no-handover``: from the table), and writes one log per experiment. ``fit`` estimates the coefficients
 the controller needs, the friction and their standard errors from the logs (linear least
 squares, then output-error refinement), validates on the held-out log, and writes a
 parameter file whose ``[lumped]`` section the controller uses as given. Exit status: 0 done,
@@ -42,6 +43,9 @@ def register(sub) -> None:
                         "rest angle (the encoders read the elevation off by it)")
     r.add_argument("--no-bootstrap", action="store_true",
                    help="fly the experiments on the start file without the bootstrap")
+    r.add_argument("--no-handover", action="store_true",
+                   help="the flatness controller takes off from the table itself (default: "
+                        "the bootstrap's PID takes off and lands, and hands over in the air)")
     r.add_argument("--speedup", type=float, default=math.inf, metavar="X",
                    help="sim rig only: X times real time (default inf: no waiting)")
     r.add_argument("--seed", type=int, default=0, help="sim rig only: encoder noise seed")
@@ -123,6 +127,7 @@ def _run(args) -> int:
                                plant_params=plant, speedup=args.speedup, names=names,
                                seed=args.seed, overwrite=args.overwrite, confirm=confirm,
                                controller=args.controller, bootstrap=not args.no_bootstrap,
+                               handover=False if args.no_handover else None,
                                plant_rest_offset=math.radians(args.plant_rest_offset))
     except RigConfigError as exc:
         _err(f"run: {exc}")
