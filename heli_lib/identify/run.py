@@ -80,8 +80,9 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
     handover : bool, optional
         Take off and land with the bootstrap's model-free PID and hand over to the
         flatness controller in the air (:mod:`heli_lib.identify.handover`); the default
-        with the flatness controller. Without, the flatness controller flies the take-off
-        from the table too (:class:`~heli_lib.rig.plan.FlightPlan`).
+        with the flatness controller and the bootstrap (the PID's lift starts from what
+        the bootstrap's fit says the table needs). Without, the flatness controller flies
+        the take-off from the table too (:class:`~heli_lib.rig.plan.FlightPlan`).
     experiments : callable, optional
         ``experiments(scale=s, travel_scale=r) -> {name: Reference}``: the set to fly
         (``names`` picks from it). Default
@@ -108,7 +109,7 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
         raise ExperimentError("plant_params and plant_rest_offset are for the simulated rig "
                               "only: a real rig is its own plant")
     if handover is None:
-        handover = controller == "flatness"
+        handover = controller == "flatness" and bootstrap
     elif handover and controller != "flatness":
         raise ExperimentError(f"the hand-over in the air is to the flatness controller; "
                               f"controller {controller!r} takes off itself (handover=False)")
