@@ -71,9 +71,12 @@ def test_a_rig_whose_counterweight_lifts_the_body_does_not_count(rigs):
 def test_a_light_rig_whose_flatness_take_off_is_refused_is_identified_with_the_hand_over(rigs):
     # rig 6: 0.43x the default hover voltage; from the table to hover u1 passes near 0
     assert 0.3 < hover_ratio(rigs[6]) < 0.5
+    # without the hand-over the flatness controller takes off from the table itself: the
+    # plan check asks for a slow take-off and small amplitudes, and the travel still
+    # loses its pitch (test_identify_handover shows the take-off's rule biting on rig 93)
     r = study_rig(6, rigs[6], compare_true=False, handover=False)
     assert r.stage == "experiments" and r.failed
-    assert "plan check: the plan is infeasible" in r.reason and "w = a_x u1" in r.reason
+    assert r.reason.startswith("experiment 'travel' ended by fault: pitch"), r.reason
     r = study_rig(6, rigs[6], compare_true=False)
     assert r.stage == "identified", r.reason
     assert not r.failed and r.lumped_error < 0.03 and r.friction_error < 0.25
