@@ -4,18 +4,26 @@ Chapter 10's robustness study (:ref:`sec-ctl-robustness`) flies the default cont
 rigs drawn by :meth:`~heli_lib.sim.batched.ParameterBatch.perturbed`; at a 5 % mass spread
 about half of them fail. This module repeats that study with identification in between:
 
-1. draw the rigs (:func:`draw_rigs`: chapter 10's spreads, the masses' raised to
-   :data:`SPREAD` ``mass = 0.05``) and count the failures of the default controller on
-   chapter 10's manoeuvre (:func:`default_failures`, :func:`~heli_lib.sim.batched.simulate_batch`
-   exactly as chapter 10 runs it);
-2. for each rig (:func:`study_rig`): fly the bootstrap (:mod:`heli_lib.identify.bootstrap`:
-   model-free take-off and hover, which fits the gravity) and then a shortened experiment
-   set (:func:`short_experiments`) on the simulated rig through the rig runtime (take-off,
-   safety layer, landing; encoder quantization and noise), the rig's true parameters
-   hidden from the estimator; fit the
-   linear step (:func:`heli_lib.identify.fit.linear_fit`); compare what the controller
-   uses with the truth (:func:`heli_lib.identify.hidden.recovery_errors`);
-3. fly chapter 10's manoeuvre and the travel and elevation presets on the full plant with
+1. draw the rigs (:func:`rig_stream`: chapter 10's batch first, :func:`draw_rigs`, with
+   chapter 10's spreads, the masses' raised to :data:`SPREAD` ``mass = 0.05``) and
+   classify each (:func:`classify_rig`): a rig whose body does not rest on its table (the
+   counterweight lifts it), or that fails chapter 10's manoeuvre or a preset even with
+   its true parameters, flown from hover as the identified file will be, cannot be flown
+   by any identified file with this controller; it does not count and the next draw
+   replaces it;
+2. count the failures of the default controller on chapter 10's manoeuvre
+   (:func:`~heli_lib.sim.batched.simulate_batch` exactly as chapter 10 runs it), on the
+   counted rigs and on the first ones drawn;
+3. for each counted rig (:func:`study_rig`): fly the bootstrap
+   (:mod:`heli_lib.identify.bootstrap`: model-free take-off and hover, which fits the
+   gravity) and then a shortened experiment set (:func:`short_experiments`) on the
+   simulated rig through :func:`heli_lib.identify.run.run_experiments` (the PID's
+   take-off, the hand-over in the air, :mod:`heli_lib.identify.handover`; the safety
+   layer; encoder quantization and noise), the rig's true parameters hidden from the
+   estimator; fit the linear step (:func:`heli_lib.identify.fit.linear_fit`); compare
+   what the controller uses with the truth
+   (:func:`heli_lib.identify.hidden.recovery_errors`);
+4. fly chapter 10's manoeuvre and the travel and elevation presets on the full plant with
    friction, the controller given the identified file, and count failures as chapter 10
    does: a run *fails* when the flatness controller reaches a singular configuration
    (``|cos q3|``, ``|cos q2|`` or the decoupling term w too small,
@@ -45,11 +53,12 @@ import numpy as np
 
 from ..control.gevrey import Transition
 from ..control.reference import Reference, Signal
-from .experiments import ExcitedSignal, Multisine
+from .experiments import full_experiments, short_experiments
 
 __all__ = ["SPREAD", "SEED", "chapter10_reference", "draw_rigs", "rig_parameters",
            "default_failures", "short_experiments", "study_rig", "RigOutcome", "run_study",
-           "Study", "hover_ratio", "full_experiments", "rig_time"]
+           "Study", "hover_ratio", "full_experiments", "rig_time", "rig_stream",
+           "classify_rig", "Draw", "CHUNK"]
 
 #: Relative spreads of :meth:`ParameterBatch.perturbed`: chapter 10's, masses at 5 %.
 SPREAD = dict(mass=0.05, inertia=0.10, com=0.001, friction=0.3, K_f=0.05)
@@ -146,70 +155,6 @@ def default_failures(n: int = 100, seed: int = SEED, spread=None):
                           estimator="differentiator")
 
 
-# -- the shortened experiment set -------------------------------------------------------
-
-def _schroeder(n):
-    return tuple(-math.pi * k * (k + 1) / n for k in range(1, n + 1))
-
-
-def short_experiments(excite_time: float = 20.0, travel_time: float = 8.0,
-                      scale: float = 1.0) -> dict[str, Reference]:
-    """A shortened version of the experiments flown after the bootstrap
-    (:data:`heli_lib.identify.run.DEFAULT_SET`).
-
-    The same excitation (multisine lines and amplitudes, travel range) in less time:
-    ``excite`` lasts ``excite_time`` s (45 s in the full set) with the same lines;
-    ``travel`` turns out by 160° and back in ``travel_time`` s each way (16 s).
-    ``validate`` is left out: the Monte Carlo judges the identified file by flying it.
-    ``scale`` multiplies every amplitude, as in
-    :func:`~heli_lib.identify.experiments.experiment_set`.
-
-    The defaults are the shortest set tried that identifies as well as the full one: on
-    eight rigs of the study (indices 0-4 and 8-10, seed 2004) the full set (150 s of rig
-    time with the bootstrap) recovered the lumped ratios within 1.5 % and the friction
-    within 100 % (the pitch's viscous coefficient b3, 0.002 N m s/rad on the defaults,
-    estimated at 0 on one rig); these defaults (110 s) within 1.9 % and 25.6 %. Fifteen seconds of
-    ``excite`` (104 s) gave 2.0 % and 26.9 %, and three rigs over 25 %; the faster
-    travel moves pitch faster, which the pitch friction needs.
-
-    >>> refs = short_experiments()
-    >>> {k: r.duration for k, r in refs.items()}
-    {'excite': 20.0, 'travel': 19.0}
-    """
-    if not min(excite_time, travel_time, scale) > 0:
-        raise ValueError("short_experiments: the times and the scale must be positive, got "
-                         f"{excite_time}, {travel_time}, {scale}")
-
-    def deg(x):
-        return math.radians(scale * x)
-
-    T = excite_time
-    f2, a2 = (0.12, 0.23, 0.41, 0.63, 0.9), (2.1, 1.4, 0.7, 0.3, 0.1)
-    f1, a1 = (0.07, 0.13, 0.21, 0.3, 0.55), (2.4, 1.8, 1.0, 0.5, 0.25)
-    y2 = ExcitedSignal(Signal(0.0), Multisine(tuple(map(deg, a2)), f2, _schroeder(5), 1.0,
-                                              T - 1.0, 4.0))
-    y1 = ExcitedSignal(Signal(0.0), Multisine(tuple(map(deg, a1)), f1, _schroeder(5), 1.0,
-                                              T - 1.0, 4.0))
-    excite = Reference(y1, y2, T, "excite")
-    a = deg(160.0)
-    travel = Reference(Signal(0.0, (Transition(1.0, travel_time, 0.0, a),
-                                    Transition(2.0 + travel_time, travel_time, a, 0.0))),
-                       Signal(0.0), 3.0 + 2 * travel_time, "travel")
-    return {"excite": excite, "travel": travel}
-
-
-def full_experiments(scale: float = 1.0) -> dict[str, Reference]:
-    """The full experiments flown after the bootstrap, without ``validate``.
-
-    >>> list(full_experiments())
-    ['excite', 'travel']
-    """
-    from .experiments import experiment_set
-    from .run import DEFAULT_SET
-
-    return experiment_set([n for n in DEFAULT_SET if n != "validate"], scale=scale)
-
-
 # -- one rig ----------------------------------------------------------------------------
 
 @dataclass
@@ -274,12 +219,13 @@ def _fly(ctl_params, true, name: str, seed: int) -> float:
         return math.inf
 
 
-def rig_time(experiments=None) -> float:
+def rig_time(experiments=None, handover: bool = True) -> float:
     """Rig time, s, of the bootstrap and ``experiments(scale=1)`` (default
-    :func:`short_experiments`), take-offs and landings included.
+    :func:`short_experiments`), take-offs and landings included (with ``handover`` the
+    PID's, :mod:`heli_lib.identify.handover`).
 
-    >>> round(rig_time()), round(rig_time(full_experiments))
-    (110, 150)
+    >>> rig_time(), rig_time(full_experiments), rig_time(handover=False)
+    (110.5, 151.5, 109.5)
     """
     from ..rig.config import RigConfig
     from .bootstrap import bootstrap_plan
@@ -288,27 +234,7 @@ def rig_time(experiments=None) -> float:
     cfg = RigConfig.example()
     plan, _ = bootstrap_plan(float(cfg.rest_angles[1]), sample_time=1.0 / cfg.board.sample_rate)
     make = short_experiments if experiments is None else experiments
-    return plan.duration + total_rig_time(make(scale=1.0))
-
-
-#: Amplitude factors tried, in order, when the rig as fitted so far needs more pitch than
-#: allowed; as :func:`heli_lib.identify.run.run_experiments` does, and further down: a light
-#: rig's small thrust needs much pitch for the travel's acceleration.
-SCALES = (1.0, 0.85, 0.7, 0.55, 0.4, 0.3)
-
-
-def _safe(make, name, params, cfg):
-    from .experiments import ExperimentError, check_envelope
-
-    last = None
-    for s in SCALES:
-        ref = make(scale=s)[name]
-        try:
-            check_envelope({name: ref}, params, cfg)
-            return ref
-        except ExperimentError as exc:
-            last = exc
-    raise last
+    return plan.duration + total_rig_time(make(scale=1.0), handover=handover)
 
 
 def _true_flights(out: RigOutcome, true, noise: int) -> RigOutcome:
@@ -327,60 +253,41 @@ class _Stopped(RuntimeError):
         self.stage, self.reason = stage, reason
 
 
-def _fly_experiments(out_dir: Path, true, make, seed: int):
-    """The bootstrap (:func:`heli_lib.identify.bootstrap.run_bootstrap`), then the
-    experiments of ``make``, each fitted before the next flies, on the sim rig whose plant
-    is ``true``: what :func:`heli_lib.identify.run.run_experiments` does, with the
-    experiments' amplitudes scaled further down where needed. Returns the log paths."""
-    from ..params import Parameters
-    from ..rig import connect
-    from ..rig.config import RigConfig
-    from ..rig.experiment import run_experiment
-    from .bootstrap import run_bootstrap
-    from .experiments import LANDING_TIME, TAKEOFF_TIME
-    from .run import _flyable, _stage_update
+#: Amplitude factors the study tries, in turn (:func:`heli_lib.identify.run.run_experiments`):
+#: further down than the run's, for the light rigs' travel (its pitch grows as 1 / u1).
+SCALES = (1.0, 0.85, 0.7, 0.55, 0.4, 0.3, 0.2, 0.15, 0.1)
 
-    start = Parameters.default()
-    cfg = RigConfig.example()
+
+def _fly_experiments(out_dir: Path, true, make, seed: int, handover: bool = True):
+    """The bootstrap, then the experiments of ``make``, each fitted before the next flies,
+    on the sim rig whose plant is ``true``:
+    :func:`heli_lib.identify.run.run_experiments` with the experiment set ``make``.
+    Returns the log paths; a refusal or a fault raises :class:`_Stopped`."""
+    from .experiments import ExperimentError
+    from .run import run_experiments
+
     names = list(make(scale=1.0))
-
-    def rig(k):
-        return connect("sim", cfg, speedup=math.inf, params=true, seed=seed + k,
-                       noise_counts=0.2)
-
     try:
-        boot = run_bootstrap(rig(0), out_dir / "bootstrap.csv", params=start)
-    except Exception as exc:   # noqa: BLE001 -- refused before the rig started
-        raise _Stopped("bootstrap", f"{type(exc).__name__}: {exc}") from None
-    if boot.result.status != "complete":
-        raise _Stopped("bootstrap", f"ended by {boot.result.status}: {boot.result.reason}")
-    paths = [Path(boot.path)]
-    fly = _flyable(boot.params)
-    for k, name in enumerate(names, start=1):
-        try:
-            ref = _safe(make, name, fly, cfg)
-            result, path = run_experiment(rig(k), ref, out=out_dir / f"{name}.csv",
-                                          params=fly, takeoff_time=TAKEOFF_TIME,
-                                          landing_time=LANDING_TIME)
-        except Exception as exc:   # noqa: BLE001 -- the envelope or the plan check refused it
-            raise _Stopped("experiments", f"{name}: {type(exc).__name__}: {exc}") from None
-        if result.status != "complete":
-            raise _Stopped("experiments", f"{name} ended by {result.status}: {result.reason}")
-        paths.append(Path(path))
-        if k < len(names):
-            fly = _stage_update(paths, start, None, fly)
-    return paths
+        runs = run_experiments(out_dir, plant_params=true, seed=seed, experiments=make,
+                               names=names, progress=False, handover=handover, scales=SCALES)
+    except ExperimentError as exc:
+        msg = str(exc)
+        stage = "bootstrap" if msg.startswith(("bootstrap", "the bootstrap")) else "experiments"
+        raise _Stopped(stage, msg) from None
+    return [r.path for r in runs]
 
 
 def study_rig(index: int, true, experiments=None, seed: int = SEED,
-              compare_true: bool = True, workdir=None) -> RigOutcome:
+              compare_true: bool = True, workdir=None, handover: bool = True) -> RigOutcome:
     """Identify rig ``true`` from ``experiments`` (``experiments(scale=s)`` gives the
     references; default :func:`short_experiments`) and fly the identified file (see the
     module docstring).
 
     ``seed`` and ``index`` fix the encoder noise. With ``compare_true`` the flights that
     failed, or all of them when the rig was not identified, are flown with the true
-    parameters: is the rig flyable at all?
+    parameters: is the rig flyable at all? ``handover=False`` flies the experiments'
+    take-off from the table with the flatness controller instead of the PID's
+    (:mod:`heli_lib.identify.handover`).
     """
     from ..params import Parameters
     from .data import IdentificationError, load_logs, prepare
@@ -388,14 +295,14 @@ def study_rig(index: int, true, experiments=None, seed: int = SEED,
     from .hidden import recovery_errors
 
     make = short_experiments if experiments is None else experiments
-    noise = 1000 * seed + 10 * index
+    noise = _noise(seed, index)
     out = RigOutcome(index, hover_ratio(true), "experiments",
                      rig_time=rig_time(make))
     start = Parameters.default()
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
         t0 = time.perf_counter()
         try:
-            paths = _fly_experiments(Path(tmp), true, make, noise)
+            paths = _fly_experiments(Path(tmp), true, make, noise, handover)
         except _Stopped as exc:   # a refusal or a fault is this rig's outcome
             out.stage, out.reason = exc.stage, exc.reason
             out.wall["experiments"] = time.perf_counter() - t0
@@ -422,28 +329,133 @@ def study_rig(index: int, true, experiments=None, seed: int = SEED,
     return out
 
 
+# -- which rigs count -------------------------------------------------------------------
+
+#: Rigs per draw of :func:`rig_stream`: the first is chapter 10's batch, the next ones replace
+#: the rigs that cannot be flown.
+CHUNK = 100
+
+
+def rig_stream(seed: int = SEED, spread=None):
+    """Rigs ``(index, Parameters)`` in draw order, without end: chapter 10's batch of
+    :data:`CHUNK` rigs at ``seed`` first (so rigs 0..99 are :func:`draw_rigs` ``(100,
+    seed)``), then further batches drawn alike at the seeds ``[seed, k]``, k = 1, 2, ...
+
+    >>> s = rig_stream()
+    >>> [next(s)[0] for _ in range(3)]
+    [0, 1, 2]
+    >>> bool((next(s)[1].vector() == draw_rigs(100)[3].vector()).all())
+    True
+    """
+    k = 0
+    while True:
+        b = _batch(CHUNK, seed if k == 0 else [seed, k], spread)
+        for j in range(CHUNK):
+            yield k * CHUNK + j, rig_parameters(b, j, f"monte carlo rig {k * CHUNK + j} "
+                                                f"(seed {seed})")
+        k += 1
+
+
+def _chunk_batch(k: int, seed: int, spread=None):
+    return _batch(CHUNK, seed if k == 0 else [seed, k], spread)
+
+
+@dataclass
+class Draw:
+    """A drawn rig classified before the study (:func:`classify_rig`): ``reason`` is empty
+    for a rig the controller flies with its true parameters, else why it does not count."""
+
+    index: int
+    hover_ratio: float
+    reason: str = ""
+    true_tracking: dict = field(default_factory=dict)
+    wall: float = 0.0
+
+    @property
+    def flyable(self) -> bool:
+        return not self.reason
+
+
+def _noise(seed: int, index: int) -> int:
+    return 1000 * seed + 10 * index
+
+
+def classify_rig(index: int, true, seed: int = SEED, config=None) -> Draw:
+    """Does rig ``true`` count? The physical rule of the hidden rigs first
+    (:func:`heli_lib.identify.hidden.rests_on_table`: with the motors off gravity presses
+    the body onto its table, :func:`~heli_lib.identify.hidden.hover_voltage_max`: it
+    hovers within the pre-flight rule), then the flights of :data:`FLIGHTS` with the true
+    parameters, from hover, with the same encoder noise as the identified file's flights
+    will have: a rig on which one of them fails cannot be flown by any identified file
+    with this controller.
+    """
+    from ..rig.config import RigConfig
+    from .hidden import hover_voltage_max, rests_on_table
+
+    t0 = time.perf_counter()
+    cfg = RigConfig.example() if config is None else config
+    d = Draw(index, hover_ratio(true))
+    rest = float(cfg.rest_angles[1])
+    allowed = cfg.supervisor.hover_margin * cfg.motors.voltage_limit
+    if not rests_on_table(true, rest):
+        d.reason = (f"does not rest on its table (hover x{d.hover_ratio:+.2f}): the "
+                    "counterweight lifts the body off it with the motors off")
+    elif hover_voltage_max(true) > allowed:
+        d.reason = (f"hovers on more than the pre-flight rule's {allowed:g} V per motor "
+                    f"(hover x{d.hover_ratio:+.2f})")
+    else:
+        noise = _noise(seed, index)
+        for k, name in enumerate(FLIGHTS):
+            d.true_tracking[name] = _fly(true, true, name, noise + k)
+        bad = [k for k, v in d.true_tracking.items() if not math.isfinite(v)]
+        if bad:
+            d.reason = (f"fails with its true parameters (hover x{d.hover_ratio:+.2f}): "
+                        f"{', '.join(bad)} reached a singular configuration")
+    d.wall = time.perf_counter() - t0
+    return d
+
+
 # -- the study --------------------------------------------------------------------------
 
 @dataclass
 class Study:
-    """The outcome of :func:`run_study`: the default controller's failures and each rig's."""
+    """The outcome of :func:`run_study`: which rigs were drawn and which counted, the
+    default controller's failures, and each counted rig's outcome (:class:`RigOutcome`)."""
 
     n: int
     seed: int
-    default_failed: np.ndarray
-    rigs: list
+    default_failed: dict          # index -> bool, every drawn rig
+    rigs: list                    # RigOutcome of the counted rigs, in draw order
     wall: float
+    draws: list = field(default_factory=list)    # Draw of every rig drawn, in order
 
     @property
     def failed(self) -> list[int]:
-        """Indices of the rigs that failed with identification."""
+        """Indices of the counted rigs that failed with identification."""
         return [r.index for r in self.rigs if r.failed]
+
+    @property
+    def skipped(self) -> list:
+        """The drawn rigs that did not count (:class:`Draw`, with the reason)."""
+        return [d for d in self.draws if not d.flyable]
 
     def summary(self) -> list[str]:
         ok = [r for r in self.rigs if r.stage == "identified"]
-        lines = [f"{self.n} rigs (seed {self.seed}, mass spread {SPREAD['mass']:.0%}): "
-                 f"default file fails on {int(self.default_failed.sum())} (chapter 10's "
-                 f"manoeuvre); identified file fails on {len(self.failed)}"]
+        used = [r.index for r in self.rigs]
+        first = [d.index for d in self.draws if d.index < self.n]
+        df_used = sum(bool(self.default_failed.get(i)) for i in used)
+        df_first = sum(bool(self.default_failed.get(i)) for i in first)
+        lines = [f"{len(used)} flyable rigs (seed {self.seed}, mass spread {SPREAD['mass']:.0%})"
+                 f" of {len(self.draws)} drawn; identified file fails on {len(self.failed)}",
+                 f"  default file fails on {df_used} of the {len(used)} flyable rigs and on "
+                 f"{df_first} of the first {len(first)} drawn (chapter 10's manoeuvre)"]
+        kinds = {}
+        for d in self.skipped:
+            kinds.setdefault(d.reason.split(" (")[0], []).append(d)
+        for why, ds in kinds.items():
+            hr = [d.hover_ratio for d in ds]
+            lines.append(f"  skipped {len(ds)}: {why} (hover ratio {min(hr):+.2f} to "
+                         f"{max(hr):+.2f}): rigs {[d.index for d in ds]}")
         stages = {}
         for r in self.rigs:
             if r.stage != "identified":
@@ -459,52 +471,98 @@ class Study:
                              f"{np.median(fin):.3f}°) over {len(fin)} flights; failed: "
                              f"{bad or 'none'}")
         if ok:
-            lines.append(f"  worst lumped error {100 * max(r.lumped_error for r in ok):.2f} % "
-                         f"(goal 3 %), worst friction error "
-                         f"{100 * max(r.friction_error for r in ok):.1f} % (goal 25 %)")
+            lum = [r.lumped_error for r in ok]
+            fri = [r.friction_error for r in ok]
+            lines.append(f"  lumped error worst {100 * max(lum):.2f} % median "
+                         f"{100 * np.median(lum):.2f} % (goal 3 %), friction error worst "
+                         f"{100 * max(fri):.1f} % median {100 * np.median(fri):.1f} % (goal 25 %)")
         lines.append(f"  wall time {self.wall:.0f} s")
         return lines
 
 
-def _study_one(args):
-    index, true, experiments, seed, compare_true = args
-    return study_rig(index, true, experiments, seed, compare_true)
+def _work(args):
+    kind, index, true, experiments, seed = args
+    if kind == "classify":
+        return classify_rig(index, true, seed)
+    return study_rig(index, true, experiments, seed, compare_true=False)
 
 
 def run_study(n: int = 100, seed: int = SEED, workers: int = 2, experiments=None,
-              compare_true: bool = True, progress: bool = True, rigs=None) -> Study:
-    """The whole study: defaults (batched) first, then every rig identified and flown.
+              progress: bool = True, rigs=None) -> Study:
+    """The whole study (see the module docstring).
+
+    1. Draw rigs (:func:`rig_stream`) and classify each (:func:`classify_rig`) until ``n``
+       count; the skipped ones are replaced by the next draws.
+    2. The default file on every drawn rig, batched as chapter 10 runs it
+       (:func:`~heli_lib.sim.batched.simulate_batch`).
+    3. Every counted rig identified and flown (:func:`study_rig`).
 
     ``workers`` processes share the rigs (``1``: in this process); ``rigs`` restricts the
-    study to some indices of the ``n`` drawn; ``experiments`` as in :func:`study_rig`.
+    study to some indices of the first :data:`CHUNK` drawn (no replacements);
+    ``experiments`` as in :func:`study_rig`.
     """
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import ProcessPoolExecutor
+
+    from ..sim.batched import simulate_batch
 
     t0 = time.perf_counter()
-    default = default_failures(n, seed)
-    params = draw_rigs(n, seed)
-    todo = list(range(n)) if rigs is None else list(rigs)
-    jobs = [(i, params[i], experiments, seed, compare_true) for i in todo]
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
 
-        bar = tqdm(total=len(jobs), unit="rig", desc="identify and fly")
-    done = {}
-    if workers <= 1:
-        for j in jobs:
-            done[j[0]] = _study_one(j)
+    def run(jobs, desc):
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(jobs), unit="rig", desc=desc)
+        out = []
+        it = (pool.map(_work, jobs) if pool is not None else map(_work, jobs))
+        for r in it:
+            out.append(r)
             if bar is not None:
                 bar.update(1)
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futs = [pool.submit(_study_one, j) for j in jobs]
-            for f in as_completed(futs):
-                r = f.result()
-                done[r.index] = r
-                if bar is not None:
-                    bar.update(1)
-    if bar is not None:
-        bar.close()
-    return Study(n, seed, default.failed.copy(), [done[i] for i in todo],
-                 time.perf_counter() - t0)
+        if bar is not None:
+            bar.close()
+        return out
+
+    try:
+        stream = rig_stream(seed)
+        params, draws = {}, []
+        if rigs is not None:
+            chosen = {int(i) for i in rigs}
+            if not chosen or min(chosen) < 0 or max(chosen) >= CHUNK:
+                raise ValueError(f"rigs: indices of the first {CHUNK} drawn, got {sorted(chosen)}")
+            for i, p in stream:
+                if i >= CHUNK:
+                    break
+                if i in chosen:
+                    params[i] = p
+            draws = run([("classify", i, params[i], experiments, seed) for i in sorted(chosen)],
+                        "classify (true parameters)")
+        else:
+            need = n
+            while need > 0:
+                batch = [next(stream) for _ in range(max(need if draws else n, 4))]
+                params.update(batch)
+                got = run([("classify", i, p, experiments, seed) for i, p in batch],
+                          "classify (true parameters)")
+                draws.extend(got)
+                need = n - sum(d.flyable for d in draws)
+        used = [d.index for d in draws if d.flyable][: (None if rigs is not None else n)]
+        # draws beyond the n-th flyable one were not needed: they do not count as drawn
+        if rigs is None and used:
+            draws = [d for d in draws if d.index <= used[-1]]
+        default = {}
+        for k in sorted({i // CHUNK for i in [d.index for d in draws]}):
+            res = simulate_batch(_chunk_batch(k, seed), chapter10_reference(),
+                                 estimator="differentiator")
+            for j, f in enumerate(res.failed):
+                default[k * CHUNK + j] = bool(f)
+        outcomes = run([("study", i, params[i], experiments, seed) for i in used],
+                       "identify and fly")
+    finally:
+        if pool is not None:
+            pool.shutdown()
+    flown = {d.index: d for d in draws}
+    for r in outcomes:
+        r.true_tracking = dict(flown[r.index].true_tracking)
+    return Study(n, seed, default, outcomes, time.perf_counter() - t0, draws)
