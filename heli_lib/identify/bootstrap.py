@@ -135,6 +135,17 @@ def bootstrap_reference(levels_deg=LEVELS_DEG) -> tuple[Reference, list[tuple[fl
     return Reference(Signal(0.0), y2, t + 1.0, "bootstrap"), windows
 
 
+def lift_signal(plan) -> Signal:
+    """The elevation of a take-off the hover loop flies: ``plan.lift_gap`` off the table
+    within 0.5 s, held until ``plan.lift_time``, then a climb of ``plan.climb_time`` to
+    the reference's initial elevation (:class:`BootstrapPlan`,
+    :class:`~heli_lib.identify.handover.HandoverPlan`)."""
+    r, g = plan.rest_elevation, plan.lift_gap
+    return Signal(r, (Transition(0.0, 0.5, r, r - g),
+                      Transition(plan.lift_time, plan.climb_time, r - g,
+                                 plan.preset.y2.initial)))
+
+
 @dataclass(frozen=True)
 class BootstrapPlan(FlightPlan):
     """A :class:`~heli_lib.rig.plan.FlightPlan` whose take-off waits for the body.
@@ -151,10 +162,7 @@ class BootstrapPlan(FlightPlan):
 
     @cached_property
     def _takeoff(self) -> Signal:
-        r, g = self.rest_elevation, self.lift_gap
-        return Signal(r, (Transition(0.0, 0.5, r, r - g),
-                          Transition(self.lift_time, self.climb_time, r - g,
-                                     self.preset.y2.initial)))
+        return lift_signal(self)
 
     def to_dict(self) -> dict:
         return super().to_dict() | {"lift_time": self.lift_time, "climb_time": self.climb_time,

@@ -64,7 +64,6 @@ from typing import Callable
 
 import numpy as np
 
-from ..control.gevrey import Transition
 from ..control.reference import Signal
 from ..rig.plan import PHASES, FlightPlan
 
@@ -119,10 +118,9 @@ class HandoverPlan(FlightPlan):
 
     @cached_property
     def _takeoff(self) -> Signal:
-        r, g = self.rest_elevation, self.lift_gap
-        return Signal(r, (Transition(0.0, 0.5, r, r - g),
-                          Transition(self.lift_time, self.climb_time, r - g,
-                                     self.preset.y2.initial)))
+        from .bootstrap import lift_signal
+
+        return lift_signal(self)
 
     @property
     def handover_time(self) -> float:

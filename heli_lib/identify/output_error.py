@@ -125,6 +125,20 @@ def _acc(q, dq, V, th, v_eps):
     return np.linalg.solve(D.transpose(2, 0, 1), rhs.T[..., None])[..., 0].T
 
 
+def _rk4(q, dq, k1a, h, acc):
+    """One classical Runge-Kutta step of q'' = acc(q, q') from (q, dq), whose first stage's
+    acceleration ``k1a`` the caller has (the friction's modes are settled before it)."""
+    k1v = dq
+    k2v = dq + 0.5 * h * k1a
+    k2a = acc(q + 0.5 * h * k1v, k2v)
+    k3v = dq + 0.5 * h * k2a
+    k3a = acc(q + 0.5 * h * k2v, k3v)
+    k4v = dq + h * k3a
+    k4a = acc(q + h * k3v, k4v)
+    return (q + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v),
+            dq + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a))
+
+
 def simulate_windows(w: Windows, th: np.ndarray, v_eps: float = 0.01,
                      static_ratio: float | None = None, dq0=None) -> np.ndarray:
     """Simulated angles at the check points, (checks, 3, M) for θ of shape (27, M) where M
@@ -144,15 +158,8 @@ def simulate_windows(w: Windows, th: np.ndarray, v_eps: float = 0.01,
     h = w.h
     if static_ratio is None:
         def step(q, dq, V):
-            k1v, k1a = dq, _acc(q, dq, V, th, v_eps)
-            k2v = dq + 0.5 * h * k1a
-            k2a = _acc(q + 0.5 * h * k1v, k2v, V, th, v_eps)
-            k3v = dq + 0.5 * h * k2a
-            k3a = _acc(q + 0.5 * h * k2v, k3v, V, th, v_eps)
-            k4v = dq + h * k3a
-            k4a = _acc(q + h * k3v, k4v, V, th, v_eps)
-            return (q + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v),
-                    dq + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a))
+            return _rk4(q, dq, _acc(q, dq, V, th, v_eps), h,
+                        lambda q, dq: _acc(q, dq, V, th, v_eps))
     else:
         from ..sim.friction import accel_batch, settle_modes_batch
 
@@ -170,15 +177,8 @@ def simulate_windows(w: Windows, th: np.ndarray, v_eps: float = 0.01,
             D, rhs = _terms(q, dq, V, th)
             stuck, dirs, dq = settle_modes_batch(b, c, static, D, rhs, dq, modes[0], modes[1])
             modes[:] = [stuck, dirs]
-            k1v, k1a = dq, accel_batch(b, c, D, rhs, dq, stuck, dirs)[0]
-            k2v = dq + 0.5 * h * k1a
-            k2a = acc(q + 0.5 * h * k1v, k2v, V, stuck, dirs)
-            k3v = dq + 0.5 * h * k2a
-            k3a = acc(q + 0.5 * h * k2v, k3v, V, stuck, dirs)
-            k4v = dq + h * k3a
-            k4a = acc(q + h * k3v, k4v, V, stuck, dirs)
-            return (q + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v),
-                    dq + h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a))
+            return _rk4(q, dq, accel_batch(b, c, D, rhs, dq, stuck, dirs)[0], h,
+                        lambda q, dq: acc(q, dq, V, stuck, dirs))
     for k in range(w.V.shape[0]):
         q, dq = step(q, dq, np.tile(w.V[k], rep))
         if (k + 1) % w.every == 0:
