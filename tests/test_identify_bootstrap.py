@@ -9,8 +9,8 @@ import pytest
 
 from heli_lib import Parameters
 from heli_lib.control.coefficients import Coefficients
-from heli_lib.identify.bootstrap import (LEVELS_DEG, corrected_config, rest_offset_fit,
-                                         run_bootstrap)
+from heli_lib.identify.bootstrap import LEVELS_DEG, run_bootstrap
+from heli_lib.identify.rest_offset import corrected_config, rest_offset_fit
 from heli_lib.identify.experiments import ExperimentError
 from heli_lib.identify.hidden import (hidden_rest_offset, hidden_rig, hover_voltage_max,
                                       rests_on_table)

@@ -282,8 +282,6 @@ class HandoverController:
         self._alpha = min(1.0, getattr(self.hover, "Ts", 1e-3) / AVERAGE_TIME)
 
     def sample(self, t: float, q, dq, yd=None):
-        from ..rig.safety import SafetyFault
-
         phase = self.plan.phase(t)
         if (not self.estimator.warmed and phase == "pid_takeoff" and self.hover.lifted
                 and t >= self.plan.takeoff_time - self.plan.settle_time):
@@ -294,6 +292,8 @@ class HandoverController:
             e2 = abs(q[1] - y2)
             rate = max(abs(float(dq[1])), abs(float(dq[2])))
             if not (e2 < SETTLED_ERROR and rate < SETTLED_RATE and self.hover.lifted):
+                from ..rig.safety import SafetyFault
+
                 # no hand-over to a body that does not hover where the flight starts: the
                 # flight's first sample would be a jump
                 raise SafetyFault("handover", (

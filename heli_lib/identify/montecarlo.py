@@ -349,7 +349,7 @@ def rig_stream(seed: int = SEED, spread=None):
     """
     k = 0
     while True:
-        b = _batch(CHUNK, seed if k == 0 else [seed, k], spread)
+        b = _chunk_batch(k, seed, spread)
         for j in range(CHUNK):
             yield k * CHUNK + j, rig_parameters(b, j, f"monte carlo rig {k * CHUNK + j} "
                                                 f"(seed {seed})")

@@ -4,10 +4,10 @@ Everything that can fail (the logs' checks, the rank of the regressor, the valid
 before anything is written; :meth:`FitResult.write` then writes the report and the file.
 
 When the logs include a bootstrap's (:mod:`heli_lib.identify.bootstrap`), the rest-angle
-offset δ is fitted to it first (:func:`~heli_lib.identify.bootstrap.rest_offset_fit`):
+offset δ is fitted to it first (:func:`~heli_lib.identify.rest_offset.rest_offset_fit`):
 every log's elevation is shifted by it (q2 + δ, the true angle) before the fit, so the
 identified a1, a2 are in true angles, and the result says how to correct the rig file's
-rest angle (:func:`~heli_lib.identify.bootstrap.corrected_config`) so that the controller
+rest angle (:func:`~heli_lib.identify.rest_offset.corrected_config`) so that the controller
 measures true angles too.
 """
 from __future__ import annotations
@@ -100,15 +100,15 @@ class FitResult:
 
 def rest_offset_of(logs, start):
     """The rest-angle offset fitted to the bootstrap log among ``logs`` (a
-    :class:`~heli_lib.identify.bootstrap.RestOffset`), or None if there is none.
+    :class:`~heli_lib.identify.rest_offset.RestOffset`), or None if there is none.
 
     Two passes: δ from the bootstrap log alone, then a linear fit of all ``logs`` shifted by
-    it gives the pitch row's inertial couplings (:data:`~heli_lib.identify.bootstrap.
+    it gives the pitch row's inertial couplings (:data:`~heli_lib.identify.rest_offset.
     PITCH_COUPLINGS`, which the other experiments excite and which hardly depend on δ),
-    and δ is fitted again with them held (:func:`~heli_lib.identify.bootstrap.
+    and δ is fitted again with them held (:func:`~heli_lib.identify.rest_offset.
     rest_offset_fit`).
     """
-    from .bootstrap import rest_offset_fit
+    from .rest_offset import rest_offset_fit
 
     boot = [lg for lg in logs if lg.meta.get("bootstrap_windows")]
     if not boot:
