@@ -454,26 +454,17 @@ def run_bootstrap(rig, out="bootstrap.csv", params=None, levels_deg=LEVELS_DEG,
         The plan leaves the rig file's envelope or needs more than the pre-flight rule
         allows with the start file; raised before the rig is touched.
     """
-    from .. import __version__
     from ..control.estimator import VelocityEstimator
     from ..params import Parameters
-    from ..rig.experiment import _config_meta
-    from ..rig.loop import LOG_COLUMNS, Loop
-    from ..rig.supervisor import PlanError, check_plan
-    from ..runlog import RunLog, params_meta, read_run
+    from ..rig.experiment import check_output, fly_plan
+    from ..rig.supervisor import check_plan
+    from ..runlog import read_run
 
     params = Parameters.default() if params is None else params
     out = Path(out)
     cfg = rig.config
     try:
-        if not overwrite:
-            from ..outfiles import OutputExistsError
-            from ..runlog import sidecar_path
-
-            there = [str(p) for p in (out, sidecar_path(out)) if p.exists()]
-            if there:
-                raise OutputExistsError(f"{' and '.join(there)}: a run log exists; pass "
-                                        "overwrite=True to replace it")
+        check_output(out, overwrite)
         rest = float(cfg.rest_angles[1])
         lift_time = 8.0
         actuator = params.actuator.on_rig(cfg.motors)
@@ -488,18 +479,11 @@ def run_bootstrap(rig, out="bootstrap.csv", params=None, levels_deg=LEVELS_DEG,
     ctl = HoverLoop(plan, params, actuator, rest, gains, lift_rate, plan.lift_gap,
                     rig.sample_time, pitch_dither=[(t0, t1) for _, t0, t1 in windows])
     est = VelocityEstimator(rig.sample_time, cutoff_hz=RATE_CUTOFF_HZ)
-    meta = {"kind": f"rig-{rig.kind}", "scenario": "bootstrap",
-            "software": {"heli_lib": __version__}, "parameters": params_meta(params),
-            "actuator": actuator.to_dict(), "plan_check": report.to_dict(),
-            "gains": ctl.gains.to_dict(), "controller": ctl.to_dict(),
-            "estimator": {"type": "VelocityEstimator", "cutoff_hz": est.cutoff_hz},
-            "trajectory": plan.to_dict(),
-            "bootstrap_windows": [list(w) for w in windows],
-            "rig": rig.info(), "rig_config": _config_meta(cfg),
-            "overrun_policy": overrun, "sample_time": rig.sample_time}
-    log = RunLog(out, extra_columns=LOG_COLUMNS, meta=meta, overwrite=overwrite)
-    result = Loop(rig, ctl, plan, actuator, log=log, estimator=est, overrun=overrun,
-                  status=status).run()
+    result, _ = fly_plan(rig, plan, ctl, est, actuator, params, report, out, "bootstrap",
+                         overrun=overrun, status=status, overwrite=overwrite,
+                         meta={"estimator": {"type": "VelocityEstimator",
+                                             "cutoff_hz": est.cutoff_hz},
+                               "bootstrap_windows": [list(w) for w in windows]})
     run = BootstrapRun(result, out, lift_off_time=ctl.t_lift)
     if result.status == "complete":
         cols, _ = read_run(out)

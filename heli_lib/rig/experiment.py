@@ -130,10 +130,11 @@ def check_output(out: Path, overwrite: bool) -> None:
 
 def fly_plan(rig, plan, controller, estimator, actuator, params, report, out: Path,
              scenario: str, overrun: str = "log", status: Callable[[dict], None] | None = None,
-             overwrite: bool = False):
+             overwrite: bool = False, meta: dict | None = None):
     """Open the run log of ``plan`` (its sidecar: the rig, the parameters, the plan check's
-    ``report``, the controller's and the estimator's settings) and fly it under
-    :class:`~heli_lib.rig.loop.Loop`; returns ``(RunResult, out)``.
+    ``report``, the controller's and the estimator's settings, and what ``meta`` adds or
+    replaces) and fly it under :class:`~heli_lib.rig.loop.Loop`; returns
+    ``(RunResult, out)``.
 
     What :func:`run_experiment` and the identification's hand-over runs
     (:func:`heli_lib.identify.handover.run_handover`) share, once their plan was checked.
@@ -144,15 +145,15 @@ def fly_plan(rig, plan, controller, estimator, actuator, params, report, out: Pa
 
     cfg = rig.config
     est = estimator
-    meta = {"kind": f"rig-{rig.kind}", "scenario": scenario,
+    sidecar = {"kind": f"rig-{rig.kind}", "scenario": scenario,
             "software": {"heli_lib": __version__}, "parameters": params_meta(params),
             "actuator": actuator.to_dict(), "plan_check": report.to_dict(),
             "gains": controller.gains.to_dict(), "controller": controller.to_dict(),
             "estimator": est.to_dict() if hasattr(est, "to_dict") else type(est).__name__,
             "trajectory": plan.to_dict(),
             "rig": rig.info(), "rig_config": _config_meta(cfg),
-            "overrun_policy": overrun, "sample_time": rig.sample_time}
-    log = RunLog(out, extra_columns=LOG_COLUMNS, meta=meta, overwrite=overwrite)
+            "overrun_policy": overrun, "sample_time": rig.sample_time} | (meta or {})
+    log = RunLog(out, extra_columns=LOG_COLUMNS, meta=sidecar, overwrite=overwrite)
     try:
         result = Loop(rig, controller, plan, actuator, log=log, estimator=est, overrun=overrun,
                       status=status).run()
