@@ -126,6 +126,33 @@ def test_later_experiments_fly_on_the_refit_and_a_light_rig_is_excited_more_gent
     check_envelope({"excite": gentle}, light, cfg)
 
 
+def test_the_travel_experiment_leaves_room_for_the_travel_friction():
+    """The flat pitch knows no friction; the rig's travel needs its breakaway torque on top,
+    by (b1 q1' + static_1) / (a_x u1): with six times the default Coulomb friction the travel
+    experiment's 11° become more than the envelope's 27°, and the gentlest version that
+    fits is chosen."""
+    import dataclasses
+    from heli_lib.identify.experiments import friction_pitch, travel
+    from heli_lib.identify.run import _safe_version
+    from heli_lib.params import Friction
+    from heli_lib.control.feasibility import check_reference
+    p = Parameters.default()
+    sticky = dataclasses.replace(p, friction=Friction(p.friction.viscous, 6 * p.friction.coulomb,
+                                                      p.friction.static_ratio))
+    cfg = RigConfig.example()
+    check_envelope({"travel": travel()}, p, cfg)
+    flat = check_reference(sticky, travel(), dt=0.02).flat
+    assert np.degrees(np.abs(flat.q[2]).max()) < 12.0          # the same frictionless pitch
+    assert np.degrees(np.abs(friction_pitch(sticky, flat)).max()) > 27.0
+    with pytest.raises(ExperimentError, match=r"'travel' leaves the envelope: the pitch that "
+                       r"also turns the travel against its friction reaches -?\d+\.\d° .*"
+                       r"allowed ±27°"):
+        check_envelope({"travel": travel()}, sticky, cfg)
+    gentle, _ = _safe_version("travel", travel(), sticky, cfg, pitch_max_deg=math.inf)
+    assert gentle.y1.transitions[0].end < 0.9 * travel().y1.transitions[0].end   # less far
+    check_envelope({"travel": gentle}, sticky, cfg)
+
+
 def dataclasses_with_lumped(p):
     import dataclasses
     from heli_lib.control.coefficients import Coefficients

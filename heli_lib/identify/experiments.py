@@ -43,7 +43,7 @@ import numpy as np
 from ..control.gevrey import Transition
 from ..control.reference import Reference, Signal
 
-__all__ = ["Multisine", "ExcitedSignal", "experiment_set", "check_envelope", "ExperimentError",
+__all__ = ["Multisine", "ExcitedSignal", "experiment_set", "check_envelope", "ExperimentError", "friction_pitch",
            "short_experiments", "full_experiments", "total_rig_time", "TAKEOFF_TIME", "LANDING_TIME", "RAMPDOWN_TIME", "MAX_RIG_TIME"]
 
 TAKEOFF_TIME = 5.0
@@ -246,16 +246,61 @@ def check_envelope(refs: dict[str, Reference], params, config, margin_deg: float
                                   f"(rig file {e_lo:g}..{e_hi:g}° "
                                   f"less a {margin_deg:g}° margin)")
         try:
-            check_reference(params, ref, dt=0.02, pitch_limit_deg=pitch, approximate=True)
+            report = check_reference(params, ref, dt=0.02, pitch_limit_deg=pitch,
+                                     approximate=True)
         except (InfeasibleReferenceError, SingularityError) as exc:
             raise ExperimentError(f"experiment {name!r} leaves the envelope: {exc} (pitch limit "
                                   f"{p_lim:g}° less a {margin_deg:g}° margin"
                                   + (f", at most {pitch_max_deg:g}°" if pitch_max_deg else "")
                                   + ")") from None
+        q3f = np.degrees(friction_pitch(params, report.flat))
+        j = int(np.argmax(np.abs(q3f)))
+        if abs(q3f[j]) > p_lim - margin_deg:
+            raise ExperimentError(
+                f"experiment {name!r} leaves the envelope: the pitch that also turns the travel "
+                f"against its friction reaches {q3f[j]:.1f}° at t = {report.flat.t[j]:.2f} s "
+                f"(the frictionless reference needs {math.degrees(report.flat.q[2, j]):.1f}°), "
+                f"allowed ±{p_lim - margin_deg:g}° (pitch limit {p_lim:g}° less a "
+                f"{margin_deg:g}° margin)")
     total = total_rig_time(refs)
     if rig_time and total > MAX_RIG_TIME:
         raise ExperimentError(f"the experiments take {total:.1f} s of rig time, more than "
                               f"{MAX_RIG_TIME:g} s")
+
+
+def friction_pitch(params, flat) -> np.ndarray:
+    """Pitch, rad, along the flat trajectory ``flat`` once the travel's friction is overcome too.
+
+    The flat parametrization of (27) knows no friction: its pitch turns the travel with
+    ``-a_x u1 cos q2 sin q3 = d11 q1'' + ...``. The rig's travel joint also needs the
+    friction torque ``b1 q1' + c1 s`` (``s`` the direction of motion, at rest the direction
+    the reference pulls), and the flatness controller gets it, with some lag, from its
+    integrators and its observer: the pitch becomes
+    ``asin(sin q3 - (b1 q1' + static_1 s) / (a_x u1 cos q2))``. The breakaway torque
+    ``static_1`` stands for the Coulomb one throughout: while the controller lags, the
+    travel sticks and breaks away again. On a light rig (small u1) this adds 5-7° to the
+    travel experiment's pitch.
+
+    >>> from heli_lib.params import Parameters
+    >>> from heli_lib.control.feasibility import check_reference
+    >>> p = Parameters.default()
+    >>> flat = check_reference(p, travel(), dt=0.05).flat
+    >>> q3, q3f = np.degrees(np.abs(flat.q[2]).max()), np.degrees(np.abs(friction_pitch(p, flat)).max())
+    >>> round(float(q3), 1), bool(q3f > q3 + 2.0)
+    (11.2, True)
+    """
+    from ..control.coefficients import Coefficients
+
+    coeffs = Coefficients.from_parameters(params, True)
+    fr = params.friction
+    q2, q3, dq1 = flat.q[1], flat.q[2], flat.dq[0]
+    # at rest the reference pulls the way its pitch turns the travel (q1'' ~ -sin q3); a
+    # reference at rest that does not pull leaves the friction nothing to hold
+    pull = np.where(np.abs(q3) > 1e-9, -np.sign(q3), 0.0)
+    s = np.where(np.abs(dq1) > 1e-3, np.sign(dq1), pull)
+    tau = float(fr.viscous[0]) * dq1 + float(fr.static[0]) * s
+    sin_q3 = np.sin(q3) - tau / (coeffs.a_x * flat.u1 * np.cos(q2))
+    return np.arcsin(np.clip(sin_q3, -1.0, 1.0))
 
 
 # -- the shortened set of the Monte Carlo (heli_lib.identify.montecarlo) -----------------

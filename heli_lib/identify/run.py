@@ -348,6 +348,8 @@ def _stage_update(paths, start, names, current):
             return current, False
     new = identified_parameters(est, start, source=f"{start.source} + fit of "
                                 f"{', '.join(p.stem for p in paths)}")
+    if "travel" not in {p.stem for p in paths}:
+        new = _travel_friction_of(current, new)
     if names is not None and current.lumped is not None:
         # what this stage did not fit stays what the last stage (or the bootstrap) found
         import dataclasses
@@ -357,6 +359,28 @@ def _stage_update(paths, start, names, current):
                                                         "d33") if k not in fitted}
         new = dataclasses.replace(new, lumped=dataclasses.replace(new.lumped, **keep))
     return _flyable(new), complete
+
+
+def _travel_friction_of(current, new):
+    """``new`` with the travel's friction (b1, c1) of ``current``.
+
+    The travel experiment is what determines it. Fitted before it flew, from the slow
+    travel of ``excite`` (on a light rig mostly stuck, at rates up to 0.05 rad/s, where
+    the viscous and the Coulomb part are one column), it came out at b1 = 0, c1 = 0.087
+    N m on a Monte Carlo rig whose true values are 0.035 N m s and 0.017 N m: four times
+    the torque, and the travel experiment, sized for the pitch that overcomes it
+    (:func:`~heli_lib.identify.experiments.friction_pitch`), found no amplitude that fits
+    the envelope. Until the travel has flown, the experiments are sized on the travel
+    friction believed before.
+    """
+    import dataclasses
+
+    import numpy as np
+
+    b, c = np.array(new.friction.viscous, float), np.array(new.friction.coulomb, float)
+    b[0], c[0] = current.friction.viscous[0], current.friction.coulomb[0]
+    return dataclasses.replace(new, friction=dataclasses.replace(new.friction, viscous=b,
+                                                                 coulomb=c))
 
 
 def _flyable(new):
