@@ -64,33 +64,37 @@ def test_the_phases_say_which_controller_flies_and_the_fit_keeps_the_flatness_pa
 
 def test_the_hand_over_is_bumpless_and_without_it_the_voltages_jump(tmp_path, light, monkeypatch):
     """On the light rig with the defaults as the controllers' file (the model thinks the
-    body needs 3x the thrust it does): the flatness controller's integrators start where
-    the PID's hover is, so the thrust goes on smoothly; with the integrators at zero its
-    first command is the model's hover thrust, a jump (the safety layer's slew limit
-    spreads it over a few samples)."""
+    body needs 3x the thrust it does): the flatness controller's integrators are solved so
+    that its first command is the voltage pair the PID applied; with the integrators at
+    zero its first command is the model's hover thrust less what the observer, warmed in
+    the hover, makes up of the model's error: a jump.
+
+    The first command is what the hand-over sets, so that is what is compared. The PID's
+    settled hover voltage itself lies anywhere in the elevation's static-friction band
+    (about ±0.4 V of the sum on this rig), so what the applied voltages do over the next
+    milliseconds depends on where the take-off left it."""
     import heli_lib.identify.handover as ho
 
-    def jump(cols):
-        """Largest departure of the voltage sum and difference over the first 20 ms of the
-        flight from their means over the PID's last 50 ms."""
+    def first_command_step(cols):
+        """|first flight command - mean applied over the PID's last 50 ms|, of the voltage
+        sum and of the difference."""
         k = int(np.flatnonzero(_phases(cols) == "flight")[0])
         Vb, Vf = np.asarray(cols["V_b"]), np.asarray(cols["V_f"])
-        out = []
-        for V in (Vb + Vf, Vb - Vf):
-            out.append(float(np.abs(V[k:k + 20] - V[k - 50:k].mean()).max()))
-        return out
+        Cb, Cf = np.asarray(cols["V_b_cmd"]), np.asarray(cols["V_f_cmd"])
+        return [abs(float(C[k] - V[k - 50:k].mean()))
+                for C, V in ((Cb + Cf, Vb + Vf), (Cb - Cf, Vb - Vf))]
 
     result, cols, _ = _fly(tmp_path, plant=light, name="validate")
     assert result.status == "complete", result.reason
-    smooth = jump(cols)
-    assert smooth[0] < 0.3, smooth
+    smooth = first_command_step(cols)
+    assert max(smooth) < 0.2, smooth
     monkeypatch.setattr(ho, "bumpless_integrators", lambda *a, **k: (0.0, 0.0))
     (tmp_path / "b").mkdir()
     _, cols, _ = _fly(tmp_path / "b", plant=light, name="validate")
-    rough = jump(cols)
-    # the thrust sum jumps by the model's error of the hover thrust; the difference, whose
-    # model is off too (the defaults' a4 = 0), less with the integrators set than without
-    assert rough[0] > 1.0 and rough[0] > 4 * smooth[0] and rough[1] > smooth[1], (rough, smooth)
+    rough = first_command_step(cols)
+    # the sum steps by what is left of the model's hover-thrust error; the difference, whose
+    # model is off too (the defaults' a4 = 0), by more than a volt
+    assert rough[0] > 3 * smooth[0] and rough[1] > 1.0 and rough[1] > 3 * smooth[1], (rough, smooth)
 
 
 def test_a_light_rig_the_flatness_take_off_is_refused_for_is_flown_with_the_hand_over(light, tmp_path):

@@ -69,7 +69,8 @@ from ..rig.plan import PHASES, FlightPlan
 
 __all__ = ["HandoverPlan", "HandoverController", "HandoverEstimator", "handover_plan",
            "check_handover", "run_handover", "bumpless_integrators", "PID_PHASES",
-           "LIFT_TIME", "CLIMB_TIME", "SETTLE_TIME", "PID_LANDING_TIME", "PHASES"]
+           "LIFT_TIME", "CLIMB_TIME", "SETTLE_TIME", "PID_LANDING_TIME", "PHASES",
+           "lift_voltages"]
 
 #: The phases flown by the model-free PID (:class:`~heli_lib.identify.bootstrap.HoverLoop`).
 PID_PHASES = ("pid_takeoff", "pid_landing")
@@ -80,10 +81,11 @@ CLIMB_TIME = 3.0
 SETTLE_TIME = 2.0
 #: The PID's landing from the reference's end onto the table, s.
 PID_LANDING_TIME = 3.5
-#: The voltage-sum integrator starts at this fraction of what the parameters say the body
-#: needs on the table, and rises by :data:`LIFT_RATE_SHARE` of it per second.
+#: The voltage-sum integrator starts at this fraction of what the parameters say gravity
+#: needs at the table, and rises so that it reaches :data:`LIFT_MARGIN` times what lifts
+#: the body (gravity and the elevation's breakaway torque) half a second before the climb.
 PRELOAD = 0.7
-LIFT_RATE_SHARE = 0.4
+LIFT_MARGIN = 1.2
 #: Least lift rate, V/s (a near-balanced rig needs almost nothing on the table).
 MIN_LIFT_RATE = 0.5
 #: Time constant of the average of the PID's voltages the flatness controller starts from, s.
@@ -376,6 +378,35 @@ def _takeoff_hover_max(params, actuator, rest: float, y0: float) -> tuple[float,
     return float(V[j]), float(grid[j])
 
 
+def lift_voltages(params, actuator, rest: float, lift_time: float = LIFT_TIME):
+    """``(need, rate)``: the voltage sum that holds the body at the table against gravity,
+    V, from the coefficients of (27) (a fitted file's ``[lumped]``: the bootstrap's
+    gravity) on this rig's K_f, and the rate, V/s, at which the take-off's integrator
+    rises from :data:`PRELOAD` of it.
+
+    The body lifts only once the thrust also overcomes the elevation's breakaway torque
+    (``friction.static[1]`` over the arm a_x): on a light rig that is a large part of
+    what lifts it (rig 118 of the Monte Carlo: 1.26 V of gravity, 0.55 V of friction). A
+    rate that is a share of the gravity alone lifted that body only after the climb had
+    begun, and the climb's error grew past the supervisor's 8°; this rate reaches
+    :data:`LIFT_MARGIN` times the sum half a second before the climb.
+
+    >>> from heli_lib.params import Parameters
+    >>> import math
+    >>> p = Parameters.default()
+    >>> need, rate = lift_voltages(p, p.actuator, math.radians(27.5))
+    >>> round(need, 2), round(rate, 2)
+    (4.74, 1.89)
+    """
+    from ..control.coefficients import Coefficients
+
+    c = Coefficients.from_parameters(params)
+    need = max(c.hover_thrust(rest), 0.0) / actuator.K_f
+    lift = need + float(params.friction.static[1]) / (c.a_x * actuator.K_f)
+    rate = (LIFT_MARGIN * lift - PRELOAD * need) / max(lift_time - 0.5, 0.5)
+    return need, max(rate, MIN_LIFT_RATE)
+
+
 def check_handover(params, plan: HandoverPlan, actuator, config):
     """The checks of a hand-over run before the rig starts (see the module docstring);
     returns the flight part's :class:`~heli_lib.rig.supervisor.PlanReport`, raises
@@ -422,7 +453,6 @@ def run_handover(rig, ref, out="run.csv", params=None, overrun: str = "log",
     from ..control.select import make_controller, make_estimator
     from ..params import Parameters
     from ..rig.experiment import check_output, fly_plan
-    from ..control.coefficients import Coefficients
     from .bootstrap import RATE_CUTOFF_HZ, HoverLoop
 
     params = Parameters.default() if params is None else params
@@ -436,10 +466,7 @@ def run_handover(rig, ref, out="run.csv", params=None, overrun: str = "log",
     except BaseException:
         rig.close()
         raise
-    # the voltage sum that holds the body at the table, from the coefficients of (27) (a
-    # fitted file's [lumped]: the bootstrap's gravity), on this rig's K_f
-    need = max(Coefficients.from_parameters(params).hover_thrust(rest), 0.0) / actuator.K_f
-    lift_rate = max(LIFT_RATE_SHARE * need, MIN_LIFT_RATE)
+    need, lift_rate = lift_voltages(params, actuator, rest, plan.lift_time)
     hover = HoverLoop(plan, params, actuator, rest, gains, lift_rate, plan.lift_gap,
                       rig.sample_time)
     flat = make_controller("flatness", params, plan, actuator=actuator)
