@@ -45,6 +45,27 @@ def test_plan_check_uses_the_margin_of_the_rig_file():
         check_plan(P, plan, low, CFG.supervisor)
 
 
+def test_plan_check_hovers_a_fitted_file_on_its_lumped_coefficients():
+    # a fitted file keeps the start file's bodies; its [lumped] gravity is what the rig needs.
+    # Found 2.5x heavier than the defaults (a1), it needs 2.5 x 4.07 V: more than 80 % of 12 V
+    import dataclasses
+
+    from heli_lib.control.coefficients import Coefficients
+    from heli_lib.params import LUMPED_KEYS, Lumped
+
+    c = Coefficients.from_parameters(P)
+    fitted = dataclasses.replace(P, lumped=Lumped(*(getattr(c, k) for k in LUMPED_KEYS)),
+                                 source="fitted")
+    heavy = dataclasses.replace(fitted, lumped=dataclasses.replace(fitted.lumped, a1=2.5 * c.a1))
+    plan = FlightPlan(elevation_preset(), REST, duration_preset=1.0)
+    act = P.actuator.on_rig(type(CFG.motors)(0, 1, 3.0, 10.0, 12.0))
+    same = check_plan(fitted, plan, act, CFG.supervisor)
+    assert same.hover_voltage == pytest.approx(check_plan(P, plan, act, CFG.supervisor).hover_voltage,
+                                               rel=1e-6)
+    with pytest.raises(PlanError, match=r"needs 10\.\d V per motor .* parameters fitted"):
+        check_plan(heavy, plan, act, CFG.supervisor)
+
+
 def _fly(sup, samples):
     """Feed ``(t, phase, q2, ref2, limited)`` samples; return the fault or None."""
     try:

@@ -115,7 +115,6 @@ def check_plan(params, plan, actuator, config: SupervisorConfig | None = None,
     """
     from ..control.errors import InfeasibleReferenceError, SingularityError
     from ..control.feasibility import check_reference
-    from ..sim.plant import FullPlant
 
     cfg = SupervisorConfig() if config is None else config
     vlim = actuator.voltage_limit
@@ -123,10 +122,8 @@ def check_plan(params, plan, actuator, config: SupervisorConfig | None = None,
     t = np.arange(0.0, plan.duration + 0.5 * dt, dt)
     q2 = np.asarray(plan.evaluate_array(t, 0))[1, 0]
     # hover at every distinct elevation of the plan (gravity balance, pitch level)
-    plant = FullPlant(params, friction=False)
     levels, idx = np.unique(np.round(q2, 4), return_index=True)
-    V = np.array([max(abs(v) for v in plant.hover_voltages((0.0, float(q2[i]), 0.0)))
-                  for i in idx]) * params.actuator.K_f / actuator.K_f
+    V = _hover_voltages(params, q2[idx]) / actuator.K_f
     j = int(np.argmax(V))
     k = int(idx[j])
     hover, q2_h, t_h = float(V[j]), float(q2[k]), float(t[k])
@@ -278,3 +275,42 @@ class LandingPath:
             out.append((self.y0 if k == 0 else 0.0) + scale * v)
             scale /= self.T
         return [self._travel, out]
+
+
+def _hover_voltages(params, q2) -> np.ndarray:
+    """Larger motor thrust, N, that holds the body at rest at each elevation of ``q2`` (pitch
+    level): the full plant's gravity balance, or, for a fitted file, that of its
+    ``[lumped]`` coefficients of (27), which the controller uses (its bodies are the start
+    file's and do not know the rig's balance).
+
+    A fitted file of the default rig, then one that found the rig's gravity 30 % stronger:
+
+    >>> import dataclasses
+    >>> from heli_lib.control.coefficients import Coefficients
+    >>> from heli_lib.params import LUMPED_KEYS, Lumped, Parameters
+    >>> p = Parameters.default()
+    >>> c = Coefficients.from_parameters(p)
+    >>> fitted = dataclasses.replace(p, lumped=Lumped(*(getattr(c, k) for k in LUMPED_KEYS)))
+    >>> heavy = dataclasses.replace(p, lumped=dataclasses.replace(fitted.lumped, a1=1.3 * c.a1))
+    >>> F, Ff, Fh = (_hover_voltages(x, np.array([0.0]))[0] for x in (p, fitted, heavy))
+    >>> round(float(Ff / F), 3), round(float(Fh / F), 2)
+    (1.0, 1.3)
+    """
+    if params.lumped is None:
+        from ..sim.plant import FullPlant
+
+        plant = FullPlant(params, friction=False)
+        return np.array([max(abs(v) for v in plant.hover_voltages((0.0, float(x), 0.0)))
+                         for x in q2]) * params.actuator.K_f
+    from ..control.coefficients import Coefficients, SimplifiedModel
+
+    model = SimplifiedModel(Coefficients.from_parameters(params))
+    out = []
+    for x in q2:
+        u1 = model.coefficients.hover_thrust(float(x))
+        # (27c) is affine in u2: the difference that keeps the pitch level
+        a0 = model.accelerations([0.0, float(x), 0.0], [u1, 0.0])[2]
+        a1 = model.accelerations([0.0, float(x), 0.0], [u1, 1.0])[2]
+        u2 = -a0 / (a1 - a0)
+        out.append(0.5 * max(abs(u1 + u2), abs(u1 - u2)))
+    return np.array(out)
