@@ -24,7 +24,8 @@ with the masses' raised to 5 %, seed 2004):
 (the ratio is the saving per rig).
 
 Run: ``python bench/bench_identify_mc.py [--rigs 100] [--seed 2004] [--workers 2]
-[--full-set] [--time-one] [--list] [--only I,J,...]``.
+[--full-set] [--time-one] [--list] [--only I,J,...]``. With ``--list`` each rig's line
+is printed as it is done; Ctrl-C then ends the study with the figures of the rigs so far.
 """
 from __future__ import annotations
 
@@ -73,7 +74,9 @@ def main() -> int:
     print(f"experiments: the bootstrap, then {', '.join(f'{k} {r.duration:.0f} s' for k, r in refs.items())}; "
           f"{rig_time(make):.0f} s of rig time with take-offs and landings", flush=True)
     only = [int(x) for x in args.only.split(",")] if args.only else None
-    st = run_study(args.rigs, args.seed, args.workers, make, rigs=only)
+    # with --list each rig's line comes as it is done, so a cut-short run keeps them
+    st = run_study(args.rigs, args.seed, args.workers, make, rigs=only,
+                   on_result=(lambda r: print(_line(r), flush=True)) if args.list else None)
     for line in st.summary():
         print(line)
     ok = [r for r in st.rigs if r.stage == "identified"]
@@ -92,15 +95,17 @@ def main() -> int:
     if args.list:
         for d in st.skipped:
             print(f"rig {d.index:3d} hover x{d.hover_ratio:+.2f} skipped     {d.reason}")
-        for r in st.rigs:
-            print(f"rig {r.index:3d} hover x{r.hover_ratio:+.2f} {r.stage:11s} "
-                  + (" ".join(f"{k} {v:.3f}°" for k, v in r.tracking.items()) or r.reason[:200])
-                  + (f" lumped {100 * r.lumped_error:.2f} % friction {100 * r.friction_error:.1f} %"
-                     if r.errors else "")
-                  + (f" | true params: " + " ".join(f"{k} {v:.3f}°" for k, v in
-                                                    r.true_tracking.items())
-                     if r.true_tracking else ""))
     return 0
+
+
+def _line(r) -> str:
+    """One rig's outcome on a line (``--list``)."""
+    return (f"rig {r.index:3d} hover x{r.hover_ratio:+.2f} {r.stage:11s} "
+            + (" ".join(f"{k} {v:.3f}°" for k, v in r.tracking.items()) or r.reason[:200])
+            + (f" lumped {100 * r.lumped_error:.2f} % friction {100 * r.friction_error:.1f} %"
+               if r.errors else "")
+            + (" | true params: " + " ".join(f"{k} {v:.3f}°" for k, v in r.true_tracking.items())
+               if r.true_tracking else ""))
 
 
 if __name__ == "__main__":

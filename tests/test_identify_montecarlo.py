@@ -92,7 +92,10 @@ def test_a_flight_that_reaches_the_singularity_counts_as_failed(rigs):
 
 def test_the_study_counts_per_rig_and_does_not_depend_on_the_workers(rigs):
     lifted = [i for i in range(100) if hover_ratio(rigs[i]) < -1.0][:2]
-    one = run_study(100, SEED, workers=1, rigs=lifted + [6], progress=False)
+    seen = []
+    one = run_study(100, SEED, workers=1, rigs=lifted + [6], progress=False,
+                    on_result=seen.append)
+    assert seen == one.rigs and one.complete and "cut short" not in one.summary()[0]
     two = run_study(100, SEED, workers=2, rigs=lifted + [6], progress=False)
     assert [d.index for d in one.skipped] == [d.index for d in two.skipped] == lifted
     assert [r.index for r in one.rigs] == [r.index for r in two.rigs] == [6]
@@ -101,6 +104,18 @@ def test_the_study_counts_per_rig_and_does_not_depend_on_the_workers(rigs):
     assert one.default_failed == two.default_failed and len(one.default_failed) == 100
     assert "1 flyable rigs" in one.summary()[0] and "of 3 drawn" in one.summary()[0]
     assert "skipped 2: does not rest on its table" in "\n".join(one.summary())
+
+
+def test_an_interrupted_study_keeps_the_rigs_done_so_far(rigs):
+    # Ctrl-C as the first rig's outcome arrives: the study ends with it, the second is
+    # never flown
+    def interrupt(r):
+        raise KeyboardInterrupt
+
+    st = run_study(100, SEED, workers=1, rigs=[6, 9], progress=False, on_result=interrupt)
+    assert not st.complete and [r.index for r in st.rigs] == [6]
+    assert st.summary()[0] == "cut short: 1 of the 2 counted rigs identified and flown"
+    assert st.rigs[0].stage == "identified" and st.rigs[0].true_tracking
 
 
 def test_the_rigs_that_do_not_count_are_replaced_by_the_next_draws():

@@ -428,6 +428,7 @@ class Study:
     rigs: list                    # RigOutcome of the counted rigs, in draw order
     wall: float
     draws: list = field(default_factory=list)    # Draw of every rig drawn, in order
+    complete: bool = True         # False: interrupted, ``rigs`` holds the rigs done so far
 
     @property
     def failed(self) -> list[int]:
@@ -445,8 +446,11 @@ class Study:
         first = [d.index for d in self.draws if d.index < self.n]
         df_used = sum(bool(self.default_failed.get(i)) for i in used)
         df_first = sum(bool(self.default_failed.get(i)) for i in first)
-        lines = [f"{len(used)} flyable rigs (seed {self.seed}, mass spread {SPREAD['mass']:.0%})"
-                 f" of {len(self.draws)} drawn; identified file fails on {len(self.failed)}",
+        counted = sum(d.flyable for d in self.draws)
+        lines = ([] if self.complete else
+                 [f"cut short: {len(used)} of the {counted} counted rigs identified and flown"])
+        lines += [f"{len(used)} flyable rigs (seed {self.seed}, mass spread {SPREAD['mass']:.0%})"
+                  f" of {len(self.draws)} drawn; identified file fails on {len(self.failed)}",
                  f"  default file fails on {df_used} of the {len(used)} flyable rigs and on "
                  f"{df_first} of the first {len(first)} drawn (chapter 10's manoeuvre)"]
         kinds = {}
@@ -487,8 +491,15 @@ def _work(args):
     return study_rig(index, true, experiments, seed, compare_true=False)
 
 
+def _ignore_sigint():
+    # a Ctrl-C is the parent's to handle: the workers finish the rig they fly
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def run_study(n: int = 100, seed: int = SEED, workers: int = 2, experiments=None,
-              progress: bool = True, rigs=None) -> Study:
+              progress: bool = True, rigs=None, on_result=None) -> Study:
     """The whole study (see the module docstring).
 
     1. Draw rigs (:func:`rig_stream`) and classify each (:func:`classify_rig`) until ``n``
@@ -499,16 +510,21 @@ def run_study(n: int = 100, seed: int = SEED, workers: int = 2, experiments=None
 
     ``workers`` processes share the rigs (``1``: in this process); ``rigs`` restricts the
     study to some indices of the first :data:`CHUNK` drawn (no replacements);
-    ``experiments`` as in :func:`study_rig`.
+    ``experiments`` as in :func:`study_rig`. ``on_result(outcome)`` is called with each
+    :class:`RigOutcome` as it arrives (in draw order). An interrupt (Ctrl-C) while the rigs
+    are identified and flown ends the study with the rigs done so far
+    (:attr:`Study.complete` False) instead of nothing.
     """
     from concurrent.futures import ProcessPoolExecutor
 
     from ..sim.batched import simulate_batch
 
     t0 = time.perf_counter()
-    pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+    pool = (ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
+            if workers > 1 else None)
+    complete = [True]
 
-    def run(jobs, desc):
+    def run(jobs, desc, each=None):
         bar = None
         if progress:
             from tqdm import tqdm
@@ -516,12 +532,22 @@ def run_study(n: int = 100, seed: int = SEED, workers: int = 2, experiments=None
             bar = tqdm(total=len(jobs), unit="rig", desc=desc)
         out = []
         it = (pool.map(_work, jobs) if pool is not None else map(_work, jobs))
-        for r in it:
-            out.append(r)
+        try:
+            for r in it:
+                out.append(r)
+                if bar is not None:
+                    bar.update(1)
+                if each is not None:
+                    each(r)
+        except KeyboardInterrupt:
+            if each is None:
+                raise
+            complete[0] = False
+            if pool is not None:
+                pool.shutdown(wait=True, cancel_futures=True)
+        finally:
             if bar is not None:
-                bar.update(1)
-        if bar is not None:
-            bar.close()
+                bar.close()
         return out
 
     try:
@@ -557,12 +583,16 @@ def run_study(n: int = 100, seed: int = SEED, workers: int = 2, experiments=None
                                  estimator="differentiator")
             for j, f in enumerate(res.failed):
                 default[k * CHUNK + j] = bool(f)
+        flown = {d.index: d for d in draws}
+
+        def arrived(r):
+            r.true_tracking = dict(flown[r.index].true_tracking)
+            if on_result is not None:
+                on_result(r)
+
         outcomes = run([("study", i, params[i], experiments, seed) for i in used],
-                       "identify and fly")
+                       "identify and fly", each=arrived)
     finally:
         if pool is not None:
             pool.shutdown()
-    flown = {d.index: d for d in draws}
-    for r in outcomes:
-        r.true_tracking = dict(flown[r.index].true_tracking)
-    return Study(n, seed, default, outcomes, time.perf_counter() - t0, draws)
+    return Study(n, seed, default, outcomes, time.perf_counter() - t0, draws, complete[0])
