@@ -68,18 +68,18 @@ def test_a_rig_whose_counterweight_lifts_the_body_does_not_count(rigs):
     assert math.isnan(r.lumped_error) and r.tracking == {}
 
 
-def test_a_light_rig_whose_flatness_take_off_is_refused_is_identified_with_the_hand_over(rigs):
-    # rig 6: 0.43x the default hover voltage; from the table to hover u1 passes near 0
+def test_a_light_rig_is_identified_with_and_without_the_hand_over(rigs):
+    # rig 6: 0.43x the default hover voltage; from the table to hover u1 passes near 0.
+    # Without the hand-over the flatness controller takes off from the table itself, as
+    # slowly as the plan check asks (test_identify_handover shows the rule refusing the
+    # take-off of rig 93); its travel experiment once ran into the pitch stop, before the
+    # experiments left room for the travel's friction and kept the believed travel
+    # coordinates until the travel had flown
     assert 0.3 < hover_ratio(rigs[6]) < 0.5
-    # without the hand-over the flatness controller takes off from the table itself: the
-    # plan check asks for a slow take-off and small amplitudes, and the travel still
-    # loses its pitch (test_identify_handover shows the take-off's rule biting on rig 93)
-    r = study_rig(6, rigs[6], compare_true=False, handover=False)
-    assert r.stage == "experiments" and r.failed
-    assert r.reason.startswith("experiment 'travel' ended by fault: pitch"), r.reason
-    r = study_rig(6, rigs[6], compare_true=False)
-    assert r.stage == "identified", r.reason
-    assert not r.failed and r.lumped_error < 0.03 and r.friction_error < 0.25
+    for handover in (False, True):
+        r = study_rig(6, rigs[6], compare_true=False, handover=handover)
+        assert r.stage == "identified", (handover, r.reason)
+        assert not r.failed and r.lumped_error < 0.03 and r.friction_error < 0.25
 
 
 def test_a_flight_that_reaches_the_singularity_counts_as_failed(rigs):

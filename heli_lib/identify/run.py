@@ -349,7 +349,7 @@ def _stage_update(paths, start, names, current):
     new = identified_parameters(est, start, source=f"{start.source} + fit of "
                                 f"{', '.join(p.stem for p in paths)}")
     if "travel" not in {p.stem for p in paths}:
-        new = _travel_friction_of(current, new)
+        new = _travel_of(current, new)
     if names is not None and current.lumped is not None:
         # what this stage did not fit stays what the last stage (or the bootstrap) found
         import dataclasses
@@ -361,26 +361,32 @@ def _stage_update(paths, start, names, current):
     return _flyable(new), complete
 
 
-def _travel_friction_of(current, new):
-    """``new`` with the travel's friction (b1, c1) of ``current``.
+def _travel_of(current, new):
+    """``new`` with the travel's coordinates (d11, b1, c1; :data:`TRAVEL_ONLY`) of ``current``.
 
-    The travel experiment is what determines it. Fitted before it flew, from the slow
-    travel of ``excite`` (on a light rig mostly stuck, at rates up to 0.05 rad/s, where
-    the viscous and the Coulomb part are one column), it came out at b1 = 0, c1 = 0.087
-    N m on a Monte Carlo rig whose true values are 0.035 N m s and 0.017 N m: four times
-    the torque, and the travel experiment, sized for the pitch that overcomes it
-    (:func:`~heli_lib.identify.experiments.friction_pitch`), found no amplitude that fits
-    the envelope. Until the travel has flown, the experiments are sized on the travel
-    friction believed before.
+    The travel experiment is what determines them. Fitted before it flew, from the slow
+    travel of ``excite`` (on a light rig mostly stuck, at rates up to 0.05 rad/s), they
+    were far off on two Monte Carlo rigs at 0.6 times the default hover voltage: d11 at
+    0.71 kg m² (true 1.08), and b1 = 0, c1 = 0.087 N m (true 0.035 N m s, 0.017 N m) on the
+    other. Sized on them, the travel experiment either ran into the pitch stop (its pitch
+    grows with d11) or found no amplitude that fits the envelope
+    (:func:`~heli_lib.identify.experiments.friction_pitch`). Until the travel has flown,
+    the experiments are flown and sized on the travel coordinates believed before.
     """
     import dataclasses
 
     import numpy as np
 
+    from ..control.coefficients import Coefficients
+
     b, c = np.array(new.friction.viscous, float), np.array(new.friction.coulomb, float)
     b[0], c[0] = current.friction.viscous[0], current.friction.coulomb[0]
-    return dataclasses.replace(new, friction=dataclasses.replace(new.friction, viscous=b,
-                                                                 coulomb=c))
+    new = dataclasses.replace(new, friction=dataclasses.replace(new.friction, viscous=b,
+                                                                coulomb=c))
+    if new.lumped is not None:
+        d11 = Coefficients.from_parameters(current, approximate=True).d11
+        new = dataclasses.replace(new, lumped=dataclasses.replace(new.lumped, d11=d11))
+    return new
 
 
 def _flyable(new):
