@@ -124,8 +124,16 @@ def params_from_meta(entry: Mapping[str, Any]) -> Any:
     >>> q = params_from_meta(json.loads(json.dumps(params_meta(p))))
     >>> bool((q.vector() == p.vector()).all()), q.actuator == p.actuator
     (True, True)
+
+    A fitted file's ``[lumped]`` coefficients, which its controller used, come back too:
+
+    >>> import dataclasses
+    >>> from heli_lib.params import Lumped
+    >>> f = dataclasses.replace(p, lumped=Lumped(1.0, 2.0, 0.05, -0.7, 0.3, 0.15, 0.01, 0.66, 0.178))
+    >>> params_from_meta(json.loads(json.dumps(params_meta(f)))).lumped == f.lumped
+    True
     """
-    from .params import Actuator, Friction, Parameters, RigidBody
+    from .params import Actuator, Friction, Lumped, Parameters, RigidBody
     from .params.names import GEOMETRY, INERTIA_KEYS
 
     try:
@@ -143,6 +151,8 @@ def params_from_meta(entry: Mapping[str, Any]) -> Any:
                                             float(fr["static_ratio"])),
                           actuator=Actuator(**{_RENAMED_ACTUATOR_KEYS.get(k, k): float(x)
                                                for k, x in act.items()}),
+                          lumped=(Lumped(**{k: float(x) for k, x in entry["lumped"].items()})
+                                  if entry.get("lumped") else None),
                           source=str(entry.get("source", "")))
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise RunLogError(f"the sidecar's parameters entry is incomplete or malformed "
