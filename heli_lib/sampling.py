@@ -177,11 +177,18 @@ class SampleStep:
     check_rates : callable, optional
         ``check_rates(dq)`` between estimate and control (the rig's safety layer); raises
         to stop.
+    recover : callable, optional
+        ``recover(t, q, dq, fault) -> yd``: a controller that refuses to go on with a fault
+        asking for a soft landing (``fault.land``) is asked once more, with the reference
+        ``yd`` that ``recover`` returns (the rig loop's soft landing). Without it, or for
+        another exception, the exception stops the run.
     """
 
-    def __init__(self, estimator, controller, actuate: Callable, check_rates=None):
+    def __init__(self, estimator, controller, actuate: Callable, check_rates=None,
+                 recover: Callable | None = None):
         self.estimator, self.controller = estimator, controller
         self.actuate, self.check_rates = actuate, check_rates
+        self.recover = recover
         self.V = (0.0, 0.0)
 
     def reset(self, q0) -> None:
@@ -194,7 +201,12 @@ class SampleStep:
         q, dq = self.estimator.update(q_meas, self.V)
         if self.check_rates is not None:
             self.check_rates(dq)
-        cmd = self.controller.sample(t, q, dq, yd)
+        try:
+            cmd = self.controller.sample(t, q, dq, yd)
+        except Exception as exc:   # noqa: BLE001 - only a fault that asks to land is recovered
+            if self.recover is None or not getattr(exc, "land", False):
+                raise
+            cmd = self.controller.sample(t, q, dq, self.recover(t, q, dq, exc))
         V_b, V_f, limited = self.actuate(t, cmd)
         self.controller.applied(V_b, V_f)
         self.V = (V_b, V_f)

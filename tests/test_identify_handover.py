@@ -137,7 +137,12 @@ def test_a_hover_that_has_not_settled_is_not_handed_over(tmp_path, monkeypatch):
     assert result.status == "fault" and result.fault_kind == "handover"
     assert "hand-over at t = 7.00 s refused" in result.reason
     assert cols["V_b"][-1] == 0.0 and cols["V_f"][-1] == 0.0
-    assert "flight" not in set(_phases(cols)[:-1])
+    ph = _phases(cols)
+    assert "flight" not in set(ph[:-1])
+    # the PID, which was flying, lands the body softly onto its table: no drop from hover
+    t, q2 = np.asarray(cols["t"]), np.degrees(np.asarray(cols["q2"]))
+    assert "soft_landing" in set(ph) and t[-1] > 7.0 + 3.0
+    assert q2[-1] > 26.5 and np.abs(np.diff(q2)).max() < 0.2
 
 
 def test_the_checks_of_the_take_off_and_landing_bite(tmp_path):

@@ -64,6 +64,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..control.gevrey import Transition
 from ..control.reference import Signal
 from ..rig.plan import PHASES, FlightPlan
 
@@ -79,8 +80,11 @@ PID_PHASES = ("pid_takeoff", "pid_landing")
 LIFT_TIME = 2.0
 CLIMB_TIME = 3.0
 SETTLE_TIME = 2.0
-#: The PID's landing from the reference's end onto the table, s.
+#: The PID's landing from the reference's end onto the table, s: a descent, then the last
+#: :data:`PRESS_TIME` held pressed onto the table (:class:`HandoverPlan`).
 PID_LANDING_TIME = 3.5
+#: Of the landing, the time the reference is held inside the table before the ramp-down, s.
+PRESS_TIME = 0.5
 #: The voltage-sum integrator starts at this fraction of what the parameters say gravity
 #: needs at the table, and rises so that it reaches :data:`LIFT_MARGIN` times what lifts
 #: the body (gravity and the elevation's breakaway torque) half a second before the climb.
@@ -116,6 +120,9 @@ class HandoverPlan(FlightPlan):
         if not math.isclose(self.takeoff_time, want, rel_tol=1e-12):
             raise ValueError(f"HandoverPlan: takeoff_time must be lift + climb + settle = "
                              f"{want:g} s, got {self.takeoff_time:g} s")
+        if not self.landing_time > PRESS_TIME:
+            raise ValueError(f"HandoverPlan: landing_time must exceed the {PRESS_TIME:g} s "
+                             f"pressed onto the table, got {self.landing_time:g} s")
         super().__post_init__()
 
     @cached_property
@@ -123,6 +130,16 @@ class HandoverPlan(FlightPlan):
         from .bootstrap import lift_signal
 
         return lift_signal(self)
+
+    @cached_property
+    def _landing(self) -> Transition:
+        # the descent ends PRESS_TIME early, and the reference waits inside the table: the
+        # PID's integrator unloads the thrust until the body lies on it. Without the wait a
+        # body held just above the table by the elevation's static friction (hidden rig
+        # 15) was ramped off in the air, and its off-axis weight tipped its pitch onto the
+        # stop
+        return Transition(self.takeoff_time + self.cut, self.landing_time - PRESS_TIME,
+                          float(self._y_cut[1]), self.rest_elevation - self.land_margin)
 
     @property
     def handover_time(self) -> float:
@@ -279,6 +296,7 @@ class HandoverController:
         #: what the hand-over found: time, elevation error, rates, the integrators set
         self.handover: dict = {}
         self.handback: dict = {}
+        self.refused = False
         self._last_V = (0.0, 0.0)
         self._avg = (0.0, 0.0)
         self._alpha = min(1.0, getattr(self.hover, "Ts", 1e-3) / AVERAGE_TIME)
@@ -289,6 +307,8 @@ class HandoverController:
                 and t >= self.plan.takeoff_time - self.plan.settle_time):
             # the settled hover: the flatness part's estimator starts in the background
             self.estimator.warm(list(q), list(dq), self._avg)
+        if self.refused:        # the PID flies the soft landing the refusal asked for
+            return self.hover.sample(t, q, dq, yd)
         if self.active == "pid" and phase == "flight" and not self.handover:
             y2 = self.plan.jets(t, 0)[1][0] if yd is None else yd[1][0]
             e2 = abs(q[1] - y2)
@@ -297,13 +317,14 @@ class HandoverController:
                 from ..rig.safety import SafetyFault
 
                 # no hand-over to a body that does not hover where the flight starts: the
-                # flight's first sample would be a jump
+                # flight's first sample would be a jump. The PID, flying, lands it softly
+                self.refused = True
                 raise SafetyFault("handover", (
                     f"hand-over at t = {t:.2f} s refused: the PID's hover has not settled "
                     f"(elevation error {math.degrees(e2):.2f} deg, rates "
                     f"{math.degrees(rate):.1f} deg/s; at most "
                     f"{math.degrees(SETTLED_ERROR):g} deg and "
-                    f"{math.degrees(SETTLED_RATE):g} deg/s)"), land=False)
+                    f"{math.degrees(SETTLED_RATE):g} deg/s)"), land=True)
             q, dq = self._hand_over(t, q, dq, yd)
         elif self.active == "flight" and phase in PID_PHASES + ("rampdown",):
             return self._hand_back(t, q, dq, yd)

@@ -190,24 +190,35 @@ def run_experiments(out_dir, rig: str = "sim", config=None, params=None, plant_p
             ref, takeoff = _safe_version(name, ref, fly, cfg, _travel_scale(fly, start),
                                          make=make, scales=scales, handover=handover,
                                          pitch_max_deg=math.inf if fitted_all else PITCH_MAX_DEG)
-        rig_obj = connected(kw)
         if progress:
             print(f"experiment {k + 1}/{len(refs)}: {name} ({ref.duration:.0f} s + take-off "
                   f"and landing{', hand-over in the air' if handover else ''})",
                   file=sys.stderr)
-        try:
-            if handover:
-                from .handover import run_handover
+        for attempt in range(1 + HANDOVER_RETRIES * handover):
+            rig_obj = connected(kw)
+            try:
+                if handover:
+                    from .handover import run_handover
 
-                result, path = run_handover(rig_obj, ref, out=out_dir / f"{name}.csv",
-                                            params=fly, status=status, overwrite=overwrite)
-            else:
-                result, path = run_experiment(rig_obj, ref, out=out_dir / f"{name}.csv",
-                                              params=fly, status=status, takeoff_time=takeoff,
-                                              landing_time=takeoff * LANDING_TIME / TAKEOFF_TIME,
-                                              overwrite=overwrite, controller=controller)
-        except PlanError as exc:   # refused before the rig started
-            raise ExperimentError(f"experiment {name!r}: {exc}") from None
+                    result, path = run_handover(rig_obj, ref, out=out_dir / f"{name}.csv",
+                                                params=fly, status=status,
+                                                overwrite=overwrite or attempt > 0)
+                else:
+                    result, path = run_experiment(rig_obj, ref, out=out_dir / f"{name}.csv",
+                                                  params=fly, status=status,
+                                                  takeoff_time=takeoff,
+                                                  landing_time=takeoff * LANDING_TIME / TAKEOFF_TIME,
+                                                  overwrite=overwrite, controller=controller)
+            except PlanError as exc:   # refused before the rig started
+                raise ExperimentError(f"experiment {name!r}: {exc}") from None
+            if not (result.status == "fault" and result.fault_kind == "handover"):
+                break
+            # the PID's hover had not settled when the flight was to start, and the PID
+            # landed the body: take off once more (its log is flown again)
+            if progress:
+                print(f"  {result.reason}; taking off again", file=sys.stderr)
+            if rig == "sim":
+                kw = dict(kw, seed=kw["seed"] + RETRY_SEED)
         runs.append(ExperimentRun(name, result, Path(path)))
         if result.status != "complete":
             raise ExperimentError(f"experiment {name!r} ended by {result.status}: "
@@ -233,6 +244,16 @@ def _pick(refs, names):
         if n not in refs:
             raise ExperimentError(f"unknown experiment {n!r}: expected one of {', '.join(refs)}")
     return {n: refs[n] for n in names}
+
+
+#: Take-offs flown again after a refused hand-over (the PID's hover had not settled when
+#: the flight was to start; the PID landed the body). On a light rig with an off-axis body
+#: the pitch can still swing when the 2 s of hover end: hidden rig 15's third take-off
+#: (±2.5° of pitch at 0.7 Hz, its travel stuck 2.5° off by its friction) was refused at
+#: 5.1°/s, its first two had settled. Each costs the take-off and landing, about 12 s.
+HANDOVER_RETRIES = 1
+#: A sim rig's encoder-noise seed moves by this for a take-off flown again.
+RETRY_SEED = 7919
 
 
 #: Amplitude factors tried, in order, when a refitted rig needs more pitch than allowed (a

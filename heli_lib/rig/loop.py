@@ -253,6 +253,15 @@ class Loop:
             log.close(status, result=result.to_dict(), rig=rig.info())
         return result
 
+    def _soft_landing(self, t, q, dq, fault, sup):
+        """``(path, ramp start, ramp end)`` of a soft landing that ``fault`` asked for at
+        ``t``: down from where the body is to just above the table, travel held; then the
+        voltages ramped to 0 V."""
+        T = self.soft_landing_time
+        path = LandingPath(t, q[0], q[1], sup.rest - LAND_MARGIN, T, dq2_start=dq[1])
+        self._landing = (t, fault, path)
+        return (path, t + T, t + T + LAND_RAMPDOWN)
+
     def _fly(self):
         rig, safety, plan, log = self.rig, self.safety, self.plan, self.log
         sup = self.supervisor
@@ -271,7 +280,17 @@ class Loop:
             write(v_b, v_f)
             return v_b, v_f, cmd.limited | bits | (RAMP if s < 1.0 else 0)
 
-        step = SampleStep(self.estimator, self.controller, actuate, safety.check_rates)
+        def recover(t, q, dq, fault):
+            # a controller that refuses to go on but still flies (the hand-over's PID, before
+            # a hover that has not settled) gets the soft landing of a supervisor's fault
+            nonlocal landing
+            if landing is not None or sup is None:
+                raise fault
+            landing = self._soft_landing(t, q, dq, fault, sup)
+            return landing[0].jets(t)
+
+        step = SampleStep(self.estimator, self.controller, actuate, safety.check_rates,
+                          recover=recover)
         step.reset(list(self.safety.last_q))
         deadline, policy, max_over = self.deadline, self.overrun, self.max_overruns
         compute, cycle = self.compute, self.cycle
@@ -331,12 +350,7 @@ class Loop:
             if fault is not None:
                 if not fault.land:
                     raise fault
-                # down from where the body is to just above the table, travel held; then
-                # the voltages ramped to 0 V
-                T = self.soft_landing_time
-                path = LandingPath(t, q[0], q[1], sup.rest - LAND_MARGIN, T, dq2_start=dq[1])
-                landing = (path, t + T, t + T + LAND_RAMPDOWN)
-                self._landing = (t, fault, path)
+                landing = self._soft_landing(t, q, dq, fault, sup)
             if self.status is not None and self._samples % status_every == 0:
                 self.status({"t": t, "phase": "soft_landing" if landing else phase,
                              "e1": q[0] - r[0], "e2": q[1] - r[1], "V_b": s.V_b,
