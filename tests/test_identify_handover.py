@@ -185,3 +185,34 @@ def test_the_hand_over_flies_on_the_quanser_backend_too(tmp_path, light):
     assert fake.last_card.motor_voltages == (0.0, 0.0)
     cols, _ = read_run(path)
     assert {"pid_takeoff", "flight", "pid_landing"} <= set(_phases(cols))
+
+
+def test_a_refused_hand_over_is_flown_once_more(tmp_path, monkeypatch):
+    """The first take-off's hover is refused (a settle rule no hover meets), the second one
+    flies; a rig whose hover never settles is refused twice and the run stops there."""
+    import heli_lib.identify.handover as ho
+    from heli_lib.identify.experiments import ExperimentError
+    from heli_lib.identify.run import run_experiments
+
+    real, calls = ho.run_handover, []
+
+    def flaky(*a, **k):
+        calls.append(k["out"])
+        monkeypatch.setattr(ho, "SETTLED_ERROR", math.radians(0.001 if len(calls) == 1 else 2.0))
+        return real(*a, **k)
+
+    monkeypatch.setattr(ho, "run_handover", flaky)
+    runs = run_experiments(tmp_path / "a", names=["validate"], progress=False)
+    assert [(r.name, r.result.status) for r in runs] == [("bootstrap", "complete"),
+                                                         ("validate", "complete")]
+    assert len(calls) == 2 and calls[0] == calls[1]          # the same log, flown again
+    _, meta = read_run(runs[1].path)
+    assert meta["result"]["status"] == "complete"
+    calls.clear()
+    monkeypatch.setattr(ho, "run_handover", lambda *a, **k: (
+        calls.append(1), monkeypatch.setattr(ho, "SETTLED_ERROR", math.radians(0.001)),
+        real(*a, **k))[-1])
+    with pytest.raises(ExperimentError, match="'validate' ended by fault: hand-over at "
+                       "t = 7.00 s refused"):
+        run_experiments(tmp_path / "b", names=["validate"], progress=False)
+    assert len(calls) == 2
