@@ -18,10 +18,12 @@ So the experiments are flown in three parts, one run and one log:
   its estimator (the model-based observer) has run in the background since the hover
   settled, started there from the measured angles and the filtered rates, with the
   disturbances that hold the model at rest under the PID's voltages
-  (:meth:`~heli_lib.control.observer.ModelObserver.reset`);
+  (:meth:`~heli_lib.control.observer.ModelObserver.reset`). A hover that has not settled
+  (:data:`SETTLED_ERROR`, :data:`SETTLED_RATE`) is not handed over: a ``handover`` fault,
+  and the PID, still flying, lands the body softly (the rig loop's soft landing);
 - **landing** (phase ``pid_landing``, then ``rampdown``): the PID takes the body back,
   its integrators shifted so that its first command is the flatness controller's last
-  one, and lands it onto the table.
+  one, and lands it onto the table, pressed onto it for the last :data:`PRESS_TIME`.
 
 The phase column of the log says which controller flies (:data:`PID_PHASES`); the fit
 uses the ``flight`` phase only (:func:`heli_lib.identify.data.prepare`), where the
@@ -70,8 +72,8 @@ from ..rig.plan import PHASES, FlightPlan
 
 __all__ = ["HandoverPlan", "HandoverController", "HandoverEstimator", "handover_plan",
            "check_handover", "run_handover", "bumpless_integrators", "PID_PHASES",
-           "LIFT_TIME", "CLIMB_TIME", "SETTLE_TIME", "PID_LANDING_TIME", "PHASES",
-           "lift_voltages"]
+           "LIFT_TIME", "CLIMB_TIME", "SETTLE_TIME", "PID_LANDING_TIME", "PRESS_TIME",
+           "PHASES", "lift_voltages"]
 
 #: The phases flown by the model-free PID (:class:`~heli_lib.identify.bootstrap.HoverLoop`).
 PID_PHASES = ("pid_takeoff", "pid_landing")
