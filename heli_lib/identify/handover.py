@@ -390,13 +390,12 @@ class HandoverController:
 
 
 def _takeoff_hover_max(params, actuator, rest: float, y0: float) -> tuple[float, float]:
-    """Largest hover voltage per motor from the table to ``y0`` (V) and where (rad), from
-    the coefficients of (27) (a fitted file's ``[lumped]``)."""
-    from ..control.coefficients import Coefficients
+    """Largest hover voltage per motor from the table to ``y0`` (V) and where (rad)
+    (:func:`heli_lib.rig.supervisor.hover_voltages_along`: a fitted file's ``[lumped]``)."""
+    from ..rig.supervisor import hover_voltages_along
 
-    c = Coefficients.from_parameters(params)
     grid = np.linspace(y0, rest, 12)
-    V = [abs(c.hover_thrust(float(q2))) / (2 * actuator.K_f) for q2 in grid]
+    V = hover_voltages_along(params, grid, actuator.K_f)
     j = int(np.argmax(V))
     return float(V[j]), float(grid[j])
 

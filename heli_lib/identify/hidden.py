@@ -86,13 +86,11 @@ def rests_on_table(p, rest_elevation: float) -> bool:
 
 
 def hover_voltage_max(p, elevations_deg=HOVER_CHECK_DEG) -> float:
-    """The largest hover voltage per motor over ``elevations_deg`` (a grid between them)."""
-    from ..sim.plant import FullPlant
+    """The largest hover voltage per motor over ``elevations_deg`` (a grid between them;
+    :func:`heli_lib.rig.supervisor.hover_voltages_along`)."""
+    from ..rig.supervisor import hover_voltages_along
 
-    plant = FullPlant(p, friction=False)
-    grid = np.radians(np.linspace(*elevations_deg, 8))
-    return float(max(max(abs(v) for v in plant.hover_voltages((0.0, float(q2), 0.0)))
-                     for q2 in grid))
+    return float(hover_voltages_along(p, np.radians(np.linspace(*elevations_deg, 8))).max())
 
 
 def _draw(base, rng, mass, com_m, K_f, friction, equal_motors, seed):

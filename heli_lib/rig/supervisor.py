@@ -69,7 +69,7 @@ from .config import SupervisorConfig
 from .safety import SafetyFault
 
 __all__ = ["Supervisor", "check_plan", "PlanError", "PlanReport", "LandingPath", "LAND_MARGIN",
-           "LAND_RAMPDOWN"]
+           "LAND_RAMPDOWN", "hover_voltages_along"]
 
 
 class PlanError(ValueError):
@@ -123,7 +123,7 @@ def check_plan(params, plan, actuator, config: SupervisorConfig | None = None,
     q2 = np.asarray(plan.evaluate_array(t, 0))[1, 0]
     # hover at every distinct elevation of the plan (gravity balance, pitch level)
     levels, idx = np.unique(np.round(q2, 4), return_index=True)
-    V = _hover_voltages(params, q2[idx]) / actuator.K_f
+    V = hover_voltages_along(params, q2[idx], actuator.K_f)
     j = int(np.argmax(V))
     k = int(idx[j])
     hover, q2_h, t_h = float(V[j]), float(q2[k]), float(t[k])
@@ -277,11 +277,12 @@ class LandingPath:
         return [self._travel, out]
 
 
-def _hover_voltages(params, q2) -> np.ndarray:
-    """Larger motor thrust, N, that holds the body at rest at each elevation of ``q2`` (pitch
-    level): the full plant's gravity balance, or, for a fitted file, that of its
-    ``[lumped]`` coefficients of (27), which the controller uses (its bodies are the start
-    file's and do not know the rig's balance).
+def hover_voltages_along(params, q2, K_f: float | None = None) -> np.ndarray:
+    """The larger motor voltage, V on ``K_f`` (default ``params``'), that holds the body at
+    rest at each elevation of ``q2`` (pitch level): the full plant's gravity balance, or,
+    for a fitted file, that of its ``[lumped]`` coefficients of (27), which the controller
+    uses (its bodies are the start file's and do not know the rig's balance). The one rule
+    of the plan check, the hand-over's climb and the hidden rigs' draw.
 
     A fitted file of the default rig, then one that found the rig's gravity 30 % stronger:
 
@@ -292,16 +293,17 @@ def _hover_voltages(params, q2) -> np.ndarray:
     >>> c = Coefficients.from_parameters(p)
     >>> fitted = dataclasses.replace(p, lumped=Lumped(*(getattr(c, k) for k in LUMPED_KEYS)))
     >>> heavy = dataclasses.replace(p, lumped=dataclasses.replace(fitted.lumped, a1=1.3 * c.a1))
-    >>> F, Ff, Fh = (_hover_voltages(x, np.array([0.0]))[0] for x in (p, fitted, heavy))
-    >>> round(float(Ff / F), 3), round(float(Fh / F), 2)
+    >>> V, Vf, Vh = (hover_voltages_along(x, np.array([0.0]))[0] for x in (p, fitted, heavy))
+    >>> round(float(Vf / V), 3), round(float(Vh / V), 2)
     (1.0, 1.3)
     """
+    K_f = float(params.actuator.K_f if K_f is None else K_f)
     if params.lumped is None:
         from ..sim.plant import FullPlant
 
         plant = FullPlant(params, friction=False)
         return np.array([max(abs(v) for v in plant.hover_voltages((0.0, float(x), 0.0)))
-                         for x in q2]) * params.actuator.K_f
+                         for x in q2]) * (params.actuator.K_f / K_f)
     from ..control.coefficients import Coefficients, SimplifiedModel
 
     model = SimplifiedModel(Coefficients.from_parameters(params))
@@ -312,5 +314,5 @@ def _hover_voltages(params, q2) -> np.ndarray:
         a0 = model.accelerations([0.0, float(x), 0.0], [u1, 0.0])[2]
         a1 = model.accelerations([0.0, float(x), 0.0], [u1, 1.0])[2]
         u2 = -a0 / (a1 - a0)
-        out.append(0.5 * max(abs(u1 + u2), abs(u1 - u2)))
+        out.append(0.5 * max(abs(u1 + u2), abs(u1 - u2)) / K_f)
     return np.array(out)
