@@ -143,7 +143,11 @@ def balance(scale: float = 1.0) -> Reference:
     return Reference(Signal(0.0), Signal(0.0, tuple(trs)), t, "balance")
 
 
-def excite(scale: float = 1.0, travel_scale: float = 1.0) -> Reference:
+def _schroeder(n):
+    return tuple(-math.pi * k * (k + 1) / n for k in range(1, n + 1))
+
+
+def excite(scale: float = 1.0, travel_scale: float = 1.0, duration: float = 45.0) -> Reference:
     """Elevation and travel multisines around hover (phases by Schroeder's rule: low crest);
     ``scale`` multiplies every amplitude, ``travel_scale`` the travel's once more.
 
@@ -151,19 +155,17 @@ def excite(scale: float = 1.0, travel_scale: float = 1.0) -> Reference:
     (q3 ≈ -d11 q1'' / (a_x u1)): a rig that needs more thrust than the start file gets a
     larger travel multisine (``travel_scale`` > 1), so that its pitch still moves enough for
     d33, a3, a4 and the pitch friction, and a lighter one a smaller, so that its pitch
-    stays as far from its stops."""
-    def schroeder(n):
-        return tuple(-math.pi * k * (k + 1) / n for k in range(1, n + 1))
-
-    T = 45.0
+    stays as far from its stops. ``duration``: 45 s in the full set; the Monte Carlo's
+    :func:`short_experiments` flies the same lines in less."""
+    T = duration
     f2 = (0.12, 0.23, 0.41, 0.63, 0.9)
     a2 = tuple(_deg(scale * x) for x in (2.1, 1.4, 0.7, 0.3, 0.1))
     # the travel's acceleration needs pitch: its 0.55 Hz line makes pitch move quickly
     # (±4°), which the pitch friction's viscous part needs
     f1 = (0.07, 0.13, 0.21, 0.3, 0.55)
     a1 = tuple(_deg(scale * travel_scale * x) for x in (2.4, 1.8, 1.0, 0.5, 0.25))
-    y2 = ExcitedSignal(Signal(0.0), Multisine(a2, f2, schroeder(len(f2)), 1.0, T - 1.0, 4.0))
-    y1 = ExcitedSignal(Signal(0.0), Multisine(a1, f1, schroeder(len(f1)), 1.0, T - 1.0, 4.0))
+    y2 = ExcitedSignal(Signal(0.0), Multisine(a2, f2, _schroeder(len(f2)), 1.0, T - 1.0, 4.0))
+    y1 = ExcitedSignal(Signal(0.0), Multisine(a1, f1, _schroeder(len(f1)), 1.0, T - 1.0, 4.0))
     return Reference(y1, y2, T, "excite")
 
 
@@ -305,10 +307,6 @@ def friction_pitch(params, flat) -> np.ndarray:
 
 # -- the shortened set of the Monte Carlo (heli_lib.identify.montecarlo) -----------------
 
-def _schroeder(n):
-    return tuple(-math.pi * k * (k + 1) / n for k in range(1, n + 1))
-
-
 def short_experiments(excite_time: float = 20.0, travel_time: float = 8.0,
                       scale: float = 1.0, travel_scale: float = 1.0) -> dict[str, Reference]:
     """A shortened version of the experiments flown after the bootstrap
@@ -341,17 +339,7 @@ def short_experiments(excite_time: float = 20.0, travel_time: float = 8.0,
         raise ValueError("short_experiments: the times and the scale must be positive, got "
                          f"{excite_time}, {travel_time}, {scale}")
 
-    def deg(x):
-        return math.radians(scale * x)
-
-    T = excite_time
-    f2, a2 = (0.12, 0.23, 0.41, 0.63, 0.9), (2.1, 1.4, 0.7, 0.3, 0.1)
-    f1, a1 = (0.07, 0.13, 0.21, 0.3, 0.55), (2.4, 1.8, 1.0, 0.5, 0.25)
-    y2 = ExcitedSignal(Signal(0.0), Multisine(tuple(map(deg, a2)), f2, _schroeder(5), 1.0,
-                                              T - 1.0, 4.0))
-    y1 = ExcitedSignal(Signal(0.0), Multisine(tuple(deg(travel_scale * x) for x in a1), f1,
-                                              _schroeder(5), 1.0, T - 1.0, 4.0))
-    excite = Reference(y1, y2, T, "excite")
+    excite_ref = excite(scale, travel_scale, duration=excite_time)
     # the travel slows down before it shrinks: its pitch falls with its acceleration
     # (scale), its rates (which the friction needs) only as sqrt(scale) down to half, then
     # the range shrinks
@@ -361,7 +349,7 @@ def short_experiments(excite_time: float = 20.0, travel_time: float = 8.0,
     travel = Reference(Signal(0.0, (Transition(1.0, Tt, 0.0, a),
                                     Transition(2.0 + Tt, Tt, a, 0.0))),
                        Signal(0.0), 3.0 + 2 * Tt, "travel")
-    return {"excite": excite, "travel": travel}
+    return {"excite": excite_ref, "travel": travel}
 
 
 def full_experiments(scale: float = 1.0, travel_scale: float = 1.0) -> dict[str, Reference]:
